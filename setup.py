@@ -1,0 +1,82 @@
+"""ament_python / setuptools build of wave_control.
+
+`colcon build` installs the executables into ``lib/wave_control`` (see setup.cfg), the ament
+index marker, ``package.xml`` and ``config/`` into ``share/wave_control``. A pip install also
+carries a copy of ``config/`` inside the Python package (``wave_control/_config``) so that the
+configuration files are found without an ament index; an editable install finds them in the
+source tree.
+"""
+
+import shutil
+from glob import glob
+from pathlib import Path
+
+from setuptools import find_packages, setup
+from setuptools.command.build_py import build_py
+
+PACKAGE = 'wave_control'
+HERE = Path(__file__).resolve().parent
+EXECUTABLES = {
+    'motor_driver': 'wave_control.nodes.motor_driver:main',
+}
+
+
+class BuildPyWithConfig(build_py):
+    """Copy the top-level ``config/`` tree into the built package as ``_config``."""
+
+    def run(self) -> None:
+        super().run()
+        target = Path(self.build_lib) / PACKAGE / '_config'
+        if target.exists():
+            shutil.rmtree(target)
+        shutil.copytree(HERE / 'config', target)
+
+
+def config_data_files() -> list[tuple[str, list[str]]]:
+    """``share/wave_control/config/**`` entries, one per sub-folder."""
+    entries = []
+    for folder in sorted({Path(p).parent for p in glob('config/**/*.*', recursive=True)}):
+        files = sorted(str(p) for p in folder.glob('*.*') if p.is_file())
+        entries.append((f'share/{PACKAGE}/{folder.as_posix()}', files))
+    return entries
+
+
+setup(
+    name=PACKAGE,
+    version='0.1.0',
+    packages=find_packages(exclude=['test', 'test.*']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', [f'resource/{PACKAGE}']),
+        (f'share/{PACKAGE}', ['package.xml']),
+        *config_data_files(),
+    ],
+    python_requires='>=3.10',
+    install_requires=['numpy', 'scipy', 'pyyaml', 'rosbags>=0.10', 'matplotlib'],
+    extras_require={
+        # ROS 2 Jazzy from PyPI wheels; on a full ROS install these come from the distribution.
+        'pypi-ros': ['ros-jazzy-rclpy[fastrtps]', 'ros-jazzy-common-interfaces'],
+        'test': [
+            'pytest',
+            'ruff',
+            'setuptools<80',
+            'colcon-core',
+            'colcon-ros',
+            'colcon-python-setup-py',
+            'mcap',
+            'mcap-ros2-support',
+        ],
+    },
+    cmdclass={'build_py': BuildPyWithConfig},
+    zip_safe=False,
+    maintainer='wave_control maintainers',
+    maintainer_email='wave_control@example.org',
+    description='Sensorless wave-based control of flexible structures (ROS 2 Jazzy).',
+    license='Apache-2.0',
+    tests_require=['pytest'],
+    entry_points={
+        'console_scripts': [
+            *(f'{name} = {target}' for name, target in EXECUTABLES.items()),
+            'wave-control = wave_control.cli:main',
+        ],
+    },
+)

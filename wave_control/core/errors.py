@@ -1,0 +1,16 @@
+"""The errors wave_control raises, in one module."""
+
+
+class WaveControlError(Exception):
+    """Base class of every wave_control error."""
+
+
+class ParameterError(WaveControlError, ValueError):
+    """A parameter has a wrong type, is out of its allowed range, or is inconsistent.
+
+    The message always names the parameter and what is allowed.
+    """
+
+
+class ConfigFileError(WaveControlError):
+    """A configuration file is missing or cannot be read."""

@@ -1,0 +1,151 @@
+"""Parameter specifications shared by the nodes (ROS parameters) and the batch tools (YAML).
+
+A :class:`ParamSpec` knows its name, default, unit, allowed range and where its default comes
+from (the paper or an assumption). Nodes declare ROS parameters from the specs; the tools read
+the same names from YAML, so a node's parameter file and a simulation config agree.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+from wave_control.core.errors import ParameterError
+
+Value = bool | int | float | str | list
+
+
+@dataclass(frozen=True, kw_only=True)
+class ParamSpec:
+    """One parameter: name, default, meaning and allowed values."""
+
+    name: str
+    default: Value
+    description: str
+    unit: str = ''
+    low: float | None = None
+    high: float | None = None
+    low_exclusive: bool = False
+    choices: tuple[str, ...] = ()
+    source: str = 'assumed'
+    runtime: bool = False
+
+    @property
+    def kind(self) -> type:
+        """Python type of the value (float arrays are ``list``)."""
+        return type(self.default)
+
+    def range_text(self) -> str:
+        """Human-readable allowed range, e.g. ``(0, 1e3]`` or ``one of: a, b``."""
+        if self.choices:
+            return 'one of: ' + ', '.join(self.choices)
+        if self.low is None and self.high is None:
+            return 'any finite value'
+        left = '(' if self.low_exclusive else '['
+        low = '-inf' if self.low is None else f'{self.low:g}'
+        high = 'inf' if self.high is None else f'{self.high:g}'
+        return f'{left}{low}, {high}]'
+
+    def describe(self) -> str:
+        """Description with unit, range and provenance, for a ROS parameter descriptor."""
+        unit = f' [{self.unit}]' if self.unit else ''
+        return f'{self.description}{unit}; allowed {self.range_text()}; default from {self.source}'
+
+    def _check_scalar(self, value: Any, where: str) -> float | int | str | bool:
+        if self.choices:
+            if not isinstance(value, str) or value not in self.choices:
+                raise ParameterError(
+                    f"parameter '{self.name}'{where} = {value!r} is not allowed: "
+                    f'{self.range_text()}'
+                )
+            return value
+        if isinstance(self.default, bool):
+            if not isinstance(value, bool):
+                raise ParameterError(f"parameter '{self.name}' must be a bool, got {value!r}")
+            return value
+        if isinstance(self.default, str):
+            if not isinstance(value, str):
+                raise ParameterError(f"parameter '{self.name}' must be a string, got {value!r}")
+            return value
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise ParameterError(
+                f"parameter '{self.name}'{where} must be a number, got {value!r}"
+            )
+        if isinstance(self.default, int) and not isinstance(value, int):
+            if float(value).is_integer():
+                value = int(value)
+            else:
+                raise ParameterError(
+                    f"parameter '{self.name}' must be an integer, got {value!r}"
+                )
+        if not math.isfinite(value):
+            raise ParameterError(
+                f"parameter '{self.name}'{where} = {value!r} must be finite: "
+                f'allowed {self.range_text()}'
+            )
+        too_low = self.low is not None and (
+            value <= self.low if self.low_exclusive else value < self.low
+        )
+        too_high = self.high is not None and value > self.high
+        if too_low or too_high:
+            raise ParameterError(
+                f"parameter '{self.name}'{where} = {value!r} is out of range: "
+                f'allowed {self.range_text()}{" " + self.unit if self.unit else ""}'
+            )
+        return value
+
+    def check(self, value: Any) -> Value:
+        """Return ``value`` converted to the spec's type, or raise :class:`ParameterError`."""
+        if isinstance(self.default, list):
+            if isinstance(value, str | bytes) or not isinstance(value, Sequence | Iterable):
+                raise ParameterError(
+                    f"parameter '{self.name}' must be a list of numbers, got {value!r}"
+                )
+            items = list(value)
+            if not items:
+                raise ParameterError(f"parameter '{self.name}' must not be empty")
+            return [float(self._check_scalar(v, f'[{i}]')) for i, v in enumerate(items)]
+        checked = self._check_scalar(value, '')
+        if isinstance(self.default, float):
+            return float(checked)
+        return checked
+
+
+def resolve(specs: Iterable[ParamSpec], values: Mapping[str, Any]) -> dict[str, Value]:
+    """Defaults overlaid with ``values`` (flat, dotted names), each checked against its spec.
+
+    Unknown names are rejected so that a typo in a YAML file is not silently ignored.
+    """
+    table = {spec.name: spec for spec in specs}
+    unknown = sorted(set(values) - set(table))
+    if unknown:
+        raise ParameterError(
+            f'unknown parameter(s) {", ".join(unknown)}; known: {", ".join(sorted(table))}'
+        )
+    out: dict[str, Value] = {}
+    for name, spec in table.items():
+        out[name] = spec.check(values[name]) if name in values else spec.check(spec.default)
+    return out
+
+
+def flatten(tree: Mapping[str, Any], prefix: str = '') -> dict[str, Any]:
+    """Nested YAML mapping to dotted names, as ROS 2 does for ``ros__parameters``."""
+    flat: dict[str, Any] = {}
+    for key, value in tree.items():
+        name = f'{prefix}{key}'
+        if isinstance(value, Mapping):
+            flat.update(flatten(value, f'{name}.'))
+        else:
+            flat[name] = value
+    return flat
+
+
+def require_length(name: str, values: Sequence[float], n: int, reference: str) -> None:
+    """Raise unless ``values`` has ``n`` entries (the length of parameter ``reference``)."""
+    if len(values) != n:
+        raise ParameterError(
+            f"parameter '{name}' has {len(values)} entries but '{reference}' has {n}: "
+            f'allowed exactly {n} entries (one per mass)'
+        )

@@ -1,0 +1,344 @@
+"""The simulated rig: DC motor with a current-controlled drive, crank, lumped chain, sensors.
+
+Motor (paper eq 10): ``J_m θ̈ + B_m θ̇ = k_t i_a − τ_ref`` with ``τ_ref = r f_1`` the torque the
+chain reflects through the crank (eq 12, linear map ``x_0 = r θ``). Chain (eqs 1-5):
+``M_i ẍ_i = f_i − f_{i+1} + F_fric,i`` with ``f_i = k_i (x_{i−1} − x_i) + c_i (ẋ_{i−1} − ẋ_i)``.
+
+The linear part is discretised exactly (zero-order hold through the matrix exponential); the
+optional Coulomb friction of each mass, ``−F_c sign(ẋ_i)``, is evaluated at the start of each
+sample and held over it (the only approximation). Sample ``k`` at ``t_k = k / rate_hz``:
+:meth:`Rig.sample` measures, then :meth:`Rig.advance` applies the torque command over
+``[t_k, t_{k+1})``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, replace
+from typing import Any
+
+import numpy as np
+import scipy.linalg
+from numpy.typing import NDArray
+
+from wave_control.core.chain import chain_matrices
+from wave_control.core.params import ParamSpec, require_length, resolve
+
+PAPER = 'the paper (Khalil & Sabanovic)'
+
+RIG_PARAMS: tuple[ParamSpec, ...] = (
+    ParamSpec(name='rate_hz', default=1000.0, unit='Hz', low=1.0, high=20000.0,
+              description='sample rate of the drive: one motor sample per period'),
+    ParamSpec(name='motor.inertia_kg_m2', default=6.42e-6, unit='kg m^2', low=0.0,
+              low_exclusive=True, high=1.0, source=PAPER,
+              description='true rotor inertia J_m (paper: 64.2 g cm^2)'),
+    ParamSpec(name='motor.damping_n_m_s_rad', default=1.0e-5, unit='N m s/rad', low=0.0,
+              high=1.0, description='true viscous friction B_m of the motor'),
+    ParamSpec(name='motor.torque_constant_n_m_a', default=0.105, unit='N m/A', low=0.0,
+              low_exclusive=True, high=100.0, source=PAPER,
+              description='true torque constant k_t (paper: 105 mN m/A)'),
+    ParamSpec(name='motor.back_emf_rpm_v', default=90.9, unit='rpm/V', low=0.0,
+              low_exclusive=True, high=1.0e6, source=PAPER,
+              description='speed constant k_b; informational with a current-driven motor'),
+    ParamSpec(name='motor.inductance_h', default=1.68e-3, unit='H', low=0.0, high=10.0,
+              source=PAPER,
+              description='armature inductance L; informational (see current_loop_bandwidth)'),
+    ParamSpec(name='motor.current_limit_a', default=3.0, unit='A', low=0.0, low_exclusive=True,
+              high=1000.0, description='current limit of the drive'),
+    ParamSpec(name='motor.current_loop_bandwidth_rad_s', default=0.0, unit='rad/s', low=0.0,
+              high=1.0e6,
+              description='first-order current-loop bandwidth; 0 = ideal current loop'),
+    ParamSpec(name='drive.nominal_torque_constant_n_m_a', default=0.105, unit='N m/A',
+              low=0.0, low_exclusive=True, high=100.0, source=PAPER,
+              description="the drive's nominal k_tn: effort = k_tn i_meas, i_ref = tau / k_tn"),
+    ParamSpec(name='drive.torque_limit_n_m', default=0.3, unit='N m', low=0.0, high=1000.0,
+              runtime=True, description='commanded torque is clipped to +-this value'),
+    ParamSpec(name='crank.radius_m', default=0.01, unit='m', low=0.0, low_exclusive=True,
+              high=10.0, description='crank radius r of the linear map x_0 = r theta (eq 12)'),
+    ParamSpec(name='chain.masses_kg', default=[0.5, 0.5, 0.5], unit='kg', low=0.0,
+              low_exclusive=True, high=1.0e4,
+              description='lumped masses m_1..m_n (the length sets n)'),
+    ParamSpec(name='chain.stiffness_n_m', default=[200.0, 200.0, 200.0], unit='N/m', low=0.0,
+              low_exclusive=True, high=1.0e9,
+              description='springs k_1..k_n; k_1 joins the crank and mass 1'),
+    ParamSpec(name='chain.damping_n_s_m', default=[0.2, 0.2, 0.2], unit='N s/m', low=0.0,
+              high=1.0e6, description='dampers c_1..c_n, parallel to the springs'),
+    ParamSpec(name='chain.coulomb_friction_n', default=[0.0, 0.0, 0.0], unit='N', low=0.0,
+              high=1.0e6, description='Coulomb friction of each mass (0 = none)'),
+    ParamSpec(name='chain.load_masses_kg', default=[0.0, 0.0, 0.0], unit='kg', low=0.0,
+              high=1.0e4, runtime=True,
+              description='extra load on each mass (paper: 1 or 2 kg on the middle and last)'),
+    ParamSpec(name='sensors.encoder_counts_per_rev', default=4096, unit='counts/rev', low=1,
+              high=2**31 - 1, description='motor encoder resolution (angle is quantised)'),
+    ParamSpec(name='sensors.current_noise_a', default=0.005, unit='A', low=0.0, high=100.0,
+              runtime=True, description='standard deviation of the current-measurement noise'),
+    ParamSpec(name='sensors.seed', default=0, low=0, high=2**31 - 1,
+              description='seed of the measurement-noise generator (repeatable runs)'),
+    ParamSpec(name='sensors.linear_encoder_resolution_m', default=0.0, unit='m', low=0.0,
+              high=1.0, description='resolution of the verification encoders (0 = exact)'),
+)
+
+
+@dataclass(frozen=True, kw_only=True)
+class RigConfig:
+    """Validated rig parameters in SI units (see :data:`RIG_PARAMS` for meaning and ranges)."""
+
+    rate_hz: float
+    inertia_kg_m2: float
+    motor_damping_n_m_s_rad: float
+    torque_constant_n_m_a: float
+    back_emf_rpm_v: float
+    inductance_h: float
+    current_limit_a: float
+    current_loop_bandwidth_rad_s: float
+    nominal_torque_constant_n_m_a: float
+    torque_limit_n_m: float
+    crank_radius_m: float
+    masses_kg: tuple[float, ...]
+    stiffness_n_m: tuple[float, ...]
+    damping_n_s_m: tuple[float, ...]
+    coulomb_friction_n: tuple[float, ...]
+    load_masses_kg: tuple[float, ...]
+    encoder_counts_per_rev: int
+    current_noise_a: float
+    seed: int
+    linear_encoder_resolution_m: float
+
+    @property
+    def n(self) -> int:
+        """Number of masses."""
+        return len(self.masses_kg)
+
+    @property
+    def period_s(self) -> float:
+        """Sample period [s]."""
+        return 1.0 / self.rate_hz
+
+    @property
+    def total_masses_kg(self) -> NDArray[np.float64]:
+        """Masses including the loads [kg]."""
+        return np.asarray(self.masses_kg) + np.asarray(self.load_masses_kg)
+
+    @classmethod
+    def from_params(cls, values: Mapping[str, Any] | None = None) -> RigConfig:
+        """Build from flat dotted parameter names; raises ParameterError naming the culprit."""
+        p = resolve(RIG_PARAMS, values or {})
+        n = len(p['chain.masses_kg'])
+        for name in ('chain.stiffness_n_m', 'chain.damping_n_s_m', 'chain.coulomb_friction_n',
+                     'chain.load_masses_kg'):
+            require_length(name, p[name], n, 'chain.masses_kg')
+        return cls(
+            rate_hz=p['rate_hz'],
+            inertia_kg_m2=p['motor.inertia_kg_m2'],
+            motor_damping_n_m_s_rad=p['motor.damping_n_m_s_rad'],
+            torque_constant_n_m_a=p['motor.torque_constant_n_m_a'],
+            back_emf_rpm_v=p['motor.back_emf_rpm_v'],
+            inductance_h=p['motor.inductance_h'],
+            current_limit_a=p['motor.current_limit_a'],
+            current_loop_bandwidth_rad_s=p['motor.current_loop_bandwidth_rad_s'],
+            nominal_torque_constant_n_m_a=p['drive.nominal_torque_constant_n_m_a'],
+            torque_limit_n_m=p['drive.torque_limit_n_m'],
+            crank_radius_m=p['crank.radius_m'],
+            masses_kg=tuple(p['chain.masses_kg']),
+            stiffness_n_m=tuple(p['chain.stiffness_n_m']),
+            damping_n_s_m=tuple(p['chain.damping_n_s_m']),
+            coulomb_friction_n=tuple(p['chain.coulomb_friction_n']),
+            load_masses_kg=tuple(p['chain.load_masses_kg']),
+            encoder_counts_per_rev=p['sensors.encoder_counts_per_rev'],
+            current_noise_a=p['sensors.current_noise_a'],
+            seed=p['sensors.seed'],
+            linear_encoder_resolution_m=p['sensors.linear_encoder_resolution_m'],
+        )
+
+
+def continuous_model(config: RigConfig) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Continuous state-space ``ż = A z + B u`` of the rig's linear part.
+
+    State ``z = [θ, x_1..x_n, ω, ẋ_1..ẋ_n]`` (+ ``i_a`` when the current loop has a finite
+    bandwidth); input ``u = [i_ref, F_fric,1..F_fric,n]`` (A, N).
+    """
+    n = config.n
+    mass, damping, stiffness = chain_matrices(
+        config.total_masses_kg,
+        np.asarray(config.stiffness_n_m),
+        np.asarray(config.damping_n_s_m),
+        motor_inertia_kg_m2=config.inertia_kg_m2,
+        motor_damping_n_m_s=config.motor_damping_n_m_s_rad,
+        crank_radius_m=config.crank_radius_m,
+    )
+    q = n + 1
+    inv_m = np.diag(1.0 / np.diag(mass))
+    has_loop = config.current_loop_bandwidth_rad_s > 0.0
+    size = 2 * q + (1 if has_loop else 0)
+    a = np.zeros((size, size))
+    b = np.zeros((size, 1 + n))
+    a[:q, q:2 * q] = np.eye(q)
+    a[q:2 * q, :q] = -inv_m @ stiffness
+    a[q:2 * q, q:2 * q] = -inv_m @ damping
+    force_in = np.zeros((q, 1 + n))
+    force_in[1:, 1:] = np.eye(n)
+    b[q:2 * q, :] = inv_m @ force_in
+    torque_per_amp = config.torque_constant_n_m_a / config.inertia_kg_m2
+    if has_loop:
+        wc = config.current_loop_bandwidth_rad_s
+        a[q, 2 * q] = torque_per_amp
+        a[2 * q, 2 * q] = -wc
+        b[2 * q, 0] = wc
+    else:
+        b[q, 0] = torque_per_amp
+    return a, b
+
+
+def discretise_zoh(
+    a: NDArray[np.float64], b: NDArray[np.float64], period_s: float
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Exact zero-order-hold discretisation through one matrix exponential."""
+    size, inputs = b.shape
+    block = np.zeros((size + inputs, size + inputs))
+    block[:size, :size] = a
+    block[:size, size:] = b
+    phi = scipy.linalg.expm(block * period_s)
+    return phi[:size, :size], phi[:size, size:]
+
+
+@dataclass(frozen=True)
+class MotorSample:
+    """What the drive measures at one sample: θ [rad], ω [rad/s], i [A], τ_m = k_tn i [N m]."""
+
+    position_rad: float
+    velocity_rad_s: float
+    current_a: float
+    effort_n_m: float
+
+
+@dataclass(frozen=True)
+class TruthSample:
+    """Verification-only truth: mass positions [m], velocities [m/s], reflected torque [N m]."""
+
+    positions_m: NDArray[np.float64]
+    velocities_m_s: NDArray[np.float64]
+    reflected_torque_n_m: float
+    motor_angle_rad: float
+
+
+class Rig:
+    """The simulated rig, advanced one sample at a time (shared by the node and the tools)."""
+
+    def __init__(self, config: RigConfig) -> None:
+        self.config = config
+        self._rng = np.random.default_rng(config.seed)
+        self._angle_step = 2.0 * np.pi / config.encoder_counts_per_rev
+        self.sample_index = 0
+        self._build()
+        self.state = np.zeros(self._a_d.shape[0])
+        self._applied_current_a = 0.0
+        self._previous_angle_rad = 0.0
+
+    def _build(self) -> None:
+        a, b = continuous_model(self.config)
+        self._a_d, self._b_d = discretise_zoh(a, b, self.config.period_s)
+        self._has_loop = self.config.current_loop_bandwidth_rad_s > 0.0
+        self._friction = np.asarray(self.config.coulomb_friction_n)
+        self._any_friction = bool(np.any(self._friction > 0.0))
+        self._input = np.zeros(1 + self.config.n)
+
+    @property
+    def time_s(self) -> float:
+        """Time of the next sample [s]."""
+        return self.sample_index * self.config.period_s
+
+    def reconfigure(self, **changes: Any) -> None:
+        """Change run-time parameters (loads, limits, noise) keeping the mechanical state."""
+        config = replace(self.config, **changes)
+        if len(config.load_masses_kg) != config.n:
+            require_length('chain.load_masses_kg', config.load_masses_kg, config.n,
+                           'chain.masses_kg')
+        self.config = config
+        self._build()
+
+    def current_command_a(self, torque_command_n_m: float) -> float:
+        """Drive's current reference for a torque command: clipped, divided by k_tn, clipped."""
+        c = self.config
+        if not np.isfinite(torque_command_n_m):
+            return 0.0
+        torque = min(max(torque_command_n_m, -c.torque_limit_n_m), c.torque_limit_n_m)
+        current = torque / c.nominal_torque_constant_n_m_a
+        return min(max(current, -c.current_limit_a), c.current_limit_a)
+
+    def sample(self) -> tuple[MotorSample, TruthSample]:
+        """Measure the rig at the current sample time (call exactly once per sample)."""
+        c = self.config
+        n = c.n
+        z = self.state
+        angle = float(np.round(z[0] / self._angle_step) * self._angle_step)
+        if self.sample_index == 0:
+            self._previous_angle_rad = angle
+        velocity = (angle - self._previous_angle_rad) * c.rate_hz
+        self._previous_angle_rad = angle
+        true_current = float(z[-1]) if self._has_loop else self._applied_current_a
+        current = true_current + c.current_noise_a * float(self._rng.standard_normal())
+        positions = z[1:n + 1].copy()
+        if c.linear_encoder_resolution_m > 0.0:
+            res = c.linear_encoder_resolution_m
+            positions = np.round(positions / res) * res
+        r = c.crank_radius_m
+        elongation = r * z[0] - z[1]
+        rate = r * z[n + 1] - z[n + 2]
+        reflected = r * (c.stiffness_n_m[0] * elongation + c.damping_n_s_m[0] * rate)
+        motor = MotorSample(angle, velocity, current, c.nominal_torque_constant_n_m_a * current)
+        truth = TruthSample(positions, z[n + 2:2 * n + 2].copy(), float(reflected), float(z[0]))
+        return motor, truth
+
+    def advance(self, torque_command_n_m: float) -> None:
+        """Apply a torque command [N m] (drive-limited) over one sample period."""
+        u = self._input
+        u[0] = self.current_command_a(torque_command_n_m)
+        n = self.config.n
+        if self._any_friction:
+            u[1:] = -self._friction * np.sign(self.state[n + 2:2 * n + 2])
+        self.state = self._a_d @ self.state + self._b_d @ u
+        self._applied_current_a = float(u[0])
+        self.sample_index += 1
+
+
+@dataclass
+class RigRecord:
+    """A whole run of the rig as arrays, one row per sample (SI units)."""
+
+    time_s: NDArray[np.float64]
+    motor_position_rad: NDArray[np.float64]
+    motor_velocity_rad_s: NDArray[np.float64]
+    motor_current_a: NDArray[np.float64]
+    motor_effort_n_m: NDArray[np.float64]
+    torque_command_n_m: NDArray[np.float64]
+    mass_positions_m: NDArray[np.float64]
+    mass_velocities_m_s: NDArray[np.float64]
+    reflected_torque_n_m: NDArray[np.float64]
+
+
+def run_open_loop(rig: Rig, torque_commands_n_m: Sequence[float]) -> RigRecord:
+    """Run the rig sample by sample with a precomputed torque-command sequence."""
+    count = len(torque_commands_n_m)
+    n = rig.config.n
+    rows = np.zeros((count, 6))
+    positions = np.zeros((count, n))
+    velocities = np.zeros((count, n))
+    for k, command in enumerate(torque_commands_n_m):
+        t = rig.time_s
+        motor, truth = rig.sample()
+        rows[k] = (t, motor.position_rad, motor.velocity_rad_s, motor.current_a,
+                   motor.effort_n_m, truth.reflected_torque_n_m)
+        positions[k] = truth.positions_m
+        velocities[k] = truth.velocities_m_s
+        rig.advance(float(command))
+    return RigRecord(
+        time_s=rows[:, 0],
+        motor_position_rad=rows[:, 1],
+        motor_velocity_rad_s=rows[:, 2],
+        motor_current_a=rows[:, 3],
+        motor_effort_n_m=rows[:, 4],
+        torque_command_n_m=np.asarray(torque_commands_n_m, dtype=float),
+        mass_positions_m=positions,
+        mass_velocities_m_s=velocities,
+        reflected_torque_n_m=rows[:, 5],
+    )
