@@ -115,6 +115,11 @@ class RigConfig:
         return 1.0 / self.rate_hz
 
     @property
+    def period_ns(self) -> int:
+        """Sample period in integer nanoseconds (stamps are ``k × period_ns``)."""
+        return round(1e9 / self.rate_hz)
+
+    @property
     def total_masses_kg(self) -> NDArray[np.float64]:
         """Masses including the loads [kg]."""
         return np.asarray(self.masses_kg) + np.asarray(self.load_masses_kg)

@@ -1,0 +1,122 @@
+"""Test set-up: a private ROS domain per run, localhost-only discovery, node helpers.
+
+The environment is set before anything imports rclpy, so parallel runs never see each other.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from collections.abc import Callable, Iterator
+from pathlib import Path
+from typing import Any
+
+import pytest
+import yaml
+
+if 'WAVE_CONTROL_TEST_DOMAIN' not in os.environ:
+    os.environ['ROS_DOMAIN_ID'] = str(1 + os.getpid() % 100)
+    os.environ['WAVE_CONTROL_TEST_DOMAIN'] = os.environ['ROS_DOMAIN_ID']
+os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+os.environ.setdefault('RCUTILS_COLORIZED_OUTPUT', '0')
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def write_params(path: Path, node_name: str, values: dict[str, Any]) -> Path:
+    """Write a ROS parameter file that applies to ``node_name`` in any namespace."""
+    path.write_text(yaml.safe_dump({f'/**/{node_name}': {'ros__parameters': values}}))
+    return path
+
+
+class NodeProcess:
+    """A node started as its own OS process, its output kept in a log file."""
+
+    def __init__(self, command: list[str], log_path: Path) -> None:
+        self.log_path = log_path
+        self._log = open(log_path, 'wb')  # noqa: SIM115 - closed in stop()
+        self.process = subprocess.Popen(command, stdout=self._log, stderr=subprocess.STDOUT,
+                                        env=os.environ.copy())
+
+    def output(self) -> str:
+        """Everything the process printed so far."""
+        self._log.flush()
+        return self.log_path.read_text(errors='replace')
+
+    def wait(self, timeout: float) -> int:
+        """Wait for the process to exit; returns its exit code."""
+        return self.process.wait(timeout=timeout)
+
+    def stop(self) -> int | None:
+        """SIGINT, then SIGKILL if it does not stop within 5 s."""
+        if self.process.poll() is None:
+            self.process.send_signal(signal.SIGINT)
+            try:
+                self.process.wait(timeout=5)
+            except subprocess.TimeoutExpired:
+                self.process.kill()
+                self.process.wait(timeout=5)
+        self._log.close()
+        return self.process.returncode
+
+
+@pytest.fixture
+def start_node(tmp_path: Path) -> Iterator[Callable[..., NodeProcess]]:
+    """Start ``wave_control.nodes.<name>`` with a parameter file; stopped at teardown."""
+    started: list[NodeProcess] = []
+
+    def start(name: str, params: dict[str, Any] | None = None, *extra: str,
+              executable: list[str] | None = None) -> NodeProcess:
+        command = executable or [sys.executable, '-m', f'wave_control.nodes.{name}']
+        args = ['--ros-args']
+        if params is not None:
+            args += ['--params-file', str(write_params(tmp_path / f'{name}.yaml', name, params))]
+        process = NodeProcess([*command, *args, *extra], tmp_path / f'{name}.log')
+        started.append(process)
+        return process
+
+    yield start
+    for process in started:
+        process.stop()
+
+
+class Probe:
+    """An in-test rclpy node with its own executor, spun on demand."""
+
+    def __init__(self, name: str) -> None:
+        import rclpy
+        from rclpy.experimental import EventsExecutor
+
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context)
+        self.node = rclpy.create_node(name, context=self.context)
+        self.executor = EventsExecutor(context=self.context)
+        self.executor.add_node(self.node)
+
+    def spin_until(self, done: Callable[[], bool], timeout: float) -> bool:
+        """Spin until ``done()`` or ``timeout`` seconds; returns ``done()``."""
+        deadline = time.monotonic() + timeout
+        while not done() and time.monotonic() < deadline:
+            self.executor.spin_once(timeout_sec=0.02)
+        return done()
+
+    def spin_for(self, seconds: float) -> None:
+        """Spin for a while."""
+        self.spin_until(lambda: False, seconds)
+
+    def close(self) -> None:
+        """Destroy the node and shut its context down."""
+        self.executor.shutdown()
+        self.node.destroy_node()
+        self.context.try_shutdown()
+
+
+@pytest.fixture
+def probe() -> Iterator[Probe]:
+    """A fresh probe node for one test."""
+    p = Probe(f'probe_{os.getpid()}')
+    yield p
+    p.close()

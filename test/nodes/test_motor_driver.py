@@ -1,0 +1,151 @@
+"""The motor_driver node: lockstep repeatability, limits, bad inputs, bad parameters."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from diagnostic_msgs.msg import DiagnosticArray
+from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+from rcl_interfaces.srv import SetParameters
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray, MultiArrayDimension
+
+from wave_control.io.scenario import scenario_from_mapping
+from wave_control.tools.simulate import open_loop_commands, run
+
+CHIRP = {'kind': 'chirp', 'amplitude_a': 0.05, 'f0_hz': 0.5, 'f1_hz': 8.0, 'sweep_s': 2.0}
+
+
+def _command(value: float, stamp_ns: int | None = None) -> Float64MultiArray:
+    msg = Float64MultiArray(data=[value])
+    if stamp_ns is not None:
+        msg.layout.dim = [MultiArrayDimension(label=f'stamp={stamp_ns}', size=1, stride=1)]
+    return msg
+
+
+def _stamp_ns(msg: JointState) -> int:
+    return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+
+
+def _diagnostic_values(messages: list[DiagnosticArray]) -> dict[str, str]:
+    status = messages[-1].status[0]
+    return {kv.key: kv.value for kv in status.values}
+
+
+def test_lockstep_run_equals_simulate(start_node, probe):
+    rig_values = {'sensors.seed': 3, 'chain.load_masses_kg': [0.0, 0.2, 0.1]}
+    scenario = scenario_from_mapping(
+        {'rig': rig_values, 'simulate': {'duration_s': 2.0, 'excitation': CHIRP}})
+    expected = run(scenario)
+    commands = open_loop_commands(scenario)
+    period_ns = scenario.rig.period_ns
+
+    motor: dict[int, tuple[float, float, float]] = {}
+    encoders: dict[int, list[float]] = {}
+    pub = probe.node.create_publisher(Float64MultiArray, 'motor/effort_command', 10)
+
+    def on_motor(msg: JointState) -> None:
+        stamp = _stamp_ns(msg)
+        motor[stamp // period_ns] = (msg.position[0], msg.velocity[0], msg.effort[0])
+        k = stamp // period_ns
+        pub.publish(_command(float(commands[k]) if k < len(commands) else 0.0, stamp))
+
+    probe.node.create_subscription(JointState, 'motor/joint_states', on_motor, 10)
+    probe.node.create_subscription(
+        JointState, 'encoders/joint_states',
+        lambda m: encoders.__setitem__(_stamp_ns(m) // period_ns, list(m.position)), 10)
+    driver = start_node('motor_driver', {
+        'mode': 'lockstep', 'duration_s': 2.0, 'sensors.seed': 3,
+        'chain.load_masses_kg': [0.0, 0.2, 0.1]})
+    assert probe.spin_until(lambda: len(encoders) >= scenario.samples, 60.0), driver.output()
+    assert driver.wait(10.0) == 0, driver.output()
+
+    got = np.array([encoders[k] for k in range(scenario.samples)])
+    assert np.max(np.abs(expected.mass_positions_m)) > 1e-3
+    assert np.max(np.abs(got - expected.mass_positions_m)) <= 1e-12
+    motor_rows = np.array([motor[k] for k in range(scenario.samples)])
+    np.testing.assert_allclose(motor_rows[:, 0], expected.motor_position_rad, atol=1e-12, rtol=0)
+    np.testing.assert_allclose(motor_rows[:, 2], expected.motor_effort_n_m, atol=1e-12, rtol=0)
+
+
+def test_realtime_limits_torque_and_rejects_bad_commands(start_node, probe):
+    efforts: list[float] = []
+    stamps: list[int] = []
+    diagnostics: list[DiagnosticArray] = []
+    pub = probe.node.create_publisher(Float64MultiArray, 'motor/effort_command', 10)
+    probe.node.create_subscription(
+        JointState, 'motor/joint_states',
+        lambda m: (efforts.append(m.effort[0]), stamps.append(_stamp_ns(m))), 10)
+    probe.node.create_subscription(DiagnosticArray, '/diagnostics', diagnostics.append, 10)
+    driver = start_node('motor_driver', {'diagnostics_period_s': 0.2,
+                                         'sensors.current_noise_a': 0.0})
+    assert probe.spin_until(lambda: len(efforts) > 100, 20.0), driver.output()
+
+    # 10 N m asked, 0.3 N m allowed: the drive's effort shows the clipped current.
+    for _ in range(50):
+        pub.publish(_command(10.0))
+        probe.spin_for(0.005)
+    assert max(efforts) == pytest.approx(0.3, abs=1e-9)
+    for bad in ([float('nan')], [float('inf')], [0.1, 0.2], []):
+        pub.publish(Float64MultiArray(data=bad))
+    probe.spin_for(0.3)  # longer than command_timeout_s: stale -> zero torque
+    assert efforts[-1] == 0.0
+    probe.spin_until(lambda: diagnostics and
+                     int(_diagnostic_values(diagnostics).get('rejected_length', 0)) >= 2, 5.0)
+    values = _diagnostic_values(diagnostics)
+    assert int(values['rejected_nan']) == 1
+    assert int(values['rejected_inf']) == 1
+    assert int(values['rejected_length']) == 2
+    assert int(values['stale_command_samples']) > 0
+    assert diagnostics[-1].status[0].level == b'\x01'  # WARN
+    assert 500.0 < float(values['rate_hz']) < 1500.0
+    assert np.all(np.diff(stamps) > 0)
+    assert driver.process.poll() is None  # bad input never crashes it
+
+
+def _set_parameter(probe, name: str, value: ParameterValue):
+    client = probe.node.create_client(SetParameters, '/motor_driver/set_parameters')
+    assert client.wait_for_service(timeout_sec=10.0)
+    future = client.call_async(SetParameters.Request(
+        parameters=[Parameter(name=name, value=value)]))
+    assert probe.spin_until(future.done, 10.0)
+    return future.result().results[0]
+
+
+def test_runtime_parameter_changes_are_checked(start_node, probe):
+    driver = start_node('motor_driver', {})
+    bad_loads = ParameterValue(type=ParameterType.PARAMETER_DOUBLE_ARRAY,
+                               double_array_value=[1.0, 1.0])
+    result = _set_parameter(probe, 'chain.load_masses_kg', bad_loads)
+    assert not result.successful
+    assert "'chain.load_masses_kg' has 2 entries" in result.reason
+    negative = ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=-1.0)
+    result = _set_parameter(probe, 'drive.torque_limit_n_m', negative)
+    assert not result.successful
+    assert 'drive.torque_limit_n_m' in result.reason
+    read_only = ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=500.0)
+    assert not _set_parameter(probe, 'rate_hz', read_only).successful
+    good = ParameterValue(type=ParameterType.PARAMETER_DOUBLE_ARRAY,
+                          double_array_value=[0.0, 1.0, 1.0])
+    assert _set_parameter(probe, 'chain.load_masses_kg', good).successful
+    assert driver.process.poll() is None
+
+
+@pytest.mark.parametrize(
+    ('params', 'needle'),
+    [
+        ({'chain.masses_kg': [0.5, -0.5, 0.5]},
+         "parameter 'chain.masses_kg'[1] = -0.5 is out of range: allowed (0, 10000]"),
+        ({'chain.stiffness_n_m': [200.0, 200.0]},
+         "parameter 'chain.stiffness_n_m' has 2 entries but 'chain.masses_kg' has 3"),
+        ({'rate_hz': 0.0}, "parameter 'rate_hz' is out of range: allowed [1, 20000]"),
+        ({'mode': 'fast'}, "parameter 'mode' = 'fast' is not allowed: one of: realtime, lockstep"),
+        ({'rate_hz': 'fast'}, "parameter 'rate_hz' must be a double"),
+    ],
+    ids=['negative_mass', 'n_mismatch', 'zero_rate', 'bad_mode', 'wrong_type'],
+)
+def test_bad_parameters_stop_the_node_with_a_clear_message(start_node, params, needle):
+    driver = start_node('motor_driver', params)
+    assert driver.wait(30.0) == 2
+    assert needle in driver.output()
+

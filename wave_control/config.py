@@ -1,0 +1,61 @@
+"""Find the package's configuration files in every kind of install.
+
+Order: the ament index (``colcon build`` / a ROS install: ``share/wave_control/config``), the
+copy a pip install carries inside the package (``wave_control/_config``), then the source tree
+(an editable install or a checkout: ``<repo>/config``).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from wave_control.core.errors import ConfigFileError
+
+PACKAGE = 'wave_control'
+
+
+def _ament_config_dir() -> Path | None:
+    try:
+        from ament_index_python.packages import (
+            PackageNotFoundError,
+            get_package_share_directory,
+        )
+    except ImportError:
+        return None
+    try:
+        return Path(get_package_share_directory(PACKAGE)) / 'config'
+    except (PackageNotFoundError, LookupError, ValueError, OSError):
+        return None
+
+
+def config_dirs() -> list[Path]:
+    """Candidate configuration folders, most specific install first."""
+    here = Path(__file__).resolve().parent
+    candidates = [_ament_config_dir(), here / '_config', here.parent / 'config']
+    return [path for path in candidates if path is not None and path.is_dir()]
+
+
+def config_dir() -> Path:
+    """The configuration folder of this install."""
+    dirs = config_dirs()
+    if not dirs:
+        raise ConfigFileError(
+            'wave_control configuration folder not found (looked in the ament index, '
+            'wave_control/_config and the source tree)'
+        )
+    return dirs[0]
+
+
+def config_file(name: str | Path) -> Path:
+    """An existing path as given, else ``name`` inside the package's configuration folder."""
+    path = Path(name)
+    if path.is_file():
+        return path
+    for folder in config_dirs():
+        candidate = folder / path
+        if candidate.is_file():
+            return candidate
+    raise ConfigFileError(
+        f"configuration file '{name}' not found as a path nor in "
+        f'{", ".join(str(d) for d in config_dirs()) or "any wave_control config folder"}'
+    )

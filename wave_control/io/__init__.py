@@ -1,0 +1,1 @@
+"""File input/output without ROS: rosbag2 files through rosbags, YAML configuration."""

@@ -1,0 +1,164 @@
+"""Write and read rosbag2 recordings of the contract topics with rosbags (mcap or sqlite3).
+
+Stamps are integer nanoseconds. The writer stores each message with its ``header.stamp`` as
+log time when it has one, so a simulated bag lines up exactly with its samples.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+from rosbags.rosbag2 import Reader, StoragePlugin, Writer
+from rosbags.typesys import Stores, get_typestore
+
+from wave_control.io.topics import FLOAT64_ARRAY, JOINT_STATE
+
+TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
+_JointState = TYPESTORE.types[JOINT_STATE]
+_Float64MultiArray = TYPESTORE.types[FLOAT64_ARRAY]
+_Header = TYPESTORE.types['std_msgs/msg/Header']
+_Time = TYPESTORE.types['builtin_interfaces/msg/Time']
+_Layout = TYPESTORE.types['std_msgs/msg/MultiArrayLayout']
+_Dim = TYPESTORE.types['std_msgs/msg/MultiArrayDimension']
+
+STORAGE = {'mcap': StoragePlugin.MCAP, 'sqlite3': StoragePlugin.SQLITE3}
+
+
+def split_stamp(stamp_ns: int) -> tuple[int, int]:
+    """Integer nanoseconds to (sec, nanosec)."""
+    return stamp_ns // 1_000_000_000, stamp_ns % 1_000_000_000
+
+
+def joint_state(stamp_ns: int, names: Sequence[str], position: Iterable[float],
+                velocity: Iterable[float], effort: Iterable[float] = ()) -> Any:
+    """A rosbags ``sensor_msgs/JointState``."""
+    sec, nanosec = split_stamp(stamp_ns)
+    return _JointState(
+        header=_Header(stamp=_Time(sec=sec, nanosec=nanosec), frame_id=''),
+        name=list(names),
+        position=np.asarray(list(position), dtype=np.float64),
+        velocity=np.asarray(list(velocity), dtype=np.float64),
+        effort=np.asarray(list(effort), dtype=np.float64),
+    )
+
+
+def float_array(values: Iterable[float], labels: Sequence[str] = ()) -> Any:
+    """A rosbags ``std_msgs/Float64MultiArray`` with one dimension, labelled if given."""
+    data = np.asarray(list(values), dtype=np.float64)
+    dims = [_Dim(label=label, size=1, stride=1) for label in labels]
+    return _Float64MultiArray(layout=_Layout(dim=dims, data_offset=0), data=data)
+
+
+class BagWriter:
+    """A rosbag2 writer for the contract topics (context manager)."""
+
+    def __init__(self, path: Path | str, *, storage: str = 'mcap') -> None:
+        self._writer = Writer(Path(path), version=Writer.VERSION_LATEST,
+                              storage_plugin=STORAGE[storage])
+        self._connections: dict[str, Any] = {}
+
+    def __enter__(self) -> BagWriter:
+        self._writer.open()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self._writer.close()
+
+    def set_custom_data(self, key: str, value: str) -> None:
+        """Store a key/value pair in the bag's metadata.yaml."""
+        self._writer.set_custom_data(key, value)
+
+    def write(self, topic: str, message: Any, log_time_ns: int) -> None:
+        """Serialise and write one message to ``topic`` (absolute name)."""
+        connection = self._connections.get(topic)
+        if connection is None:
+            connection = self._writer.add_connection(topic, message.__msgtype__,
+                                                     typestore=TYPESTORE)
+            self._connections[topic] = connection
+        data = TYPESTORE.serialize_cdr(message, message.__msgtype__)
+        self._writer.write(connection, log_time_ns, data)
+
+
+@dataclass
+class JointSeries:
+    """One JointState topic as arrays: stamps [ns], and one column per joint name."""
+
+    names: list[str]
+    stamp_ns: NDArray[np.int64]
+    position: NDArray[np.float64]
+    velocity: NDArray[np.float64]
+    effort: NDArray[np.float64]
+
+    @property
+    def time_s(self) -> NDArray[np.float64]:
+        """Stamps in seconds."""
+        return self.stamp_ns.astype(np.float64) * 1e-9
+
+
+@dataclass
+class FloatSeries:
+    """One Float64MultiArray topic: receive times [ns], data rows, labels of the first message."""
+
+    log_time_ns: NDArray[np.int64]
+    data: list[NDArray[np.float64]] = field(default_factory=list)
+    labels: list[str] = field(default_factory=list)
+
+
+def _pad(rows: list[NDArray[np.float64]], width: int) -> NDArray[np.float64]:
+    out = np.full((len(rows), width), np.nan)
+    for k, row in enumerate(rows):
+        out[k, :min(width, len(row))] = row[:width]
+    return out
+
+
+def read_bag(path: Path | str, topics: Iterable[str] | None = None) -> dict[str, Any]:
+    """Read JointState and Float64MultiArray topics of a rosbag2 into arrays.
+
+    Returns ``{absolute topic: JointSeries | FloatSeries}``. Works for mcap and sqlite3 and for
+    bags from any writer that stores CDR with the standard type names.
+    """
+    wanted = set(topics) if topics is not None else None
+    joint: dict[str, dict[str, list]] = {}
+    floats: dict[str, FloatSeries] = {}
+    float_rows: dict[str, list[int]] = {}
+    with Reader(Path(path)) as reader:
+        connections = [c for c in reader.connections
+                       if (wanted is None or c.topic in wanted)
+                       and c.msgtype in (JOINT_STATE, FLOAT64_ARRAY)]
+        for connection, log_time, raw in reader.messages(connections=connections):
+            msg = TYPESTORE.deserialize_cdr(raw, connection.msgtype)
+            if connection.msgtype == JOINT_STATE:
+                entry = joint.setdefault(connection.topic, {
+                    'names': list(msg.name), 'stamp': [], 'p': [], 'v': [], 'e': []})
+                entry['stamp'].append(msg.header.stamp.sec * 1_000_000_000
+                                      + msg.header.stamp.nanosec)
+                entry['p'].append(np.asarray(msg.position))
+                entry['v'].append(np.asarray(msg.velocity))
+                entry['e'].append(np.asarray(msg.effort))
+            else:
+                series = floats.setdefault(connection.topic, FloatSeries(
+                    log_time_ns=np.zeros(0, np.int64),
+                    labels=[d.label for d in msg.layout.dim]))
+                float_rows.setdefault(connection.topic, []).append(log_time)
+                series.data.append(np.asarray(msg.data))
+    out: dict[str, Any] = {}
+    for topic, entry in joint.items():
+        width = len(entry['names'])
+        stamps = np.asarray(entry['stamp'], dtype=np.int64)
+        order = np.argsort(stamps, kind='stable')
+        out[topic] = JointSeries(
+            names=entry['names'],
+            stamp_ns=stamps[order],
+            position=_pad(entry['p'], width)[order],
+            velocity=_pad(entry['v'], width)[order],
+            effort=_pad(entry['e'], width)[order],
+        )
+    for topic, series in floats.items():
+        series.log_time_ns = np.asarray(float_rows[topic], dtype=np.int64)
+        out[topic] = series
+    return out

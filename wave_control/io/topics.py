@@ -1,0 +1,28 @@
+"""Topic names and joint names of the contract (relative names; a bag stores them absolute)."""
+
+MOTOR_JOINT = 'motor_joint'
+MOTOR_STATES = 'motor/joint_states'
+EFFORT_COMMAND = 'motor/effort_command'
+ENCODER_STATES = 'encoders/joint_states'
+OBSERVER_STATES = 'observer/joint_states'
+ESTIMATOR_STATES = 'estimator/joint_states'
+MODAL_TORQUES = 'estimator/modal_torques'
+REFERENCE = 'controller/reference'
+DIAGNOSTICS = '/diagnostics'
+CLOCK = '/clock'
+
+JOINT_STATE = 'sensor_msgs/msg/JointState'
+FLOAT64_ARRAY = 'std_msgs/msg/Float64MultiArray'
+
+
+def mass_names(n: int) -> list[str]:
+    """Joint names ``mass_1 … mass_n`` of the chain."""
+    return [f'mass_{i}' for i in range(1, n + 1)]
+
+
+def absolute(topic: str, namespace: str = '/') -> str:
+    """Absolute topic name as a recorder stores it (``motor/joint_states`` → ``/motor/...``)."""
+    if topic.startswith('/'):
+        return topic
+    ns = namespace.rstrip('/')
+    return f'{ns}/{topic}'

@@ -1,0 +1,47 @@
+"""Read ROS 2 parameter files and scenario YAML without ROS."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from wave_control.core.errors import ConfigFileError
+from wave_control.core.params import flatten
+
+
+def load_yaml(path: Path | str) -> dict[str, Any]:
+    """A YAML mapping from a file, with a clear error when it is missing or malformed."""
+    try:
+        with open(path, encoding='utf-8') as stream:
+            data = yaml.safe_load(stream)
+    except OSError as exc:
+        raise ConfigFileError(f"cannot read '{path}': {exc.strerror}") from exc
+    except yaml.YAMLError as exc:
+        raise ConfigFileError(f"'{path}' is not valid YAML: {exc}") from exc
+    if data is None:
+        return {}
+    if not isinstance(data, Mapping):
+        raise ConfigFileError(f"'{path}' must hold a mapping at its top level")
+    return dict(data)
+
+
+def node_parameters(document: Mapping[str, Any], node_name: str) -> dict[str, Any]:
+    """Flat ``ros__parameters`` that a ROS parameter file gives the node ``node_name``.
+
+    Keys are applied in file order, as rcl does: ``/**``, ``/**/<name>``, ``<name>`` and
+    ``/<name>`` all match an un-namespaced node.
+    """
+    matching = {'/**', f'/**/{node_name}', node_name, f'/{node_name}'}
+    out: dict[str, Any] = {}
+    for key, section in document.items():
+        if key in matching and isinstance(section, Mapping):
+            out.update(flatten(section.get('ros__parameters', {}) or {}))
+    return out
+
+
+def ros_parameter_file(node_name: str, values: Mapping[str, Any]) -> dict[str, Any]:
+    """A parameter-file document giving ``values`` to ``node_name`` in any namespace."""
+    return {f'/**/{node_name}': {'ros__parameters': dict(values)}}

@@ -1,0 +1,1 @@
+"""Thin rclpy nodes: parameters in, messages in, one call into ``wave_control.core``, out."""

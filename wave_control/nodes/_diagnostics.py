@@ -1,0 +1,41 @@
+"""Build ``diagnostic_msgs/DiagnosticArray`` messages for a node's status and counters."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rclpy.node import Node
+
+OK = DiagnosticStatus.OK
+WARN = DiagnosticStatus.WARN
+ERROR = DiagnosticStatus.ERROR
+
+
+def _text(value: object) -> str:
+    if isinstance(value, float):
+        return f'{value:.6g}'
+    return str(value)
+
+
+class Diagnostics:
+    """A ``/diagnostics`` publisher for one node (name ``wave_control/<fully qualified name>``)."""
+
+    def __init__(self, node: Node, hardware_id: str = '') -> None:
+        self._node = node
+        self._pub = node.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self._name = f'wave_control{node.get_fully_qualified_name()}'
+        self._hardware_id = hardware_id
+
+    def publish(self, level: int, message: str, values: Mapping[str, object]) -> None:
+        """Publish one status with key/values."""
+        status = DiagnosticStatus(
+            level=bytes([level]) if isinstance(level, int) else level,
+            name=self._name,
+            message=message,
+            hardware_id=self._hardware_id,
+            values=[KeyValue(key=key, value=_text(value)) for key, value in values.items()],
+        )
+        array = DiagnosticArray(status=[status])
+        array.header.stamp = self._node.get_clock().now().to_msg()
+        self._pub.publish(array)

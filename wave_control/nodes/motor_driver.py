@@ -1,0 +1,290 @@
+"""``motor_driver``: the motor (simulated rig) as the only sensor of the chain.
+
+Publishes ``motor/joint_states`` (θ, ω, τ_m = k_tn i_meas), ``encoders/joint_states``
+(verification only), ``/diagnostics`` and, in lockstep, ``/clock``; subscribes
+``motor/effort_command`` (``[τ_cmd]`` N m).
+
+Modes: ``realtime`` runs a wall-clock loop at ``rate_hz``. ``lockstep`` publishes ``/clock``
+and advances one sample when the command answering the previous sample arrives (or after
+``lockstep_timeout_s``, a missed command that applies zero torque), so a seeded run is
+repeatable bit for bit.
+
+A command may name the sample it answers in ``layout.dim[0].label`` as ``stamp=<ns>``; the
+driver then measures the sample-to-command latency and, in lockstep, ignores late answers.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import time
+from collections.abc import Mapping
+from typing import Any
+
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+
+from wave_control.core.params import ParamSpec
+from wave_control.core.rig import RIG_PARAMS, Rig, RigConfig
+from wave_control.io.topics import (
+    EFFORT_COMMAND,
+    ENCODER_STATES,
+    MOTOR_JOINT,
+    MOTOR_STATES,
+    mass_names,
+)
+from wave_control.nodes._diagnostics import OK, WARN, Diagnostics
+from wave_control.nodes._params import declare, guard_changes
+from wave_control.nodes._runner import run_node
+
+DRIVER_PARAMS: tuple[ParamSpec, ...] = (
+    ParamSpec(name='backend', default='sim', choices=('sim',),
+              description='motor backend (sim: the simulated rig)'),
+    ParamSpec(name='mode', default='realtime', choices=('realtime', 'lockstep'),
+              description='realtime wall-clock loop, or lockstep with /clock'),
+    ParamSpec(name='command_timeout_s', default=0.05, unit='s', low=0.0, low_exclusive=True,
+              high=60.0, runtime=True,
+              description='a command older than this is stale: zero torque and a WARN'),
+    ParamSpec(name='lockstep_timeout_s', default=1.0, unit='s', low=0.0, low_exclusive=True,
+              high=3600.0, description='lockstep: wall time to wait for a command'),
+    ParamSpec(name='duration_s', default=0.0, unit='s', low=0.0, high=1.0e7,
+              description='stop after this much simulated time (0 = until stopped)'),
+    ParamSpec(name='publish_encoders', default=True,
+              description='publish verification data on encoders/joint_states'),
+    ParamSpec(name='diagnostics_period_s', default=1.0, unit='s', low=0.01, high=3600.0,
+              description='period of /diagnostics'),
+)
+
+_RUNTIME_RIG = {
+    'drive.torque_limit_n_m': 'torque_limit_n_m',
+    'chain.load_masses_kg': 'load_masses_kg',
+    'sensors.current_noise_a': 'current_noise_a',
+}
+
+
+def parse_stamp_label(message: Float64MultiArray) -> int | None:
+    """Stamp [ns] of the sample a command answers, from ``layout.dim[0].label``, if given."""
+    if not message.layout.dim:
+        return None
+    label = message.layout.dim[0].label
+    if not label.startswith('stamp='):
+        return None
+    try:
+        return int(label[6:])
+    except ValueError:
+        return None
+
+
+class MotorDriverNode(Node):
+    """The simulated motor driver."""
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__('motor_driver', **kwargs)
+        values = declare(self, DRIVER_PARAMS + RIG_PARAMS)
+        rig_names = {spec.name for spec in RIG_PARAMS}
+        self.rig = Rig(RigConfig.from_params({k: v for k, v in values.items() if k in rig_names}))
+        self.mode = values['mode']
+        self.command_timeout_s = values['command_timeout_s']
+        self.lockstep_timeout_s = values['lockstep_timeout_s']
+        self.publish_encoders = values['publish_encoders']
+        config = self.rig.config
+        self.period_ns = config.period_ns
+        self.max_samples = (round(values['duration_s'] * config.rate_hz)
+                            if values['duration_s'] > 0 else None)
+        self.done = False
+        self.counters = dict.fromkeys(
+            ('samples', 'commands', 'rejected_nan', 'rejected_inf', 'rejected_length',
+             'stale_command_samples', 'missed_commands', 'late_commands'), 0)
+        self._command = 0.0
+        self._command_time = -math.inf
+        self._command_answered: int | None = None
+        self._latencies: list[float] = []
+        self._tick_times: list[float] = []
+        self._last_sample_wall = 0.0
+        self._sample_stamp_ns = 0
+        self._stale_reported = False
+        self._started = False
+
+        qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+        self._motor_pub = self.create_publisher(JointState, MOTOR_STATES, qos)
+        self._encoder_pub = (self.create_publisher(JointState, ENCODER_STATES, qos)
+                             if self.publish_encoders else None)
+        self._clock_pub = (self.create_publisher(Clock, '/clock', qos)
+                           if self.mode == 'lockstep' else None)
+        self.create_subscription(Float64MultiArray, EFFORT_COMMAND, self._on_command, qos)
+        self._motor_msg = JointState(name=[MOTOR_JOINT])
+        self._encoder_msg = JointState(name=mass_names(config.n))
+        self._diagnostics = Diagnostics(self, hardware_id='sim')
+        guard_changes(self, DRIVER_PARAMS + RIG_PARAMS, self._apply_changes)
+        self.create_timer(values['diagnostics_period_s'], self._publish_diagnostics)
+        if self.mode == 'realtime':
+            self._timer = self.create_timer(config.period_s, self._on_tick)
+        else:
+            self._timer = self.create_timer(0.01, self._lockstep_poll)
+        self.get_logger().info(
+            f'sim rig, {config.n} masses, {config.rate_hz:g} Hz, mode {self.mode}, torque limit '
+            f'{config.torque_limit_n_m:g} N m'
+        )
+
+    # ----------------------------------------------------------------- parameters
+    def _apply_changes(self, changes: Mapping[str, Any]) -> None:
+        if 'command_timeout_s' in changes:
+            self.command_timeout_s = changes['command_timeout_s']
+        rig_changes = {_RUNTIME_RIG[k]: (tuple(v) if isinstance(v, list) else v)
+                       for k, v in changes.items() if k in _RUNTIME_RIG}
+        if rig_changes:
+            self.rig.reconfigure(**rig_changes)
+            self.get_logger().info(f'rig changed at run time: {rig_changes}')
+
+    # ----------------------------------------------------------------- commands
+    def _now(self) -> float:
+        return time.monotonic()
+
+    def _on_command(self, message: Float64MultiArray) -> None:
+        data = message.data
+        if len(data) != 1:
+            self.counters['rejected_length'] += 1
+            self.get_logger().warn(
+                f'{EFFORT_COMMAND}: rejected a command of length {len(data)} (expected 1)',
+                throttle_duration_sec=1.0)
+            return
+        value = float(data[0])
+        answered = parse_stamp_label(message)
+        if answered is not None:
+            if answered < self._sample_stamp_ns:
+                self.counters['late_commands'] += 1
+                if self.mode == 'lockstep':
+                    return
+            else:
+                self._latencies.append(self._now() - self._last_sample_wall)
+        if not math.isfinite(value):
+            key = 'rejected_nan' if math.isnan(value) else 'rejected_inf'
+            self.counters[key] += 1
+            self.get_logger().warn(f'{EFFORT_COMMAND}: {value} -> zero torque',
+                                   throttle_duration_sec=1.0)
+            value = 0.0
+        self.counters['commands'] += 1
+        self._command = value
+        self._command_time = self._now()
+        self._stale_reported = False
+        if self.mode == 'lockstep' and self._started and self._command_answered is None:
+            self._command_answered = self._sample_stamp_ns
+            self._lockstep_advance(value)
+
+    def _held_command(self) -> float:
+        if self._now() - self._command_time <= self.command_timeout_s:
+            return self._command
+        if self._command_time > -math.inf:
+            self.counters['stale_command_samples'] += 1
+            if not self._stale_reported:
+                self.get_logger().warn(
+                    f'no command for more than command_timeout_s={self.command_timeout_s:g} s: '
+                    'zero torque')
+                self._stale_reported = True
+        return 0.0
+
+    # ----------------------------------------------------------------- sampling
+    def _publish_sample(self, stamp_ns: int) -> None:
+        motor, truth = self.rig.sample()
+        sec, nanosec = divmod(stamp_ns, 1_000_000_000)
+        msg = self._motor_msg
+        msg.header.stamp.sec = sec
+        msg.header.stamp.nanosec = nanosec
+        msg.position = [motor.position_rad]
+        msg.velocity = [motor.velocity_rad_s]
+        msg.effort = [motor.effort_n_m]
+        self._sample_stamp_ns = stamp_ns
+        self._last_sample_wall = self._now()
+        self._motor_pub.publish(msg)
+        if self._encoder_pub is not None:
+            enc = self._encoder_msg
+            enc.header.stamp.sec = sec
+            enc.header.stamp.nanosec = nanosec
+            enc.position = truth.positions_m.tolist()
+            enc.velocity = truth.velocities_m_s.tolist()
+            self._encoder_pub.publish(enc)
+        self.counters['samples'] += 1
+        if self.max_samples is not None and self.counters['samples'] >= self.max_samples:
+            self.done = True
+
+    def _on_tick(self) -> None:
+        now = self._now()
+        self._tick_times.append(now)
+        if self._started:
+            self.rig.advance(self._held_command())
+        self._started = True
+        self._publish_sample(self.get_clock().now().nanoseconds)
+
+    # ----------------------------------------------------------------- lockstep
+    def _lockstep_poll(self) -> None:
+        if not self._started:
+            if (self._motor_pub.get_subscription_count() == 0
+                    or self.count_publishers(EFFORT_COMMAND) == 0):
+                return
+            self._started = True
+            self._lockstep_publish()
+            return
+        if (self._command_answered is None
+                and self._now() - self._last_sample_wall > self.lockstep_timeout_s):
+            self.counters['missed_commands'] += 1
+            self.get_logger().warn(
+                f'lockstep: no command within {self.lockstep_timeout_s:g} s for sample '
+                f'{self.rig.sample_index}: zero torque', throttle_duration_sec=1.0)
+            self._command_answered = self._sample_stamp_ns
+            self._lockstep_advance(0.0)
+
+    def _lockstep_publish(self) -> None:
+        stamp_ns = self.rig.sample_index * self.period_ns
+        clock = Clock()
+        clock.clock.sec, clock.clock.nanosec = divmod(stamp_ns, 1_000_000_000)
+        self._clock_pub.publish(clock)
+        self._command_answered = None
+        self._publish_sample(stamp_ns)
+
+    def _lockstep_advance(self, command: float) -> None:
+        if self.done:
+            return
+        self.rig.advance(command)
+        self._lockstep_publish()
+
+    # ----------------------------------------------------------------- diagnostics
+    def _publish_diagnostics(self) -> None:
+        values: dict[str, object] = dict(self.counters)
+        values['mode'] = self.mode
+        values['torque_command_n_m'] = self._command
+        values['torque_limit_n_m'] = self.rig.config.torque_limit_n_m
+        ticks = self._tick_times
+        if len(ticks) > 1:
+            intervals = [b - a for a, b in itertools.pairwise(ticks)]
+            mean = sum(intervals) / len(intervals)
+            values['rate_hz'] = 1.0 / mean if mean > 0 else 0.0
+            values['jitter_max_s'] = max(abs(i - self.rig.config.period_s) for i in intervals)
+            self._tick_times = ticks[-1:]
+        if self._latencies:
+            ordered = sorted(self._latencies)
+            values['latency_p50_s'] = ordered[len(ordered) // 2]
+            values['latency_max_s'] = ordered[-1]
+            self._latencies.clear()
+        rejected = sum(self.counters[k] for k in
+                       ('rejected_nan', 'rejected_inf', 'rejected_length'))
+        if self.counters['missed_commands'] or self.counters['stale_command_samples']:
+            level, text = WARN, 'commands missing or stale (zero torque applied)'
+        elif rejected:
+            level, text = WARN, f'{rejected} invalid commands rejected'
+        else:
+            level, text = OK, 'running'
+        if self.done:
+            text = f'finished: {text}'
+        self._diagnostics.publish(level, text, values)
+
+
+def main(args: list[str] | None = None) -> int:
+    """Entry point of ``ros2 run wave_control motor_driver``."""
+    return run_node(MotorDriverNode, args)
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())
