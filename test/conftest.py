@@ -17,9 +17,10 @@ from typing import Any
 import pytest
 import yaml
 
-if 'WAVE_CONTROL_TEST_DOMAIN' not in os.environ:
-    os.environ['ROS_DOMAIN_ID'] = str(1 + os.getpid() % 100)
-    os.environ['WAVE_CONTROL_TEST_DOMAIN'] = os.environ['ROS_DOMAIN_ID']
+# Never the user's own domain: the run's (scripts/test.sh sets it) or one from our PID.
+os.environ['WAVE_CONTROL_TEST_DOMAIN'] = os.environ.get(
+    'WAVE_CONTROL_TEST_DOMAIN', str(1 + os.getpid() % 100))
+os.environ['ROS_DOMAIN_ID'] = os.environ['WAVE_CONTROL_TEST_DOMAIN']
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 os.environ.setdefault('RCUTILS_COLORIZED_OUTPUT', '0')
 

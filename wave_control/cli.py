@@ -13,7 +13,7 @@ from wave_control.core.errors import WaveControlError
 def _simulate(args: argparse.Namespace) -> int:
     from wave_control.tools.simulate import simulate
 
-    metrics = simulate(args.config, args.out)
+    metrics = simulate(args.config, args.out, plot=args.plot)
     sim = metrics['simulation']
     print(f"simulated {sim['samples']} samples ({sim['duration_s']:g} s at {sim['rate_hz']:g} Hz, "
           f"{sim['samples_per_s']:.3g} samples/s); wrote {args.out}/bag and "
@@ -29,6 +29,7 @@ def build_parser() -> argparse.ArgumentParser:
     sim = commands.add_parser('simulate', help='run the rig (and pipeline) without a ROS graph')
     sim.add_argument('config', help='scenario YAML (a path, or a name in the config folder)')
     sim.add_argument('--out', required=True, help='output folder (bag/ and metrics.json)')
+    sim.add_argument('--plot', action='store_true', help='also write positions.png')
     sim.set_defaults(run=_simulate)
     return parser
 

@@ -70,8 +70,11 @@ def write_bag(record: RigRecord, path: Path, *, period_ns: int, storage: str = '
     return counts
 
 
-def simulate(config: Path | str, out_dir: Path | str) -> dict[str, Any]:
-    """Run a scenario file, write ``out_dir/bag`` and ``out_dir/metrics.json``; return metrics."""
+def simulate(config: Path | str, out_dir: Path | str, *, plot: bool = False) -> dict[str, Any]:
+    """Run a scenario file, write ``out_dir/bag`` and ``out_dir/metrics.json``; return metrics.
+
+    With ``plot``, also ``out_dir/positions.png``.
+    """
     scenario = load_scenario(config)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -98,5 +101,10 @@ def simulate(config: Path | str, out_dir: Path | str) -> dict[str, Any]:
         'loop': {'rate_hz': scenario.rig.rate_hz, 'missed_cycles': 0},
         'recording': {'messages': counts, 'gaps': dict.fromkeys(counts, 0)},
     }
+    if plot:
+        from wave_control.plots import plot_rig_record
+
+        plot_rig_record(record, out / 'positions.png', crank_radius_m=scenario.rig.crank_radius_m,
+                        title=f'simulate: {scenario.excitation.kind}')
     (out / 'metrics.json').write_text(json.dumps(metrics, indent=2) + '\n', encoding='utf-8')
     return metrics
