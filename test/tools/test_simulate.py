@@ -75,7 +75,8 @@ def test_every_excitation_kind_runs(tmp_path: Path, kind: str):
 
 def test_simulate_reports_bad_configs_clearly(tmp_path: Path):
     missing = _cli('simulate', str(tmp_path / 'nope.yaml'), '--out', str(tmp_path))
-    assert missing.returncode == 2 and 'nope.yaml' in missing.stderr and 'not found' in missing.stderr
+    assert missing.returncode == 2
+    assert 'nope.yaml' in missing.stderr and 'not found' in missing.stderr
     bad = tmp_path / 'bad.yaml'
     bad.write_text(yaml.safe_dump({'rig': {'chain': {'masses_kg': [0.5, 0.0, 0.5]}}}))
     result = _cli('simulate', str(bad), '--out', str(tmp_path))
