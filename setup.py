@@ -18,6 +18,7 @@ PACKAGE = 'wave_control'
 HERE = Path(__file__).resolve().parent
 EXECUTABLES = {
     'motor_driver': 'wave_control.nodes.motor_driver:main',
+    'torque_observer': 'wave_control.nodes.torque_observer:main',
 }
 
 

@@ -22,6 +22,23 @@ def _simulate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _identify(args: argparse.Namespace) -> int:
+    from wave_control.tools.identify import IdentifyOptions, identify
+
+    options = IdentifyOptions(
+        boundary=args.boundary, hold_stiffness_n_m_rad=args.hold_stiffness,
+        rig_params=args.rig_params, observer_params=args.observer_params,
+        window_s=args.window_s, settle_s=args.settle_s, namespace=args.namespace)
+    found = identify(args.bag, args.out, options)['identification']
+    print(f"boundary {found['boundary']}: natural frequencies "
+          + ', '.join(f'{w:.4f}' for w in found['natural_frequencies_rad_s'])
+          + ' rad/s (ESPRIT); FFT ' + ', '.join(f'{w:.4f}' for w in found['fft_frequencies_rad_s']))
+    print('fitted stiffness ' + ', '.join(f'{k:.2f}' for k in found['stiffness_n_m'])
+          + ' N/m; fixed-base a_i ' + ', '.join(f'{a:.5f}' for a in found['coefficients_a']))
+    print(f'wrote {args.out} (position_estimator parameters), its .png and .json')
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser with one sub-command per tool."""
     parser = argparse.ArgumentParser(prog='wave-control', description=__doc__)
@@ -31,6 +48,21 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument('--out', required=True, help='output folder (bag/ and metrics.json)')
     sim.add_argument('--plot', action='store_true', help='also write positions.png')
     sim.set_defaults(run=_simulate)
+    ident = commands.add_parser('identify', help='natural frequencies from an impulse test')
+    ident.add_argument('bag', help='rosbag2 folder of the impulse test')
+    ident.add_argument('--out', required=True, help='position_estimator parameter YAML')
+    ident.add_argument('--boundary', choices=('fixed', 'free', 'closed_loop'),
+                       help='how the motor was held (default: from the bag metadata)')
+    ident.add_argument('--hold-stiffness', type=float, default=None,
+                       help='hold-loop stiffness [N m/rad] for closed_loop')
+    ident.add_argument('--rig-params', default='motor_driver.yaml',
+                       help='motor_driver params file with the known masses')
+    ident.add_argument('--observer-params', default='torque_observer.yaml',
+                       help='torque_observer params (nominal J_mn, r, g_dist)')
+    ident.add_argument('--window-s', type=float, default=2.0, help='data used after the pulse')
+    ident.add_argument('--settle-s', type=float, default=0.02, help='skipped after the pulse')
+    ident.add_argument('--namespace', default='/', help='namespace of the recorded topics')
+    ident.set_defaults(run=_identify)
     return parser
 
 

@@ -9,11 +9,11 @@ import matplotlib
 matplotlib.use('Agg')
 import matplotlib.pyplot as plt
 
-from wave_control.core.rig import RigRecord
+from wave_control.core.record import RunRecord
 from wave_control.io.topics import mass_names
 
 
-def plot_rig_record(record: RigRecord, path: Path, *, crank_radius_m: float,
+def plot_rig_record(record: RunRecord, path: Path, *, crank_radius_m: float,
                     title: str = '') -> Path:
     """Mass positions (encoders), crank position r θ and measured current over time."""
     fig, (top, bottom) = plt.subplots(2, 1, sharex=True, figsize=(9, 6))

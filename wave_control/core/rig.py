@@ -13,7 +13,7 @@ sample and held over it (the only approximation). Sample ``k`` at ``t_k = k / ra
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -304,46 +304,3 @@ class Rig:
         self.state = self._a_d @ self.state + self._b_d @ u
         self._applied_current_a = float(u[0])
         self.sample_index += 1
-
-
-@dataclass
-class RigRecord:
-    """A whole run of the rig as arrays, one row per sample (SI units)."""
-
-    time_s: NDArray[np.float64]
-    motor_position_rad: NDArray[np.float64]
-    motor_velocity_rad_s: NDArray[np.float64]
-    motor_current_a: NDArray[np.float64]
-    motor_effort_n_m: NDArray[np.float64]
-    torque_command_n_m: NDArray[np.float64]
-    mass_positions_m: NDArray[np.float64]
-    mass_velocities_m_s: NDArray[np.float64]
-    reflected_torque_n_m: NDArray[np.float64]
-
-
-def run_open_loop(rig: Rig, torque_commands_n_m: Sequence[float]) -> RigRecord:
-    """Run the rig sample by sample with a precomputed torque-command sequence."""
-    count = len(torque_commands_n_m)
-    n = rig.config.n
-    rows = np.zeros((count, 6))
-    positions = np.zeros((count, n))
-    velocities = np.zeros((count, n))
-    for k, command in enumerate(torque_commands_n_m):
-        t = rig.time_s
-        motor, truth = rig.sample()
-        rows[k] = (t, motor.position_rad, motor.velocity_rad_s, motor.current_a,
-                   motor.effort_n_m, truth.reflected_torque_n_m)
-        positions[k] = truth.positions_m
-        velocities[k] = truth.velocities_m_s
-        rig.advance(float(command))
-    return RigRecord(
-        time_s=rows[:, 0],
-        motor_position_rad=rows[:, 1],
-        motor_velocity_rad_s=rows[:, 2],
-        motor_current_a=rows[:, 3],
-        motor_effort_n_m=rows[:, 4],
-        torque_command_n_m=np.asarray(torque_commands_n_m, dtype=float),
-        mass_positions_m=positions,
-        mass_velocities_m_s=velocities,
-        reflected_torque_n_m=rows[:, 5],
-    )

@@ -116,6 +116,15 @@ def _pad(rows: list[NDArray[np.float64]], width: int) -> NDArray[np.float64]:
     return out
 
 
+def read_custom_data(path: Path | str) -> dict[str, str]:
+    """The ``custom_data`` of a bag's metadata.yaml (empty when it has none)."""
+    import yaml
+
+    with open(Path(path) / 'metadata.yaml', encoding='utf-8') as stream:
+        info = (yaml.safe_load(stream) or {}).get('rosbag2_bagfile_information', {})
+    return {str(k): str(v) for k, v in (info.get('custom_data') or {}).items()}
+
+
 def read_bag(path: Path | str, topics: Iterable[str] | None = None) -> dict[str, Any]:
     """Read JointState and Float64MultiArray topics of a rosbag2 into arrays.
 

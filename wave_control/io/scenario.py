@@ -1,20 +1,26 @@
-"""Scenario files for the batch tools: which rig, which excitation, for how long.
+"""Scenario files for the batch tools: which rig, observer, control and excitation, how long.
 
 A scenario YAML looks like::
 
-    rig_params_file: motor_driver.yaml   # optional: a ROS parameter file of motor_driver
-    rig:                                 # optional overrides, nested or dotted names
+    rig_params_file: motor_driver.yaml        # optional: a ROS parameter file of motor_driver
+    rig:                                      # optional overrides, nested or dotted names
       chain: {load_masses_kg: [0.0, 1.0, 1.0]}
+    observer_params_file: torque_observer.yaml  # optional (this is the default)
+    observer: {g_dist_rad_s: 100.0}
     simulate:
       duration_s: 10.0
-      storage: mcap                      # or sqlite3
+      storage: mcap                           # or sqlite3
+      control: open_loop                      # open_loop (excitation) | hold (impulse test)
       excitation: {kind: chirp, amplitude_a: 0.05, f0_hz: 0.5, f1_hz: 8.0, sweep_s: 10.0}
+      hold: {stiffness_n_m_rad: 1.0, damping_n_m_s_rad: 3.5e-3}
+      pulse: {amplitude_n_m: 0.2, width_s: 0.01, start_s: 0.5}
 
 Relative paths are looked up next to the scenario file, then in the package's config folder.
 """
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -22,6 +28,8 @@ from typing import Any
 from wave_control.config import config_file
 from wave_control.core.errors import ConfigFileError
 from wave_control.core.excitation import Excitation
+from wave_control.core.hold import HoldConfig
+from wave_control.core.observer import OBSERVER_PARAMS, ObserverConfig
 from wave_control.core.params import ParamSpec, flatten, resolve
 from wave_control.core.rig import RIG_PARAMS, RigConfig
 from wave_control.io.yaml_params import load_yaml, node_parameters
@@ -31,7 +39,10 @@ SIMULATE_PARAMS: tuple[ParamSpec, ...] = (
               high=1.0e6, description='length of the simulated run'),
     ParamSpec(name='storage', default='mcap', choices=('mcap', 'sqlite3'),
               description='rosbag2 storage plugin of DIR/bag'),
+    ParamSpec(name='control', default='open_loop', choices=('open_loop', 'hold'),
+              description='open-loop excitation, or the hold loop with a pulse (impulse test)'),
 )
+_SECTIONS = {'rig', 'rig_params_file', 'observer', 'observer_params_file', 'simulate'}
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -39,15 +50,22 @@ class Scenario:
     """A validated scenario."""
 
     rig: RigConfig
+    observer: ObserverConfig
     excitation: Excitation
+    hold: HoldConfig
+    control: str
     duration_s: float
     storage: str
-    source: Path | None = None
 
     @property
     def samples(self) -> int:
         """Number of samples in the run."""
         return round(self.duration_s * self.rig.rate_hz)
+
+    @property
+    def boundary(self) -> str:
+        """The chain's boundary at the motor during this run (for identification)."""
+        return 'closed_loop' if self.control == 'hold' else 'free'
 
 
 def _resolve_relative(name: str, base: Path | None) -> Path:
@@ -56,34 +74,48 @@ def _resolve_relative(name: str, base: Path | None) -> Path:
     return config_file(name)
 
 
-def rig_values_from_file(path: Path) -> dict[str, Any]:
-    """The rig parameters (names of :data:`RIG_PARAMS`) of motor_driver in a ROS params file."""
-    known = {spec.name for spec in RIG_PARAMS}
-    values = node_parameters(load_yaml(path), 'motor_driver')
+def params_from_file(path: Path, node_name: str, specs: tuple[ParamSpec, ...]) -> dict[str, Any]:
+    """The parameters named in ``specs`` that a ROS params file gives ``node_name``."""
+    known = {spec.name for spec in specs}
+    values = node_parameters(load_yaml(path), node_name)
     return {key: value for key, value in values.items() if key in known}
 
 
-def scenario_from_mapping(document: dict[str, Any], base: Path | None = None) -> Scenario:
+def _section(document: Mapping[str, Any], name: str, node: str, specs: tuple[ParamSpec, ...],
+             base: Path | None, default_file: str | None = None) -> dict[str, Any]:
+    values: dict[str, Any] = {}
+    file_name = document.get(f'{name}_params_file', default_file)
+    if file_name:
+        values.update(params_from_file(_resolve_relative(str(file_name), base), node, specs))
+    values.update(flatten(document.get(name) or {}))
+    return values
+
+
+def scenario_from_mapping(document: Mapping[str, Any], base: Path | None = None) -> Scenario:
     """Build a :class:`Scenario` from a parsed YAML mapping."""
-    unknown = sorted(set(document) - {'rig', 'rig_params_file', 'simulate'})
+    unknown = sorted(set(document) - _SECTIONS)
     if unknown:
-        raise ConfigFileError(f'unknown scenario section(s): {", ".join(unknown)}')
-    rig_values: dict[str, Any] = {}
-    if document.get('rig_params_file'):
-        rig_values.update(rig_values_from_file(
-            _resolve_relative(str(document['rig_params_file']), base)))
-    rig_values.update(flatten(document.get('rig') or {}))
+        raise ConfigFileError(f'unknown scenario section(s): {", ".join(unknown)}; '
+                              f'known: {", ".join(sorted(_SECTIONS))}')
+    rig = RigConfig.from_params(_section(document, 'rig', 'motor_driver', RIG_PARAMS, base))
+    observer_values = _section(document, 'observer', 'torque_observer', OBSERVER_PARAMS, base,
+                               'torque_observer.yaml')
+    observer_values.setdefault('rate_hz', rig.rate_hz)
     section = dict(document.get('simulate') or {})
     excitation = dict(section.pop('excitation', None) or {'kind': 'none'})
     if excitation.get('csv_path'):
         excitation['csv_path'] = str(_resolve_relative(str(excitation['csv_path']), base))
+    hold_values = flatten({'hold': section.pop('hold', None) or {},
+                           'pulse': section.pop('pulse', None) or {}})
     sim = resolve(SIMULATE_PARAMS, section)
     return Scenario(
-        rig=RigConfig.from_params(rig_values),
+        rig=rig,
+        observer=ObserverConfig.from_params(observer_values),
         excitation=Excitation.from_params(excitation),
+        hold=HoldConfig.from_params(hold_values),
+        control=str(sim['control']),
         duration_s=float(sim['duration_s']),
         storage=str(sim['storage']),
-        source=base,
     )
 
 

@@ -1,0 +1,69 @@
+"""The ``hold`` phase: a stiff PD position loop on the motor, plus an optional torque pulse.
+
+Used by the impulse test (the paper's a_i are the chain's modes with the base clamped):
+``τ = −K_p (θ − θ_ref) − K_d ω + pulse(t)`` [N m], computed from the motor sample alone.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+from wave_control.core.params import ParamSpec, resolve
+
+HOLD_PARAMS: tuple[ParamSpec, ...] = (
+    ParamSpec(name='hold.stiffness_n_m_rad', default=0.2, unit='N m/rad', low=0.0, high=1.0e4,
+              runtime=True, description='hold-loop stiffness K_p on the motor angle'),
+    ParamSpec(name='hold.damping_n_m_s_rad', default=1.6e-3, unit='N m s/rad', low=0.0,
+              high=1.0e3, runtime=True, description='hold-loop damping K_d on the motor velocity'),
+    ParamSpec(name='pulse.amplitude_n_m', default=0.25, unit='N m', low=-1000.0, high=1000.0,
+              runtime=True, description='impulse-test torque pulse added to the hold loop'),
+    ParamSpec(name='pulse.width_s', default=0.08, unit='s', low=0.0, high=10.0, runtime=True,
+              description='impulse-test pulse width (0 = no pulse)'),
+    ParamSpec(name='pulse.start_s', default=0.5, unit='s', low=0.0, high=1.0e6, runtime=True,
+              description='impulse-test pulse start, from the start of the hold phase'),
+)
+
+
+@dataclass(frozen=True, kw_only=True)
+class HoldConfig:
+    """Hold-loop gains [N m/rad, N m s/rad] and the pulse [N m, s, s]."""
+
+    stiffness_n_m_rad: float
+    damping_n_m_s_rad: float
+    pulse_amplitude_n_m: float
+    pulse_width_s: float
+    pulse_start_s: float
+
+    @classmethod
+    def from_params(cls, values: Mapping[str, Any] | None = None) -> HoldConfig:
+        """Build from flat ``hold.*`` / ``pulse.*`` names (see :data:`HOLD_PARAMS`)."""
+        p = resolve(HOLD_PARAMS, values or {})
+        return cls(
+            stiffness_n_m_rad=p['hold.stiffness_n_m_rad'],
+            damping_n_m_s_rad=p['hold.damping_n_m_s_rad'],
+            pulse_amplitude_n_m=p['pulse.amplitude_n_m'],
+            pulse_width_s=p['pulse.width_s'],
+            pulse_start_s=p['pulse.start_s'],
+        )
+
+
+class HoldLoop:
+    """Per-sample hold-loop torque."""
+
+    def __init__(self, config: HoldConfig, reference_rad: float = 0.0) -> None:
+        self.config = config
+        self.reference_rad = reference_rad
+
+    def pulse_n_m(self, time_s: float) -> float:
+        """The test pulse at ``time_s`` (since the hold phase started)."""
+        c = self.config
+        on = c.pulse_start_s <= time_s < c.pulse_start_s + c.pulse_width_s - 1e-12
+        return c.pulse_amplitude_n_m if on else 0.0
+
+    def torque_n_m(self, time_s: float, position_rad: float, velocity_rad_s: float) -> float:
+        """Hold torque plus pulse for one motor sample."""
+        c = self.config
+        return (-c.stiffness_n_m_rad * (position_rad - self.reference_rad)
+                - c.damping_n_m_s_rad * velocity_rad_s + self.pulse_n_m(time_s))

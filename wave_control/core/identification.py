@@ -1,0 +1,232 @@
+"""Impulse identification of the chain: natural frequencies and stiffnesses.
+
+Two frequency estimators work on the reflected-torque estimate after the pulse:
+
+* :func:`fft_peaks` — Hann-windowed, zero-padded FFT, the strongest peaks in a band, refined
+  by parabolic interpolation of the log magnitude (a non-parametric cross-check).
+* :func:`esprit_modes` — least-squares ESPRIT on a Hankel matrix of the decimated signal
+  (a parametric fit of damped sinusoids): frequency and damping of each mode.
+
+:func:`fit_stiffness` then finds ``k_1..k_n`` whose model (with the given masses, under the
+boundary the data was taken in) has those frequencies.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg
+import scipy.optimize
+import scipy.signal
+from numpy.typing import NDArray
+
+from wave_control.core.chain import Boundary, natural_frequencies, uniform_chain_coefficients
+from wave_control.core.errors import WaveControlError
+
+
+class IdentificationError(WaveControlError):
+    """The data does not show the modes asked for."""
+
+
+@dataclass(frozen=True)
+class Spectrum:
+    """One-sided amplitude spectrum: frequencies [rad/s], amplitudes, marked peaks [rad/s]."""
+
+    omega_rad_s: NDArray[np.float64]
+    magnitude: NDArray[np.float64]
+    peaks_rad_s: NDArray[np.float64]
+
+
+def fft_peaks(signal: NDArray[np.float64], rate_hz: float, n_peaks: int, *,
+              band_rad_s: tuple[float, float] = (1.0, 400.0), pad_factor: int = 16) -> Spectrum:
+    """The ``n_peaks`` strongest spectral peaks in ``band_rad_s``, interpolated [rad/s]."""
+    x = scipy.signal.detrend(np.asarray(signal, dtype=float), type='linear')
+    size = len(x) * pad_factor
+    window = scipy.signal.windows.hann(len(x))
+    # Scaled so that a sinusoid of amplitude A shows a peak of height A.
+    magnitude = 2.0 * np.abs(np.fft.rfft(x * window, n=size)) / np.sum(window)
+    omega = 2.0 * np.pi * np.fft.rfftfreq(size, d=1.0 / rate_hz)
+    in_band = (omega >= band_rad_s[0]) & (omega <= band_rad_s[1])
+    index, _ = scipy.signal.find_peaks(np.where(in_band, magnitude, 0.0))
+    if len(index) < n_peaks:
+        raise IdentificationError(
+            f'the spectrum shows {len(index)} peaks in {band_rad_s} rad/s, {n_peaks} needed')
+    strongest = index[np.argsort(magnitude[index])[::-1][:n_peaks]]
+    log_mag = np.log(magnitude + 1e-300)
+    step = omega[1] - omega[0]
+    refined = []
+    for i in np.sort(strongest):
+        left, mid, right = log_mag[i - 1], log_mag[i], log_mag[i + 1]
+        denom = left - 2.0 * mid + right
+        offset = 0.5 * (left - right) / denom if denom != 0 else 0.0
+        refined.append(omega[i] + offset * step)
+    return Spectrum(omega, magnitude, np.asarray(refined))
+
+
+@dataclass(frozen=True)
+class Modes:
+    """Modal estimates: undamped natural frequencies [rad/s], damping ratios, amplitudes."""
+
+    omega_rad_s: NDArray[np.float64]
+    damping_ratio: NDArray[np.float64]
+    amplitude: NDArray[np.float64]
+
+
+def esprit_modes(signal: NDArray[np.float64], rate_hz: float, n_modes: int, *,
+                 band_rad_s: tuple[float, float] = (1.0, 400.0), decimated_hz: float = 100.0,
+                 extra_order: int = 6) -> Modes:
+    """Least-squares ESPRIT: the ``n_modes`` strongest damped sinusoids in ``band_rad_s``.
+
+    The signal is low-pass filtered and decimated to about ``decimated_hz`` (zero phase) so the
+    poles sit well inside the unit circle's useful range; the model order is
+    ``2 n_modes + extra_order`` so that noise, drift and the hold loop get poles of their own.
+    """
+    x = np.asarray(signal, dtype=float)
+    factor = max(1, int(rate_hz // decimated_hz))
+    if factor > 1:
+        x = scipy.signal.decimate(x, factor, ftype='fir', zero_phase=True)
+    fs = rate_hz / factor
+    x = x - np.mean(x)
+    count = len(x)
+    rows = count // 2
+    if rows < 2 * n_modes + extra_order + 2:
+        raise IdentificationError(f'{count} decimated samples are too few for {n_modes} modes')
+    hankel = scipy.linalg.hankel(x[:rows], x[rows - 1:])
+    u, _, _ = np.linalg.svd(hankel, full_matrices=False)
+    order = 2 * n_modes + extra_order
+    signal_space = u[:, :order]
+    rotation = np.linalg.lstsq(signal_space[:-1], signal_space[1:], rcond=None)[0]
+    z = np.linalg.eigvals(rotation)
+    s = np.log(z.astype(complex)) * fs
+    vandermonde = z[np.newaxis, :] ** np.arange(count)[:, np.newaxis]
+    amplitude = np.abs(np.linalg.lstsq(vandermonde, x.astype(complex), rcond=None)[0])
+    natural = np.abs(s)
+    zeta = -s.real / np.where(natural > 0, natural, 1.0)
+    keep = ((s.imag > 0) & (natural >= band_rad_s[0]) & (natural <= band_rad_s[1])
+            & (zeta > -0.05) & (zeta < 0.5))
+    candidates = np.flatnonzero(keep)
+    if len(candidates) < n_modes:
+        raise IdentificationError(
+            f'ESPRIT found {len(candidates)} oscillating modes in {band_rad_s} rad/s, '
+            f'{n_modes} needed')
+    # Energy of a damped mode over the record, not just its initial amplitude.
+    energy = amplitude[candidates] ** 2 / np.maximum(zeta[candidates] * natural[candidates],
+                                                      1.0 / (count / fs))
+    chosen = candidates[np.argsort(energy)[::-1][:n_modes]]
+    chosen = chosen[np.argsort(natural[chosen])]
+    return Modes(natural[chosen], zeta[chosen], amplitude[chosen])
+
+
+def fit_stiffness(omega_rad_s: NDArray[np.float64], masses_kg: NDArray[np.float64], *,
+                  boundary: Boundary, motor_inertia_kg_m2: float = 0.0,
+                  crank_radius_m: float = 1.0, hold_stiffness_n_m_rad: float = 0.0,
+                  ) -> NDArray[np.float64]:
+    """Stiffnesses ``k_1..k_n`` [N/m] whose model has the natural frequencies ``omega_rad_s``.
+
+    Least squares on log-frequencies, starting from the uniform chain that matches them best.
+    With fewer frequencies than masses, a uniform chain (one stiffness) is fitted.
+    """
+    masses = np.asarray(masses_kg, dtype=float)
+    target = np.sort(np.asarray(omega_rad_s, dtype=float))
+    n = len(masses)
+    used = min(n, len(target))
+    a = uniform_chain_coefficients(n)[:used]
+    k0 = float(np.mean(masses)) * float(np.mean((target[:used] / a) ** 2))
+
+    def model(k: NDArray[np.float64]) -> NDArray[np.float64]:
+        return natural_frequencies(masses, k, boundary=boundary,
+                                   motor_inertia_kg_m2=motor_inertia_kg_m2,
+                                   crank_radius_m=crank_radius_m,
+                                   hold_stiffness_n_m_rad=hold_stiffness_n_m_rad)[:used]
+
+    if used < n:
+        def residual(log_k: NDArray[np.float64]) -> NDArray[np.float64]:
+            return np.log(model(np.full(n, np.exp(log_k[0])))) - np.log(target[:used])
+        x0 = np.array([np.log(k0)])
+    else:
+        def residual(log_k: NDArray[np.float64]) -> NDArray[np.float64]:
+            return np.log(model(np.exp(log_k))) - np.log(target[:used])
+        x0 = np.full(n, np.log(k0))
+    result = scipy.optimize.least_squares(residual, x0, xtol=1e-14, ftol=1e-14, gtol=1e-14)
+    k = np.exp(result.x)
+    return np.full(n, k[0]) if used < n else k
+
+
+def pulse_interval(command: NDArray[np.float64]) -> tuple[int, int]:
+    """``(start, end)`` sample indices of the test pulse in a torque-command record.
+
+    The pulse is the largest step of the command followed by the largest opposite step; a
+    hold loop's own torque changes smoothly by comparison. ``end`` is the first sample after it.
+    """
+    c = np.asarray(command, dtype=float)
+    if c.size < 3:
+        raise IdentificationError('the command record is too short to hold a pulse')
+    steps = np.diff(c)
+    rise = int(np.argmax(np.abs(steps)))
+    if steps[rise] == 0.0:
+        raise IdentificationError('no pulse found in the command (it never changes)')
+    after = -np.sign(steps[rise]) * steps[rise + 1:]
+    if after.size == 0 or np.max(after) <= 0.0:
+        raise IdentificationError('the pulse in the command never ends')
+    fall = rise + 1 + int(np.argmax(after))
+    return rise + 1, fall + 1
+
+
+@dataclass(frozen=True)
+class ChainIdentification:
+    """Everything the impulse test found (frequencies in rad/s, stiffness in N/m)."""
+
+    boundary: str
+    measured_rad_s: NDArray[np.float64]
+    damping_ratio: NDArray[np.float64]
+    fft_rad_s: NDArray[np.float64]
+    spectrum: Spectrum
+    masses_kg: NDArray[np.float64]
+    stiffness_n_m: NDArray[np.float64]
+    fixed_base_rad_s: NDArray[np.float64]
+    window_s: tuple[float, float]
+
+    @property
+    def coefficients(self) -> NDArray[np.float64]:
+        """The paper's a_i = ω_i / √(k/m) of the fixed-base chain (means of k and m)."""
+        scale = np.sqrt(np.mean(self.stiffness_n_m) / np.mean(self.masses_kg))
+        return self.fixed_base_rad_s / scale
+
+
+def identify_chain(reflected_torque_n_m: NDArray[np.float64], rate_hz: float, *,
+                   start_index: int, window_s: float, masses_kg: NDArray[np.float64],
+                   boundary: Boundary, motor_inertia_kg_m2: float, crank_radius_m: float,
+                   hold_stiffness_n_m_rad: float = 0.0,
+                   band_rad_s: tuple[float, float] = (1.0, 200.0)) -> ChainIdentification:
+    """Frequencies (ESPRIT, FFT cross-check) and stiffnesses from the free ring after a pulse.
+
+    ``start_index`` is the first sample after the pulse (plus any settling the caller wants);
+    ``window_s`` seconds of data are used. The stiffnesses are fitted with the model of the
+    boundary the data was taken under; the fixed-base frequencies of that chain are what the
+    estimator's filters are designed from (the paper's a_i).
+    """
+    masses = np.asarray(masses_kg, dtype=float)
+    n = len(masses)
+    stop = start_index + round(window_s * rate_hz)
+    data = np.asarray(reflected_torque_n_m, dtype=float)[start_index:stop]
+    if len(data) < round(0.5 * window_s * rate_hz):
+        raise IdentificationError(
+            f'only {len(data)} samples after the pulse; {window_s:g} s wanted')
+    modes = esprit_modes(data, rate_hz, n, band_rad_s=band_rad_s, extra_order=20)
+    spectrum = fft_peaks(data, rate_hz, n, band_rad_s=band_rad_s)
+    stiffness = fit_stiffness(modes.omega_rad_s, masses, boundary=boundary,
+                              motor_inertia_kg_m2=motor_inertia_kg_m2,
+                              crank_radius_m=crank_radius_m,
+                              hold_stiffness_n_m_rad=hold_stiffness_n_m_rad)
+    return ChainIdentification(
+        boundary=boundary,
+        measured_rad_s=modes.omega_rad_s,
+        damping_ratio=modes.damping_ratio,
+        fft_rad_s=spectrum.peaks_rad_s,
+        spectrum=spectrum,
+        masses_kg=masses,
+        stiffness_n_m=stiffness,
+        fixed_base_rad_s=natural_frequencies(masses, stiffness, boundary='fixed'),
+        window_s=(start_index / rate_hz, (start_index + len(data)) / rate_hz),
+    )

@@ -1,0 +1,172 @@
+"""Reflected-torque observer: the disturbance observer of paper eqs 17-20.
+
+With nominal motor parameters ``J_mn``, ``B_mn``, ``k_tn`` the disturbance is
+``τ_dist = k_tn i_a − J_mn θ̈ − B_mn θ̇`` (eq 17), and the observer returns it low-pass
+filtered, ``τ̂_ref = g/(s+g) τ_dist`` (eq 20), taken as the reflected torque (eq 19). The
+pseudo-derivative form never differentiates the velocity:
+
+    τ̂_ref = g/(s+g) · (k_tn i_a − B_mn ω + g J_mn ω) − g J_mn ω
+
+The filter ``g/(s+g)`` is discretised by ``backward_euler`` (``s = (1 − z⁻¹)/T``) or
+``tustin`` (bilinear, ``s = (2/T)(1 − z⁻¹)/(1 + z⁻¹)``) through ``scipy.signal.cont2discrete``.
+Both have a direct feed-through, which the pseudo-derivative form needs: a discretisation with
+a one-sample delay (zero-order hold) would subtract ``g J_mn ω_k`` from a filter output that
+lags by a sample and bias τ̂ whenever the motor accelerates, so it is not offered. With the
+drive's velocity (a backward difference of the angle), backward Euler makes
+``g/(s+g) J_mn s ω`` exactly a filtered second difference of the angle.
+
+The mismatch of nominal and true values (the paper's ΔJ, ΔB, Δk_t, eq 18) shows up in
+τ̂_ref; set the rig's true values apart from these to study it.
+
+Inputs per sample: the drive's effort ``τ_m = k_drive i_meas`` [N m] (the contract's
+``motor/joint_states`` effort; rescaled by ``k_tn / k_drive``) and the velocity ω [rad/s].
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import scipy.signal
+from numpy.typing import NDArray
+
+from wave_control.core.params import ParamSpec, resolve
+
+DISCRETISATIONS = ('backward_euler', 'tustin')
+_SCIPY_METHOD = {'backward_euler': 'backward_diff', 'tustin': 'bilinear'}
+
+OBSERVER_PARAMS: tuple[ParamSpec, ...] = (
+    ParamSpec(name='rate_hz', default=1000.0, unit='Hz', low=1.0, high=20000.0,
+              description='sample rate of motor/joint_states'),
+    ParamSpec(name='g_dist_rad_s', default=100.0, unit='rad/s', low=0.0, low_exclusive=True,
+              high=1.0e5, runtime=True, source='the paper (g_dist = 100)',
+              description='observer cut-off g_dist of g/(s+g)'),
+    ParamSpec(name='discretisation', default='tustin', choices=DISCRETISATIONS, runtime=True,
+              description='discretisation of g/(s+g)'),
+    ParamSpec(name='nominal.inertia_kg_m2', default=6.42e-6, unit='kg m^2', low=0.0,
+              low_exclusive=True, high=1.0, runtime=True, source='the paper',
+              description='nominal rotor inertia J_mn'),
+    ParamSpec(name='nominal.damping_n_m_s_rad', default=1.0e-5, unit='N m s/rad', low=0.0,
+              high=1.0, runtime=True, description='nominal viscous friction B_mn'),
+    ParamSpec(name='nominal.torque_constant_n_m_a', default=0.105, unit='N m/A', low=0.0,
+              low_exclusive=True, high=100.0, runtime=True, source='the paper',
+              description='nominal torque constant k_tn of the observer'),
+    ParamSpec(name='drive_torque_constant_n_m_a', default=0.105, unit='N m/A', low=0.0,
+              low_exclusive=True, high=100.0, runtime=True,
+              description="the drive's k_tn that its effort was computed with"),
+    ParamSpec(name='crank_radius_m', default=0.01, unit='m', low=0.0, low_exclusive=True,
+              high=10.0, runtime=True,
+              description='crank radius r: reflected force f = tau / r'),
+)
+
+
+@dataclass(frozen=True, kw_only=True)
+class ObserverConfig:
+    """Validated observer parameters (SI units)."""
+
+    rate_hz: float
+    g_dist_rad_s: float
+    discretisation: str
+    inertia_kg_m2: float
+    damping_n_m_s_rad: float
+    torque_constant_n_m_a: float
+    drive_torque_constant_n_m_a: float
+    crank_radius_m: float
+
+    @classmethod
+    def from_params(cls, values: Mapping[str, Any] | None = None) -> ObserverConfig:
+        """Build from flat parameter names (see :data:`OBSERVER_PARAMS`)."""
+        p = resolve(OBSERVER_PARAMS, values or {})
+        return cls(
+            rate_hz=p['rate_hz'],
+            g_dist_rad_s=p['g_dist_rad_s'],
+            discretisation=p['discretisation'],
+            inertia_kg_m2=p['nominal.inertia_kg_m2'],
+            damping_n_m_s_rad=p['nominal.damping_n_m_s_rad'],
+            torque_constant_n_m_a=p['nominal.torque_constant_n_m_a'],
+            drive_torque_constant_n_m_a=p['drive_torque_constant_n_m_a'],
+            crank_radius_m=p['crank_radius_m'],
+        )
+
+
+def lowpass_coefficients(g_rad_s: float, rate_hz: float,
+                         method: str) -> tuple[float, float, float]:
+    """``(b0, b1, a1)`` of ``y_k = b0 u_k + b1 u_{k−1} − a1 y_{k−1}`` for g/(s+g)."""
+    num, den, _ = scipy.signal.cont2discrete(([g_rad_s], [1.0, g_rad_s]), 1.0 / rate_hz,
+                                             method=_SCIPY_METHOD[method])
+    num = np.atleast_1d(np.squeeze(num))
+    b = np.zeros(2)
+    b[-len(num):] = num[-2:] if len(num) >= 2 else num
+    return float(b[0] / den[0]), float(b[1] / den[0]), float(den[1] / den[0])
+
+
+class TorqueObserver:
+    """Per-sample reflected-torque observer; :meth:`run` processes a whole record."""
+
+    def __init__(self, config: ObserverConfig) -> None:
+        self.config = config
+        self._design()
+        self.reset()
+
+    def _design(self) -> None:
+        c = self.config
+        self._b0, self._b1, self._a1 = lowpass_coefficients(c.g_dist_rad_s, c.rate_hz,
+                                                            c.discretisation)
+        self._gain_j = c.g_dist_rad_s * c.inertia_kg_m2
+        self._torque_scale = c.torque_constant_n_m_a / c.drive_torque_constant_n_m_a
+
+    def reset(self) -> None:
+        """Forget the filter state (the next sample starts from rest)."""
+        self._u_prev = 0.0
+        self._y_prev = 0.0
+        self._started = False
+
+    def reconfigure(self, config: ObserverConfig) -> None:
+        """New gains/nominal values, keeping the output continuous (bumpless)."""
+        old_output = self._y_prev - self._gain_j * self._last_velocity if self._started else 0.0
+        self.config = config
+        self._design()
+        if self._started:
+            # Keep τ̂ where it was: re-seat the filter state for the new J_mn g.
+            self._y_prev = old_output + self._gain_j * self._last_velocity
+            self._u_prev = self._filter_input(self._last_effort, self._last_velocity)
+
+    def _filter_input(self, effort_n_m: float, velocity_rad_s: float) -> float:
+        return (self._torque_scale * effort_n_m
+                - self.config.damping_n_m_s_rad * velocity_rad_s
+                + self._gain_j * velocity_rad_s)
+
+    def update(self, effort_n_m: float, velocity_rad_s: float) -> float:
+        """One sample: drive effort [N m], velocity [rad/s] → τ̂_ref [N m]."""
+        u = self._filter_input(effort_n_m, velocity_rad_s)
+        if not self._started:
+            # Start at rest on the first sample's own value (no start-up transient).
+            self._u_prev = u
+            self._y_prev = u
+            self._started = True
+        # Same operation order as lfilter's transposed direct form: identical results.
+        y = self._b0 * u + (self._b1 * self._u_prev - self._a1 * self._y_prev)
+        self._u_prev = u
+        self._y_prev = y
+        self._last_effort = effort_n_m
+        self._last_velocity = velocity_rad_s
+        return y - self._gain_j * velocity_rad_s
+
+    def run(self, effort_n_m: NDArray[np.float64],
+            velocity_rad_s: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Whole record at once (scipy.signal.lfilter); equals per-sample :meth:`update`."""
+        effort = np.asarray(effort_n_m, dtype=float)
+        velocity = np.asarray(velocity_rad_s, dtype=float)
+        if effort.size == 0:
+            return np.zeros(0)
+        u = (self._torque_scale * effort - self.config.damping_n_m_s_rad * velocity
+             + self._gain_j * velocity)
+        zi = np.array([(self._b1 - self._a1) * u[0]])  # state of "at rest on u[0]"
+        y, _ = scipy.signal.lfilter([self._b0, self._b1], [1.0, self._a1], u, zi=zi)
+        return y - self._gain_j * velocity
+
+    def force_n(self, torque_n_m: float) -> float:
+        """Reflected force at the crank pin f̂ = τ̂ / r [N]."""
+        return torque_n_m / self.config.crank_radius_m

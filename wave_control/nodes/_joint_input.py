@@ -1,0 +1,39 @@
+"""Node side of :class:`~wave_control.core.gate.SampleGate`: JointState in, log lines out."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+
+from wave_control.core.gate import SampleGate
+
+
+def stamp_ns(msg: JointState) -> int:
+    """``header.stamp`` in integer nanoseconds."""
+    return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+
+
+class JointInput(SampleGate):
+    """A gate for one JointState topic that logs (throttled) why it rejected or reset."""
+
+    def __init__(self, node: Node, topic: str, expected: Sequence[str], *, max_gap_s: float,
+                 on_reset: Callable[[], None] | None = None,
+                 fields: tuple[str, ...] = ('position', 'velocity', 'effort')) -> None:
+        super().__init__(expected, max_gap_s=max_gap_s, on_reset=on_reset, fields=fields)
+        self._logger = node.get_logger()
+        self._topic = topic
+
+    def accept(self, msg: JointState) -> list[tuple[float, ...]] | None:  # type: ignore[override]
+        """Rows for the expected joints of a message, or None (rejected, logged, counted)."""
+        resets = self.counters['resets']
+        rows = super().accept(stamp_ns(msg), msg.name, {
+            'position': msg.position, 'velocity': msg.velocity, 'effort': msg.effort})
+        if rows is None:
+            self._logger.warn(f'{self._topic}: rejected: {self.last_reason}',
+                              throttle_duration_sec=1.0)
+        elif self.counters['resets'] != resets:
+            self._logger.warn(f'{self._topic}: {self.last_reason}: state reset',
+                              throttle_duration_sec=1.0)
+        return rows

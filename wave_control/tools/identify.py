@@ -1,0 +1,181 @@
+"""``python -m wave_control identify BAG --out YAML``: the chain from an impulse-test bag.
+
+Uses ``observer/joint_states`` (τ̂_ref) when the bag has it, else runs the observer core over
+``motor/joint_states``. The pulse is found in ``motor/effort_command`` (or taken from the bag's
+metadata); the ring after it gives the natural frequencies (ESPRIT, with an FFT cross-check),
+the stiffnesses are fitted for the known masses under the boundary the test was run in, and a
+parameter file for ``position_estimator`` is written, with a spectrum plot beside it.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from wave_control.config import config_file
+from wave_control.core.errors import ConfigFileError
+from wave_control.core.identification import (
+    ChainIdentification,
+    IdentificationError,
+    identify_chain,
+    pulse_interval,
+)
+from wave_control.core.observer import OBSERVER_PARAMS, ObserverConfig, TorqueObserver
+from wave_control.core.rig import RIG_PARAMS, RigConfig
+from wave_control.io.bag import read_bag, read_custom_data
+from wave_control.io.scenario import params_from_file
+from wave_control.io.topics import EFFORT_COMMAND, MOTOR_STATES, OBSERVER_STATES, absolute
+
+
+@dataclass(frozen=True, kw_only=True)
+class IdentifyOptions:
+    """What ``identify`` is told beyond the bag."""
+
+    boundary: str | None = None
+    hold_stiffness_n_m_rad: float | None = None
+    rig_params: str = 'motor_driver.yaml'
+    observer_params: str = 'torque_observer.yaml'
+    window_s: float = 2.0
+    settle_s: float = 0.02
+    namespace: str = '/'
+
+
+def _find(topics: dict[str, Any], name: str, namespace: str) -> Any | None:
+    return topics.get(absolute(name, namespace))
+
+
+def identify_bag(bag: Path | str, options: IdentifyOptions) -> ChainIdentification:
+    """Identify the chain from an impulse-test recording."""
+    custom = read_custom_data(bag)
+    boundary = options.boundary or custom.get('wave_control.boundary')
+    if boundary is None:
+        raise ConfigFileError(
+            f"'{bag}' does not say how the test was run: give --boundary fixed|free|closed_loop")
+    hold_stiffness = options.hold_stiffness_n_m_rad
+    if hold_stiffness is None:
+        hold_stiffness = float(custom.get('wave_control.hold_stiffness_n_m_rad', 0.0))
+    if boundary == 'closed_loop' and hold_stiffness <= 0.0:
+        raise ConfigFileError('boundary closed_loop needs --hold-stiffness (N m/rad)')
+    rig = RigConfig.from_params(params_from_file(config_file(options.rig_params),
+                                                 'motor_driver', RIG_PARAMS))
+    observer_values = params_from_file(config_file(options.observer_params), 'torque_observer',
+                                       OBSERVER_PARAMS)
+    observer_config = ObserverConfig.from_params(observer_values)
+
+    topics = read_bag(bag)
+    motor = _find(topics, MOTOR_STATES, options.namespace)
+    observed = _find(topics, OBSERVER_STATES, options.namespace)
+    if observed is not None:
+        stamps, torque = observed.stamp_ns, observed.effort[:, 0]
+    elif motor is not None:
+        stamps = motor.stamp_ns
+        torque = TorqueObserver(observer_config).run(motor.effort[:, 0], motor.velocity[:, 0])
+    else:
+        raise ConfigFileError(f"'{bag}' has neither {OBSERVER_STATES} nor {MOTOR_STATES}")
+    rate_hz = 1e9 / float(np.median(np.diff(stamps)))
+
+    if 'wave_control.pulse_start_s' in custom:
+        end_s = (float(custom['wave_control.pulse_start_s'])
+                 + float(custom['wave_control.pulse_width_s']))
+        end = int(np.searchsorted(stamps, stamps[0] + round(end_s * 1e9)))
+    else:
+        commands = _find(topics, EFFORT_COMMAND, options.namespace)
+        if commands is None:
+            raise IdentificationError(f"'{bag}' has no {EFFORT_COMMAND} to find the pulse in")
+        values = np.array([row[0] if len(row) else np.nan for row in commands.data])
+        _, end_command = pulse_interval(np.nan_to_num(values))
+        end = int(np.searchsorted(stamps, commands.log_time_ns[min(end_command,
+                                                                   len(values) - 1)]))
+    start = end + round(options.settle_s * rate_hz)
+    return identify_chain(
+        torque, rate_hz, start_index=start, window_s=options.window_s,
+        masses_kg=rig.total_masses_kg, boundary=boundary,  # type: ignore[arg-type]
+        motor_inertia_kg_m2=observer_config.inertia_kg_m2,
+        crank_radius_m=observer_config.crank_radius_m,
+        hold_stiffness_n_m_rad=hold_stiffness,
+        band_rad_s=(1.0, 2.0 * observer_config.g_dist_rad_s),
+    )
+
+
+def _floats(values: np.ndarray) -> list[float]:
+    return [float(v) for v in values]
+
+
+def estimator_parameters(result: ChainIdentification) -> dict[str, Any]:
+    """The ``position_estimator`` parameter document for an identification."""
+    return {'/**/position_estimator': {'ros__parameters': {
+        'chain': {'masses_kg': _floats(result.masses_kg),
+                  'stiffness_n_m': _floats(result.stiffness_n_m)},
+        'identification': {
+            'natural_frequencies_rad_s': _floats(result.fixed_base_rad_s),
+            'measured_frequencies_rad_s': _floats(result.measured_rad_s),
+            'fft_frequencies_rad_s': _floats(result.fft_rad_s),
+            'damping_ratios': _floats(result.damping_ratio),
+            'boundary': result.boundary,
+        },
+    }}}
+
+
+def metrics(result: ChainIdentification) -> dict[str, Any]:
+    """The contract's ``identification`` metrics block, with the details."""
+    return {
+        'natural_frequencies_rad_s': _floats(result.measured_rad_s),
+        'boundary': result.boundary,
+        'fft_frequencies_rad_s': _floats(result.fft_rad_s),
+        'damping_ratios': _floats(result.damping_ratio),
+        'stiffness_n_m': _floats(result.stiffness_n_m),
+        'fixed_base_frequencies_rad_s': _floats(result.fixed_base_rad_s),
+        'coefficients_a': _floats(result.coefficients),
+        'window_s': list(result.window_s),
+    }
+
+
+def plot_spectrum(result: ChainIdentification, path: Path) -> Path:
+    """Spectrum of τ̂_ref after the pulse with the FFT peaks and ESPRIT modes marked."""
+    from wave_control.plots import plt
+
+    spectrum = result.spectrum
+    band = spectrum.omega_rad_s <= 2.5 * max(result.measured_rad_s)
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    ax.semilogy(spectrum.omega_rad_s[band], spectrum.magnitude[band], lw=0.8,
+                label='|FFT of τ̂_ref| (Hann)')
+    for i, (w_fft, w_par) in enumerate(zip(result.fft_rad_s, result.measured_rad_s,
+                                           strict=True)):
+        ax.axvline(w_fft, color='tab:red', ls=':', lw=1.0,
+                   label='FFT peaks' if i == 0 else None)
+        ax.axvline(w_par, color='tab:green', ls='--', lw=1.0,
+                   label='ESPRIT modes' if i == 0 else None)
+        ax.annotate(f'{w_par:.2f}', (w_par, ax.get_ylim()[1]), fontsize=8,
+                    ha='left', va='top', rotation=90)
+    ax.set_xlabel('ω [rad/s]')
+    ax.set_ylabel('amplitude [N m]')
+    ax.set_title(f'impulse test, boundary {result.boundary}: a_i = '
+                 + ', '.join(f'{a:.4f}' for a in result.coefficients))
+    ax.grid(True, which='both', alpha=0.3)
+    ax.legend(loc='best', fontsize='small')
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def identify(bag: Path | str, out: Path | str, options: IdentifyOptions) -> dict[str, Any]:
+    """Identify, write the estimator YAML, the spectrum PNG and a JSON summary beside it."""
+    result = identify_bag(bag, options)
+    out_path = Path(out)
+    out_path.parent.mkdir(parents=True, exist_ok=True)
+    header = ('# position_estimator parameters from `wave-control identify` '
+              f'(boundary {result.boundary}; a_i = '
+              + ', '.join(f'{a:.5f}' for a in result.coefficients) + ')\n')
+    out_path.write_text(header + yaml.safe_dump(estimator_parameters(result), sort_keys=False),
+                        encoding='utf-8')
+    plot_spectrum(result, out_path.with_suffix('.png'))
+    summary = {'identification': metrics(result)}
+    out_path.with_suffix('.json').write_text(json.dumps(summary, indent=2) + '\n',
+                                             encoding='utf-8')
+    return summary
