@@ -163,14 +163,19 @@ def pulse_interval(command: NDArray[np.float64]) -> tuple[int, int]:
     if c.size < 3:
         raise IdentificationError('the command record is too short to hold a pulse')
     steps = np.diff(c)
-    rise = int(np.argmax(np.abs(steps)))
-    if steps[rise] == 0.0:
+    big = int(np.argmax(np.abs(steps)))
+    sign = np.sign(steps[big])
+    if sign == 0.0:
         raise IdentificationError('no pulse found in the command (it never changes)')
-    after = -np.sign(steps[rise]) * steps[rise + 1:]
-    if after.size == 0 or np.max(after) <= 0.0:
-        raise IdentificationError('the pulse in the command never ends')
-    fall = rise + 1 + int(np.argmax(after))
-    return rise + 1, fall + 1
+    opposite = -sign * steps  # > 0 where the command steps the other way
+    before = int(np.argmax(opposite[:big])) if big > 0 else -1
+    after = big + 1 + int(np.argmax(opposite[big + 1:])) if big + 1 < steps.size else -1
+    best_before = opposite[before] if before >= 0 else 0.0
+    best_after = opposite[after] if after >= 0 else 0.0
+    if max(best_before, best_after) <= 0.0:
+        raise IdentificationError('the pulse in the command has no second edge')
+    first, second = (big, after) if best_after >= best_before else (before, big)
+    return first + 1, second + 1
 
 
 @dataclass(frozen=True)
