@@ -31,20 +31,19 @@ def test_online_observer_equals_batch_core(start_node, probe):
     pub = probe.node.create_publisher(Float64MultiArray, 'motor/effort_command', 10)
 
     def answer(msg: JointState) -> None:
+        # Answer each sample once the observer has processed it, as a controller would.
         k = _stamp_ns(msg) // period
+        observed[k] = (msg.position[0], msg.velocity[0], msg.effort[0])
         command = Float64MultiArray(data=[float(commands[k]) if k < len(commands) else 0.0])
         command.layout.dim = [MultiArrayDimension(label=f'stamp={_stamp_ns(msg)}', size=1)]
         pub.publish(command)
 
-    probe.node.create_subscription(JointState, 'motor/joint_states', answer, 10)
-    probe.node.create_subscription(
-        JointState, 'observer/joint_states',
-        lambda m: observed.__setitem__(_stamp_ns(m) // period,
-                                       (m.position[0], m.velocity[0], m.effort[0])), 10)
-    start_node('torque_observer', {})
-    probe.spin_for(1.0)  # the observer subscribes before the lockstep driver starts
-    driver = start_node('motor_driver', {'mode': 'lockstep', 'duration_s': 2.0})
-    assert probe.spin_until(lambda: len(observed) >= scenario.samples, 60.0), driver.output()
+    probe.node.create_subscription(JointState, 'observer/joint_states', answer, 10)
+    observer = start_node('torque_observer', {})
+    driver = start_node('motor_driver', {'mode': 'lockstep', 'duration_s': 2.0,
+                                         'lockstep_min_subscribers': 1})
+    assert probe.spin_until(lambda: len(observed) >= scenario.samples, 60.0), (
+        f'{len(observed)} observer samples\n{driver.output()}\n{observer.output()}')
     rows = np.array([observed[k] for k in range(scenario.samples)])
     np.testing.assert_array_equal(rows[:, 0], expected.motor_position_rad)  # passed through
     assert np.max(np.abs(rows[:, 2] - batch)) <= 1e-12

@@ -50,6 +50,8 @@ DRIVER_PARAMS: tuple[ParamSpec, ...] = (
               description='a command older than this is stale: zero torque and a WARN'),
     ParamSpec(name='lockstep_timeout_s', default=1.0, unit='s', low=0.0, low_exclusive=True,
               high=3600.0, description='lockstep: wall time to wait for a command'),
+    ParamSpec(name='lockstep_min_subscribers', default=1, low=1, high=1000,
+              description='lockstep: matched motor/joint_states subscriptions before starting'),
     ParamSpec(name='duration_s', default=0.0, unit='s', low=0.0, high=1.0e7,
               description='stop after this much simulated time (0 = until stopped)'),
     ParamSpec(name='publish_encoders', default=True,
@@ -89,6 +91,7 @@ class MotorDriverNode(Node):
         self.mode = values['mode']
         self.command_timeout_s = values['command_timeout_s']
         self.lockstep_timeout_s = values['lockstep_timeout_s']
+        self.lockstep_min_subscribers = values['lockstep_min_subscribers']
         self.publish_encoders = values['publish_encoders']
         config = self.rig.config
         self.period_ns = config.period_ns
@@ -114,7 +117,8 @@ class MotorDriverNode(Node):
                              if self.publish_encoders else None)
         self._clock_pub = (self.create_publisher(Clock, '/clock', qos)
                            if self.mode == 'lockstep' else None)
-        self.create_subscription(Float64MultiArray, EFFORT_COMMAND, self._on_command, qos)
+        self._command_sub = self.create_subscription(Float64MultiArray, EFFORT_COMMAND,
+                                                     self._on_command, qos)
         self._motor_msg = JointState(name=[MOTOR_JOINT])
         self._encoder_msg = JointState(name=mass_names(config.n))
         self._diagnostics = Diagnostics(self, hardware_id='sim')
@@ -221,8 +225,8 @@ class MotorDriverNode(Node):
     # ----------------------------------------------------------------- lockstep
     def _lockstep_poll(self) -> None:
         if not self._started:
-            if (self._motor_pub.get_subscription_count() == 0
-                    or self.count_publishers(EFFORT_COMMAND) == 0):
+            if (self._motor_pub.get_subscription_count() < self.lockstep_min_subscribers
+                    or self._command_sub.get_publisher_count() == 0):
                 return
             self._started = True
             self._lockstep_publish()
