@@ -19,6 +19,7 @@ HERE = Path(__file__).resolve().parent
 EXECUTABLES = {
     'motor_driver': 'wave_control.nodes.motor_driver:main',
     'torque_observer': 'wave_control.nodes.torque_observer:main',
+    'position_estimator': 'wave_control.nodes.position_estimator:main',
 }
 
 

@@ -19,7 +19,8 @@ def test_gate_rejects_and_counts_bad_samples():
     assert gate.accept(500_000, ['motor_joint'], _arrays()) is not None  # backwards: reset
     assert gate.accept(900_000_000, ['motor_joint'], _arrays()) is not None  # gap: reset
     assert gate.counters == {'accepted': 3, 'rejected_names': 1, 'rejected_length': 1,
-                             'rejected_nonfinite': 1, 'rejected_duplicate': 1, 'resets': 2}
+                             'rejected_nonfinite': 1, 'rejected_duplicate': 1, 'resets': 2,
+                             'gaps': 1}
     assert len(resets) == 2 and gate.rejected == 4
 
 

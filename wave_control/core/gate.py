@@ -1,8 +1,9 @@
 """Input checks on joint-state samples, shared by every node that consumes them.
 
 A :class:`SampleGate` accepts a sample (stamp, names, arrays) or says why not, and counts.
-It never raises: bad input is rejected, and a stamp that goes backwards or a gap longer than
-``max_gap_s`` is accepted as a fresh start after asking the caller to reset.
+It never raises: bad input is rejected, and a stamp that goes backwards (or, with
+``reset_on_gap``, a gap longer than ``max_gap_s``) is accepted as a fresh start after asking
+the caller to reset. Gaps are counted either way.
 """
 
 from __future__ import annotations
@@ -11,7 +12,7 @@ import math
 from collections.abc import Callable, Sequence
 
 COUNTERS = ('accepted', 'rejected_names', 'rejected_length', 'rejected_nonfinite',
-            'rejected_duplicate', 'resets')
+            'rejected_duplicate', 'resets', 'gaps')
 
 
 class SampleGate:
@@ -19,8 +20,10 @@ class SampleGate:
 
     def __init__(self, expected: Sequence[str], *, max_gap_s: float,
                  on_reset: Callable[[], None] | None = None,
-                 fields: tuple[str, ...] = ('position', 'velocity', 'effort')) -> None:
+                 fields: tuple[str, ...] = ('position', 'velocity', 'effort'),
+                 reset_on_gap: bool = True) -> None:
         self.expected = list(expected)
+        self.reset_on_gap = reset_on_gap
         self.max_gap_s = max_gap_s
         self.fields = fields
         self._on_reset = on_reset
@@ -64,10 +67,14 @@ class SampleGate:
             if stamp_ns == last:
                 self._reject('rejected_duplicate', f'repeated stamp {stamp_ns} ns')
                 return None
-            if stamp_ns < last or (stamp_ns - last) * 1e-9 > self.max_gap_s:
+            gap = (stamp_ns - last) * 1e-9 > self.max_gap_s
+            if gap:
+                self.counters['gaps'] += 1
+                self.last_reason = f'gap of {(stamp_ns - last) * 1e-9:.3f} s'
+            if stamp_ns < last or (gap and self.reset_on_gap):
                 self.counters['resets'] += 1
-                self.last_reason = ('stamp went backwards' if stamp_ns < last else
-                                    f'gap of {(stamp_ns - last) * 1e-9:.3f} s')
+                if stamp_ns < last:
+                    self.last_reason = 'stamp went backwards'
                 if self._on_reset is not None:
                     self._on_reset()
         self.last_stamp_ns = stamp_ns

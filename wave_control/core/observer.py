@@ -32,6 +32,7 @@ import numpy as np
 import scipy.signal
 from numpy.typing import NDArray
 
+from wave_control.core.filters import FirstOrderSection
 from wave_control.core.params import ParamSpec, resolve
 
 DISCRETISATIONS = ('backward_euler', 'tustin')
@@ -107,33 +108,37 @@ class TorqueObserver:
 
     def __init__(self, config: ObserverConfig) -> None:
         self.config = config
+        self._filter = FirstOrderSection(*lowpass_coefficients(
+            config.g_dist_rad_s, config.rate_hz, config.discretisation))
         self._design()
         self.reset()
 
     def _design(self) -> None:
         c = self.config
-        self._b0, self._b1, self._a1 = lowpass_coefficients(c.g_dist_rad_s, c.rate_hz,
-                                                            c.discretisation)
+        self._filter.set_coefficients(*lowpass_coefficients(c.g_dist_rad_s, c.rate_hz,
+                                                            c.discretisation))
         self._gain_j = c.g_dist_rad_s * c.inertia_kg_m2
         self._torque_scale = c.torque_constant_n_m_a / c.drive_torque_constant_n_m_a
 
     def reset(self) -> None:
-        """Forget the filter state (the next sample starts from rest)."""
-        self._u_prev = 0.0
-        self._y_prev = 0.0
+        """Forget the filter state (the next sample starts from rest on its own value)."""
         self._started = False
+        self._last_input = 0.0
+        self._last_filtered = 0.0
+        self._last_velocity = 0.0
+        self._last_effort = 0.0
 
     def reconfigure(self, config: ObserverConfig) -> None:
-        """New gains/nominal values, keeping the output continuous (bumpless)."""
-        old_output = self._y_prev - self._gain_j * self._last_velocity if self._started else 0.0
+        """New gains/nominal values, keeping τ̂ where it was (bumpless)."""
+        estimate = self._last_filtered - self._gain_j * self._last_velocity
         self.config = config
         self._design()
         if self._started:
-            # Keep τ̂ where it was: re-seat the filter state for the new J_mn g.
-            self._y_prev = old_output + self._gain_j * self._last_velocity
-            self._u_prev = self._filter_input(self._last_effort, self._last_velocity)
+            self._last_filtered = estimate + self._gain_j * self._last_velocity
+            self._last_input = self._filter_input(self._last_effort, self._last_velocity)
+            self._filter.seat(self._last_input, self._last_filtered)
 
-    def _filter_input(self, effort_n_m: float, velocity_rad_s: float) -> float:
+    def _filter_input(self, effort_n_m, velocity_rad_s):
         return (self._torque_scale * effort_n_m
                 - self.config.damping_n_m_s_rad * velocity_rad_s
                 + self._gain_j * velocity_rad_s)
@@ -143,16 +148,12 @@ class TorqueObserver:
         u = self._filter_input(effort_n_m, velocity_rad_s)
         if not self._started:
             # Start at rest on the first sample's own value (no start-up transient).
-            self._u_prev = u
-            self._y_prev = u
+            self._filter.rest_at(u)
             self._started = True
-        # Same operation order as lfilter's transposed direct form: identical results.
-        y = self._b0 * u + (self._b1 * self._u_prev - self._a1 * self._y_prev)
-        self._u_prev = u
-        self._y_prev = y
-        self._last_effort = effort_n_m
-        self._last_velocity = velocity_rad_s
-        return y - self._gain_j * velocity_rad_s
+        filtered = self._filter.update(u)
+        self._last_input, self._last_filtered = u, filtered
+        self._last_effort, self._last_velocity = effort_n_m, velocity_rad_s
+        return filtered - self._gain_j * velocity_rad_s
 
     def run(self, effort_n_m: NDArray[np.float64],
             velocity_rad_s: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -161,11 +162,14 @@ class TorqueObserver:
         velocity = np.asarray(velocity_rad_s, dtype=float)
         if effort.size == 0:
             return np.zeros(0)
-        u = (self._torque_scale * effort - self.config.damping_n_m_s_rad * velocity
-             + self._gain_j * velocity)
-        zi = np.array([(self._b1 - self._a1) * u[0]])  # state of "at rest on u[0]"
-        y, _ = scipy.signal.lfilter([self._b0, self._b1], [1.0, self._a1], u, zi=zi)
-        return y - self._gain_j * velocity
+        u = self._filter_input(effort, velocity)
+        if not self._started:
+            self._filter.rest_at(float(u[0]))
+            self._started = True
+        filtered = self._filter.run(u)
+        self._last_input, self._last_filtered = float(u[-1]), float(filtered[-1])
+        self._last_effort, self._last_velocity = float(effort[-1]), float(velocity[-1])
+        return filtered - self._gain_j * velocity
 
     def force_n(self, torque_n_m: float) -> float:
         """Reflected force at the crank pin f̂ = τ̂ / r [N]."""

@@ -20,20 +20,21 @@ class JointInput(SampleGate):
 
     def __init__(self, node: Node, topic: str, expected: Sequence[str], *, max_gap_s: float,
                  on_reset: Callable[[], None] | None = None,
-                 fields: tuple[str, ...] = ('position', 'velocity', 'effort')) -> None:
-        super().__init__(expected, max_gap_s=max_gap_s, on_reset=on_reset, fields=fields)
+                 fields: tuple[str, ...] = ('position', 'velocity', 'effort'),
+                 reset_on_gap: bool = True) -> None:
+        super().__init__(expected, max_gap_s=max_gap_s, on_reset=on_reset, fields=fields,
+                         reset_on_gap=reset_on_gap)
         self._logger = node.get_logger()
         self._topic = topic
 
     def accept(self, msg: JointState) -> list[tuple[float, ...]] | None:  # type: ignore[override]
         """Rows for the expected joints of a message, or None (rejected, logged, counted)."""
-        resets = self.counters['resets']
+        events = self.counters['resets'] + self.counters['gaps']
         rows = super().accept(stamp_ns(msg), msg.name, {
             'position': msg.position, 'velocity': msg.velocity, 'effort': msg.effort})
         if rows is None:
             self._logger.warn(f'{self._topic}: rejected: {self.last_reason}',
                               throttle_duration_sec=1.0)
-        elif self.counters['resets'] != resets:
-            self._logger.warn(f'{self._topic}: {self.last_reason}: state reset',
-                              throttle_duration_sec=1.0)
+        elif self.counters['resets'] + self.counters['gaps'] != events:
+            self._logger.warn(f'{self._topic}: {self.last_reason}', throttle_duration_sec=1.0)
         return rows

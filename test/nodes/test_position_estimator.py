@@ -1,0 +1,97 @@
+"""The position_estimator node: the pipeline online equals batch, the graph, run-time changes."""
+
+from __future__ import annotations
+
+import numpy as np
+import yaml
+from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+from rcl_interfaces.srv import SetParameters
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray, MultiArrayDimension
+
+from wave_control.core.estimators import EstimatorConfig, PositionEstimator
+from wave_control.io.scenario import scenario_from_mapping
+from wave_control.tools.simulate import open_loop_commands, run
+
+CHIRP = {'kind': 'chirp', 'amplitude_a': 0.05, 'f0_hz': 0.5, 'f1_hz': 8.0, 'sweep_s': 2.0}
+
+
+def _stamp_ns(msg) -> int:
+    return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+
+
+def _set(probe, node: str, name: str, value: ParameterValue):
+    client = probe.node.create_client(SetParameters, f'/{node}/set_parameters')
+    assert client.wait_for_service(timeout_sec=10.0)
+    future = client.call_async(SetParameters.Request(parameters=[Parameter(name=name,
+                                                                           value=value)]))
+    assert probe.spin_until(future.done, 10.0)
+    return future.result().results[0]
+
+
+def test_pipeline_online_equals_batch_and_never_reads_encoders(start_node, probe, tmp_path):
+    identified = tmp_path / 'identified.yaml'
+    identified.write_text(yaml.safe_dump({'/**/position_estimator': {'ros__parameters': {
+        'chain': {'stiffness_n_m': [201.0, 199.0, 200.5]},
+        'identification': {'natural_frequencies_rad_s': [8.9, 24.9, 36.1],
+                           'boundary': 'closed_loop'}}}}))
+    scenario = scenario_from_mapping({'simulate': {'duration_s': 2.0, 'excitation': CHIRP}})
+    commands = open_loop_commands(scenario)
+    expected = run(scenario)
+    config = EstimatorConfig.from_params({
+        'chain.stiffness_n_m': [201.0, 199.0, 200.5],
+        'identification.natural_frequencies_rad_s': [8.9, 24.9, 36.1]})
+    batch = PositionEstimator(config).run(expected.motor_effort_n_m,
+                                          expected.motor_position_rad,
+                                          expected.reflected_torque_estimate_n_m)
+    period = scenario.rig.period_ns
+    estimates: dict[int, list[float]] = {}
+    modal: list[Float64MultiArray] = []
+    pub = probe.node.create_publisher(Float64MultiArray, 'motor/effort_command', 10)
+
+    def answer(msg: JointState) -> None:
+        k = _stamp_ns(msg) // period
+        estimates[k] = list(msg.position)
+        command = Float64MultiArray(data=[float(commands[k]) if k < len(commands) else 0.0])
+        command.layout.dim = [MultiArrayDimension(label=f'stamp={_stamp_ns(msg)}', size=1)]
+        pub.publish(command)
+
+    probe.node.create_subscription(JointState, 'estimator/joint_states', answer, 10)
+    probe.node.create_subscription(Float64MultiArray, 'estimator/modal_torques',
+                                   modal.append, 10)
+    start_node('torque_observer', {})
+    estimator = start_node('position_estimator', {'identification_file': str(identified)})
+    driver = start_node('motor_driver', {'mode': 'lockstep', 'duration_s': 2.0,
+                                         'lockstep_min_subscribers': 2})
+    assert probe.spin_until(lambda: len(estimates) >= scenario.samples, 60.0), (
+        f'{len(estimates)}\n{driver.output()}\n{estimator.output()}')
+    got = np.array([estimates[k] for k in range(scenario.samples)])
+    assert np.max(np.abs(got - batch.positions_m)) <= 1e-9
+    assert np.max(np.abs(got[:, 2])) > 1e-3
+    assert [d.label for d in modal[-1].layout.dim] == ['low_1', 'band_2', 'high_3']
+
+    graph = probe.node.get_subscriber_names_and_types_by_node('position_estimator', '/')
+    topics = {name for name, _ in graph}
+    assert '/motor/joint_states' in topics and '/observer/joint_states' in topics
+    assert not any('encoders' in name for name in topics)
+
+
+def test_method_and_masses_change_at_run_time(start_node, probe):
+    node = start_node('position_estimator', {})
+    method = ParameterValue(type=ParameterType.PARAMETER_STRING, string_value='rigid')
+    assert _set(probe, 'position_estimator', 'method', method).successful
+    bad = ParameterValue(type=ParameterType.PARAMETER_STRING, string_value='magic')
+    result = _set(probe, 'position_estimator', 'method', bad)
+    assert not result.successful and "parameter 'method'" in result.reason
+    masses = ParameterValue(type=ParameterType.PARAMETER_DOUBLE_ARRAY,
+                            double_array_value=[0.5, 1.5, 1.5])
+    assert _set(probe, 'position_estimator', 'chain.masses_kg', masses).successful
+    two = ParameterValue(type=ParameterType.PARAMETER_DOUBLE_ARRAY,
+                         double_array_value=[0.5, 1.5])
+    result = _set(probe, 'position_estimator', 'chain.masses_kg', two)
+    assert not result.successful and 'chain.masses_kg' in result.reason
+    missing = ParameterValue(type=ParameterType.PARAMETER_STRING, string_value='/nope.yaml')
+    result = _set(probe, 'position_estimator', 'identification_file', missing)
+    assert not result.successful and 'nope.yaml' in result.reason
+    assert node.process.poll() is None
+    assert 'estimator changed at run time' in node.output()

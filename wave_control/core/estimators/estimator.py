@@ -1,0 +1,84 @@
+"""The facade the node and the tools use: every method kept running, one published."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from wave_control.core.estimators.config import EstimatorConfig
+from wave_control.core.estimators.factoriser import (
+    FactoriserEstimator,
+    RigidEstimator,
+    band_labels,
+    design_bank,
+)
+from wave_control.core.estimators.kalman import KalmanEstimator
+from wave_control.core.filters import SosBank
+
+
+@dataclass
+class EstimateRecord:
+    """Batch output: positions/velocities of the chosen method and the band components."""
+
+    positions_m: NDArray[np.float64]
+    velocities_m_s: NDArray[np.float64]
+    components_n_m: NDArray[np.float64]
+    by_method: dict[str, tuple[NDArray[np.float64], NDArray[np.float64]]]
+
+
+class PositionEstimator:
+    """All three estimators on the same samples; ``config.method`` picks the published one.
+
+    Running them side by side makes a run-time change of ``method`` seamless: the new method
+    has its own history and does not restart from zero.
+    """
+
+    def __init__(self, config: EstimatorConfig) -> None:
+        self.config = config
+        self.bank = SosBank(design_bank(config))
+        self.labels = band_labels(config.n)
+        self.rigid = RigidEstimator(config)
+        self.factoriser = FactoriserEstimator(config)
+        self.kalman = KalmanEstimator(config)
+
+    def reconfigure(self, config: EstimatorConfig) -> None:
+        """New masses, frequencies, noise levels or method, effective from the next sample."""
+        if config.n != self.config.n:
+            raise ValueError('the number of masses cannot change at run time')
+        old = self.config
+        self.config = config
+        filters = (old.frequencies_rad_s, old.filter_order, old.band_edges, old.rate_hz)
+        if filters != (config.frequencies_rad_s, config.filter_order, config.band_edges,
+                       config.rate_hz):
+            states = self.bank.states
+            self.bank = SosBank(design_bank(config))
+            if all(a.shape == b.shape for a, b in zip(states, self.bank.states, strict=True)):
+                self.bank.states = states
+        self.rigid.configure(config)
+        self.factoriser.configure(config)
+        self.kalman.configure(config)
+
+    def update(self, effort_n_m: float, position_rad: float, tau_hat_n_m: float,
+               ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """One sample → (positions, velocities of the chosen method, band components)."""
+        components = self.bank.update(tau_hat_n_m)
+        rigid = self.rigid.update(tau_hat_n_m)
+        factorised = self.factoriser.update(components)
+        kalman = self.kalman.update(effort_n_m, position_rad, tau_hat_n_m)
+        chosen = {'rigid': rigid, 'modal_factoriser': factorised, 'kalman': kalman}
+        positions, velocities = chosen[self.config.method]
+        return positions, velocities, components
+
+    def run(self, effort_n_m: NDArray[np.float64], position_rad: NDArray[np.float64],
+            tau_hat_n_m: NDArray[np.float64]) -> EstimateRecord:
+        """A whole record at once (same results as :meth:`update` sample by sample)."""
+        components = self.bank.run(tau_hat_n_m)
+        by_method = {
+            'rigid': self.rigid.run(tau_hat_n_m),
+            'modal_factoriser': self.factoriser.run(components),
+            'kalman': self.kalman.run(effort_n_m, position_rad, tau_hat_n_m),
+        }
+        positions, velocities = by_method[self.config.method]
+        return EstimateRecord(positions, velocities, components, by_method)

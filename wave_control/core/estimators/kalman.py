@@ -1,0 +1,117 @@
+"""Steady-state Kalman filter on the full model: motor + crank + chain (exact ZOH).
+
+State ``[θ, x_1..x_n, ω, ẋ_1..ẋ_n]`` (+ the observer's filter state ``z`` when τ̂_ref is used
+as a measurement: ``ż = g (τ_ref(state) − z)``, so that τ̂ is modelled with its lag).
+Input: the motor torque the drive reports (effort = k_tn i_meas) over the previous period.
+Measurements: the encoder angle θ (and optionally τ̂_ref). Process noise: the current
+noise entering through the torque input (held per sample, as the drive measures it) and an
+unmodelled force on each mass. Gain from ``scipy.linalg.solve_discrete_are``.
+
+Because θ anchors the chain through the springs, the estimate does not drift.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.linalg
+from numpy.typing import NDArray
+
+from wave_control.core.estimators.config import EstimatorConfig
+from wave_control.core.rig import RigConfig, continuous_model, discretise_zoh
+
+
+def model_matrices(config: EstimatorConfig) -> tuple[NDArray[np.float64], NDArray[np.float64],
+                                                      NDArray[np.float64]]:
+    """Continuous ``A``, ``B`` (inputs: motor torque, force on each mass) and output ``C``."""
+    n = config.n
+    rig = RigConfig.from_params({
+        'motor.inertia_kg_m2': config.inertia_kg_m2,
+        'motor.damping_n_m_s_rad': config.motor_damping_n_m_s_rad,
+        'motor.torque_constant_n_m_a': 1.0,  # the input is the torque itself
+        'crank.radius_m': config.crank_radius_m,
+        'chain.masses_kg': list(config.masses_kg),
+        'chain.stiffness_n_m': list(config.stiffness_n_m),
+        'chain.damping_n_s_m': list(config.damping_n_s_m),
+        'chain.coulomb_friction_n': [0.0] * n,
+        'chain.load_masses_kg': [0.0] * n,
+        'rate_hz': config.rate_hz,
+    })
+    a, b = continuous_model(rig)
+    size = a.shape[0]
+    c = np.zeros((1, size))
+    c[0, 0] = 1.0
+    if config.use_reflected_torque:
+        r, k1, c1 = config.crank_radius_m, config.stiffness_n_m[0], config.damping_n_s_m[0]
+        torque_row = np.zeros(size)
+        torque_row[0], torque_row[1] = r * r * k1, -r * k1
+        torque_row[n + 1], torque_row[n + 2] = r * r * c1, -r * c1
+        g = config.g_dist_rad_s
+        a = np.block([[a, np.zeros((size, 1))], [g * torque_row[None, :], -g * np.ones((1, 1))]])
+        b = np.vstack([b, np.zeros((1, b.shape[1]))])
+        c = np.zeros((2, size + 1))
+        c[0, 0] = 1.0
+        c[1, size] = 1.0
+    return a, b, c
+
+
+class KalmanEstimator:
+    """Per-sample steady-state Kalman filter; :meth:`run` loops the same update over a record."""
+
+    def __init__(self, config: EstimatorConfig) -> None:
+        self.state: NDArray[np.float64] | None = None
+        self.configure(config)
+        self._started = False
+
+    def configure(self, config: EstimatorConfig) -> None:
+        """New model and noise levels; the physical state (positions, velocities) is kept."""
+        self.config = config
+        a, b, c = model_matrices(config)
+        self.a_d, b_d = discretise_zoh(a, b, config.period_s)
+        self.b_torque = b_d[:, 0].copy()
+        torque_sigma = config.torque_constant_n_m_a * config.current_noise_a
+        q = (torque_sigma**2 * np.outer(b_d[:, 0], b_d[:, 0])
+             + config.process_force_noise_n**2 * b_d[:, 1:] @ b_d[:, 1:].T)
+        q += 1e-18 * np.eye(q.shape[0])
+        angle_sigma = config.angle_noise_rad or (
+            2.0 * np.pi / config.encoder_counts_per_rev / np.sqrt(12.0))
+        noise = [angle_sigma**2]
+        if config.use_reflected_torque:
+            noise.append(config.reflected_torque_noise_n_m**2)
+        r = np.diag(noise)
+        p = scipy.linalg.solve_discrete_are(self.a_d.T, c.T, q, r)
+        self.gain = p @ c.T @ np.linalg.inv(c @ p @ c.T + r)
+        self.c = c
+        size = self.a_d.shape[0]
+        if self.state is None:
+            self.state = np.zeros(size)
+        elif self.state.size != size:  # the τ̂ measurement was switched on or off
+            physical = 2 * (config.n + 1)
+            resized = np.zeros(size)
+            resized[:physical] = self.state[:physical]
+            self.state = resized
+
+    def update(self, effort_n_m: float, position_rad: float,
+               tau_hat_n_m: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """One sample → (positions [m], velocities [m/s]) of the masses."""
+        if self._started:
+            self.state = self.a_d @ self.state + self.b_torque * effort_n_m
+        self._started = True
+        if self.c.shape[0] == 1:
+            innovation = np.array([position_rad - self.state[0]])
+        else:
+            innovation = np.array([position_rad, tau_hat_n_m]) - self.c @ self.state
+        self.state = self.state + self.gain @ innovation
+        n = self.config.n
+        return self.state[1:n + 1].copy(), self.state[n + 2:2 * n + 2].copy()
+
+    def run(self, effort_n_m: NDArray[np.float64], position_rad: NDArray[np.float64],
+            tau_hat_n_m: NDArray[np.float64]) -> tuple[NDArray[np.float64],
+                                                        NDArray[np.float64]]:
+        """A whole record (samples × masses)."""
+        count, n = len(effort_n_m), self.config.n
+        positions, velocities = np.zeros((count, n)), np.zeros((count, n))
+        for k in range(count):
+            positions[k], velocities[k] = self.update(float(effort_n_m[k]),
+                                                      float(position_rad[k]),
+                                                      float(tau_hat_n_m[k]))
+        return positions, velocities

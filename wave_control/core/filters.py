@@ -1,0 +1,100 @@
+"""Small discrete filters shared by the observer and the estimators.
+
+Each runs per sample (``update``) and over a whole record (``run``, through scipy.signal) with
+the same arithmetic, so the online and batch paths agree to the last bit.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.signal
+from numpy.typing import NDArray
+
+
+class FirstOrderSection:
+    """``y_k = b0 u_k + b1 u_{k−1} − a1 y_{k−1}`` (transposed direct form, as lfilter)."""
+
+    def __init__(self, b0: float, b1: float, a1: float) -> None:
+        self.b0, self.b1, self.a1 = b0, b1, a1
+        self.state = 0.0  # z = b1 u_{k-1} - a1 y_{k-1}
+
+    def set_coefficients(self, b0: float, b1: float, a1: float) -> None:
+        """New coefficients keeping the last output (the caller re-seats the state if needed)."""
+        self.b0, self.b1, self.a1 = b0, b1, a1
+
+    def rest_at(self, value: float) -> None:
+        """State of a filter whose input and output have both been ``value`` forever."""
+        self.state = (self.b1 - self.a1) * value
+
+    def seat(self, last_input: float, last_output: float) -> None:
+        """State from the last input and output (bumpless coefficient changes)."""
+        self.state = self.b1 * last_input - self.a1 * last_output
+
+    def update(self, u: float) -> float:
+        """One sample."""
+        y = self.b0 * u + self.state
+        self.state = self.b1 * u - self.a1 * y
+        return y
+
+    def run(self, u: NDArray[np.float64]) -> NDArray[np.float64]:
+        """A whole record from the current state (the state is advanced)."""
+        y, zf = scipy.signal.lfilter([self.b0, self.b1], [1.0, self.a1], np.asarray(u, float),
+                                     zi=[self.state])
+        self.state = float(zf[0])
+        return y
+
+
+def trapezoid_integrator(period_s: float, leak_time_s: float = 0.0) -> FirstOrderSection:
+    """Integrator ``1/s`` (or leaky ``1/(s + 1/τ)`` when ``leak_time_s > 0``), Tustin."""
+    if leak_time_s <= 0.0:
+        h = 0.5 * period_s
+        return FirstOrderSection(h, h, -1.0)
+    num, den, _ = scipy.signal.cont2discrete(([1.0], [1.0, 1.0 / leak_time_s]), period_s,
+                                             method='bilinear')
+    num = np.ravel(num)
+    return FirstOrderSection(float(num[0] / den[0]), float(num[1] / den[0]),
+                             float(den[1] / den[0]))
+
+
+class DoubleIntegrator:
+    """Acceleration [m/s²] → (position [m], velocity [m/s]) by two trapezoidal integrators."""
+
+    def __init__(self, period_s: float, leak_time_s: float = 0.0) -> None:
+        self.velocity = trapezoid_integrator(period_s, leak_time_s)
+        self.position = trapezoid_integrator(period_s, leak_time_s)
+
+    def update(self, acceleration: float) -> tuple[float, float]:
+        """One sample → (position, velocity)."""
+        v = self.velocity.update(acceleration)
+        return self.position.update(v), v
+
+    def run(self, acceleration: NDArray[np.float64]) -> tuple[NDArray[np.float64],
+                                                               NDArray[np.float64]]:
+        """A whole record → (positions, velocities)."""
+        v = self.velocity.run(acceleration)
+        return self.position.run(v), v
+
+
+class SosBank:
+    """A bank of SOS filters on one input; per-sample and batch through scipy.signal.sosfilt."""
+
+    def __init__(self, sections: list[NDArray[np.float64]]) -> None:
+        self.sections = [np.asarray(s, dtype=float) for s in sections]
+        self.states = [np.zeros((s.shape[0], 2)) for s in self.sections]
+
+    def update(self, x: float) -> NDArray[np.float64]:
+        """One sample → one output per filter."""
+        out = np.empty(len(self.sections))
+        sample = np.array([x])
+        for i, (sos, zi) in enumerate(zip(self.sections, self.states, strict=True)):
+            y, self.states[i] = scipy.signal.sosfilt(sos, sample, zi=zi)
+            out[i] = y[0]
+        return out
+
+    def run(self, x: NDArray[np.float64]) -> NDArray[np.float64]:
+        """A whole record → array (samples × filters)."""
+        x = np.asarray(x, dtype=float)
+        out = np.empty((len(x), len(self.sections)))
+        for i, (sos, zi) in enumerate(zip(self.sections, self.states, strict=True)):
+            out[:, i], self.states[i] = scipy.signal.sosfilt(sos, x, zi=zi)
+        return out

@@ -1,0 +1,181 @@
+"""``position_estimator``: the position of every mass from the motor's signals alone.
+
+Subscribes ``observer/joint_states`` (θ, ω, τ̂_ref) and ``motor/joint_states`` (effort) and
+pairs them by stamp; publishes ``estimator/joint_states`` (``mass_1..mass_n``: x̂ [m],
+ẋ̂ [m/s], the pair's stamp), ``estimator/modal_torques`` (the factoriser's band components
+[N m], labelled) and ``/diagnostics``. It never subscribes to ``encoders/…``.
+
+Load the impulse test's result by adding its YAML (``identify --out``) as a second
+``--params-file``, or name it in ``identification_file`` (also at run time: it is re-read).
+``method``, the masses (a load change), the stiffnesses and the noise levels change at run
+time, effective from the next sample.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray, MultiArrayDimension
+
+from wave_control.config import config_file
+from wave_control.core.errors import ParameterError, WaveControlError
+from wave_control.core.estimators import ESTIMATOR_PARAMS, EstimatorConfig, PositionEstimator
+from wave_control.core.params import ParamSpec
+from wave_control.io.topics import (
+    ESTIMATOR_STATES,
+    MODAL_TORQUES,
+    MOTOR_JOINT,
+    MOTOR_STATES,
+    OBSERVER_STATES,
+    mass_names,
+)
+from wave_control.io.yaml_params import load_yaml, node_parameters
+from wave_control.nodes._diagnostics import OK, WARN, Diagnostics
+from wave_control.nodes._joint_input import JointInput, stamp_ns
+from wave_control.nodes._params import declare, guard_changes
+from wave_control.nodes._runner import run_node
+
+NODE_PARAMS: tuple[ParamSpec, ...] = (
+    ParamSpec(name='identification_file', default='', runtime=True,
+              description='YAML written by `wave-control identify` (empty: use the parameters)'),
+    ParamSpec(name='max_gap_s', default=0.05, unit='s', low=0.0, low_exclusive=True,
+              high=60.0, runtime=True, description='a longer gap between samples is reported'),
+    ParamSpec(name='pairing_window', default=50, low=1, high=100000,
+              description='unpaired samples kept while waiting for their partner'),
+    ParamSpec(name='diagnostics_period_s', default=1.0, unit='s', low=0.01, high=3600.0,
+              description='period of /diagnostics'),
+)
+_ESTIMATOR_NAMES = {spec.name for spec in ESTIMATOR_PARAMS}
+
+
+def identification_values(path: str) -> dict[str, Any]:
+    """Estimator parameters from an identification YAML (only the estimator's names)."""
+    values = node_parameters(load_yaml(config_file(path)), 'position_estimator')
+    return {k: v for k, v in values.items() if k in _ESTIMATOR_NAMES}
+
+
+class PositionEstimatorNode(Node):
+    """Thin shell over :class:`~wave_control.core.estimators.PositionEstimator`."""
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__('position_estimator', **kwargs)
+        values = declare(self, ESTIMATOR_PARAMS + NODE_PARAMS)
+        self._values = {k: v for k, v in values.items() if k in _ESTIMATOR_NAMES}
+        if values['identification_file']:
+            self._values.update(identification_values(values['identification_file']))
+        config = EstimatorConfig.from_params(self._values)
+        self.estimator = PositionEstimator(config)
+        self.done = False
+        self._window = values['pairing_window']
+        self._motor: dict[int, float] = {}
+        self._observed: dict[int, tuple[float, float]] = {}
+        self.counters = {'published': 0, 'unpaired_dropped': 0}
+        qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+        gap = values['max_gap_s']
+        self._motor_in = JointInput(self, MOTOR_STATES, [MOTOR_JOINT], max_gap_s=gap,
+                                    on_reset=self._reset, reset_on_gap=False)
+        self._observer_in = JointInput(self, OBSERVER_STATES, [MOTOR_JOINT], max_gap_s=gap,
+                                       reset_on_gap=False)
+        self._states_pub = self.create_publisher(JointState, ESTIMATOR_STATES, qos)
+        self._modal_pub = self.create_publisher(Float64MultiArray, MODAL_TORQUES, qos)
+        self.create_subscription(JointState, MOTOR_STATES, self._on_motor, qos)
+        self.create_subscription(JointState, OBSERVER_STATES, self._on_observer, qos)
+        self._states = JointState(name=mass_names(config.n))
+        self._modal = Float64MultiArray()
+        self._modal.layout.dim = [MultiArrayDimension(label=label, size=1, stride=1)
+                                  for label in self.estimator.labels]
+        self._diagnostics = Diagnostics(self)
+        guard_changes(self, ESTIMATOR_PARAMS + NODE_PARAMS, self._apply_changes)
+        self.create_timer(values['diagnostics_period_s'], self._publish_diagnostics)
+        self.get_logger().info(
+            f'method {config.method}, masses {list(config.masses_kg)} kg, modes '
+            f'{[round(w, 3) for w in config.frequencies_rad_s]} rad/s')
+
+    # ----------------------------------------------------------------- parameters
+    def _apply_changes(self, changes: Mapping[str, Any]) -> None:
+        values = dict(self._values)
+        values.update({k: v for k, v in changes.items() if k in _ESTIMATOR_NAMES})
+        if changes.get('identification_file'):
+            try:
+                values.update(identification_values(changes['identification_file']))
+            except WaveControlError as exc:
+                raise ParameterError(f"parameter 'identification_file': {exc}") from exc
+        if 'max_gap_s' in changes:
+            self._motor_in.max_gap_s = self._observer_in.max_gap_s = changes['max_gap_s']
+        config = EstimatorConfig.from_params(values)
+        if config.n != self.estimator.config.n:
+            raise ParameterError(
+                f"parameter 'chain.masses_kg' must keep {self.estimator.config.n} entries at "
+                'run time (restart the node for another chain)')
+        self.estimator.reconfigure(config)
+        self._values = values
+        self.get_logger().info(f'estimator changed at run time: {sorted(changes)}')
+
+    def _reset(self) -> None:
+        self.estimator = PositionEstimator(self.estimator.config)
+        self._motor.clear()
+        self._observed.clear()
+
+    # ----------------------------------------------------------------- samples
+    def _on_motor(self, msg: JointState) -> None:
+        row = self._motor_in.accept(msg)
+        if row is not None:
+            self._motor[stamp_ns(msg)] = row[0][2]
+            self._pair(stamp_ns(msg))
+
+    def _on_observer(self, msg: JointState) -> None:
+        row = self._observer_in.accept(msg)
+        if row is not None:
+            self._observed[stamp_ns(msg)] = (row[0][0], row[0][2])
+            self._pair(stamp_ns(msg))
+
+    def _pair(self, stamp: int) -> None:
+        if stamp in self._motor and stamp in self._observed:
+            effort = self._motor.pop(stamp)
+            position, tau_hat = self._observed.pop(stamp)
+            for pending in (self._motor, self._observed):
+                for old in [s for s in pending if s < stamp]:
+                    del pending[old]
+                    self.counters['unpaired_dropped'] += 1
+            self._estimate(stamp, effort, position, tau_hat)
+            return
+        for pending in (self._motor, self._observed):
+            while len(pending) > self._window:
+                del pending[min(pending)]
+                self.counters['unpaired_dropped'] += 1
+
+    def _estimate(self, stamp: int, effort: float, position: float, tau_hat: float) -> None:
+        positions, velocities, components = self.estimator.update(effort, position, tau_hat)
+        states = self._states
+        states.header.stamp.sec, states.header.stamp.nanosec = divmod(stamp, 1_000_000_000)
+        states.position = positions.tolist()
+        states.velocity = velocities.tolist()
+        self._states_pub.publish(states)
+        self._modal.data = components.tolist()
+        self._modal_pub.publish(self._modal)
+        self.counters['published'] += 1
+
+    def _publish_diagnostics(self) -> None:
+        values: dict[str, object] = {f'motor_{k}': v for k, v in self._motor_in.counters.items()}
+        values.update({f'observer_{k}': v for k, v in self._observer_in.counters.items()})
+        values.update(self.counters)
+        config = self.estimator.config
+        values['method'] = config.method
+        values['masses_kg'] = list(config.masses_kg)
+        values['frequencies_rad_s'] = [round(w, 4) for w in config.frequencies_rad_s]
+        bad = self._motor_in.rejected + self._observer_in.rejected
+        level = WARN if bad or self.counters['unpaired_dropped'] else OK
+        self._diagnostics.publish(level, f'{bad} samples rejected' if bad else 'running', values)
+
+
+def main(args: list[str] | None = None) -> int:
+    """Entry point of ``ros2 run wave_control position_estimator``."""
+    return run_node(PositionEstimatorNode, args)
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())
