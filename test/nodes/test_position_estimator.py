@@ -56,11 +56,15 @@ def test_pipeline_online_equals_batch_and_never_reads_encoders(start_node, probe
         command.layout.dim = [MultiArrayDimension(label=f'stamp={_stamp_ns(msg)}', size=1)]
         pub.publish(command)
 
-    probe.node.create_subscription(JointState, 'estimator/joint_states', answer, 10)
+    sub = probe.node.create_subscription(JointState, 'estimator/joint_states', answer, 10)
     probe.node.create_subscription(Float64MultiArray, 'estimator/modal_torques',
                                    modal.append, 10)
     start_node('torque_observer', {})
     estimator = start_node('position_estimator', {'identification_file': str(identified)})
+    assert probe.spin_until(lambda: sub.get_publisher_count() > 0 and probe.node.count_publishers(
+        '/observer/joint_states') > 0 and probe.node.count_subscribers(
+        '/observer/joint_states') > 0, 20.0)  # graph matched
+    probe.spin_for(0.3)
     driver = start_node('motor_driver', {'mode': 'lockstep', 'duration_s': 2.0,
                                          'lockstep_min_subscribers': 2})
     assert probe.spin_until(lambda: len(estimates) >= scenario.samples, 60.0), (

@@ -38,8 +38,9 @@ def test_online_observer_equals_batch_core(start_node, probe):
         command.layout.dim = [MultiArrayDimension(label=f'stamp={_stamp_ns(msg)}', size=1)]
         pub.publish(command)
 
-    probe.node.create_subscription(JointState, 'observer/joint_states', answer, 10)
+    sub = probe.node.create_subscription(JointState, 'observer/joint_states', answer, 10)
     observer = start_node('torque_observer', {})
+    assert probe.spin_until(lambda: sub.get_publisher_count() > 0, 20.0)  # graph matched
     driver = start_node('motor_driver', {'mode': 'lockstep', 'duration_s': 2.0,
                                          'lockstep_min_subscribers': 1})
     assert probe.spin_until(lambda: len(observed) >= scenario.samples, 60.0), (
