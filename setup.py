@@ -20,6 +20,7 @@ EXECUTABLES = {
     'motor_driver': 'wave_control.nodes.motor_driver:main',
     'torque_observer': 'wave_control.nodes.torque_observer:main',
     'position_estimator': 'wave_control.nodes.position_estimator:main',
+    'controller': 'wave_control.nodes.controller:main',
 }
 
 
@@ -53,7 +54,7 @@ setup(
         *config_data_files(),
     ],
     python_requires='>=3.10',
-    install_requires=['numpy', 'scipy', 'pyyaml', 'rosbags>=0.10', 'matplotlib'],
+    install_requires=['numpy', 'scipy', 'pyyaml', 'rosbags>=0.10', 'matplotlib', 'control'],
     extras_require={
         # ROS 2 Jazzy from PyPI wheels; on a full ROS install these come from the distribution.
         'pypi-ros': ['ros-jazzy-rclpy[fastrtps]', 'ros-jazzy-common-interfaces'],

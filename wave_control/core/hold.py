@@ -52,7 +52,7 @@ class HoldConfig:
 class HoldLoop:
     """Per-sample hold-loop torque."""
 
-    def __init__(self, config: HoldConfig, reference_rad: float = 0.0) -> None:
+    def __init__(self, config: HoldConfig, reference_rad: float | None = 0.0) -> None:
         self.config = config
         self.reference_rad = reference_rad
 
@@ -65,5 +65,6 @@ class HoldLoop:
     def torque_n_m(self, time_s: float, position_rad: float, velocity_rad_s: float) -> float:
         """Hold torque plus pulse for one motor sample."""
         c = self.config
-        return (-c.stiffness_n_m_rad * (position_rad - self.reference_rad)
+        reference = self.reference_rad or 0.0
+        return (-c.stiffness_n_m_rad * (position_rad - reference)
                 - c.damping_n_m_s_rad * velocity_rad_s + self.pulse_n_m(time_s))

@@ -8,15 +8,21 @@ order the ROS graph follows, so a lockstep run and :func:`run_pipeline` compute 
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass, replace
 
 import numpy as np
 
+from wave_control.core.controller import ControlInput, Controller
+from wave_control.core.estimators import PositionEstimator
 from wave_control.core.observer import TorqueObserver
 from wave_control.core.record import RunRecord
-from wave_control.core.rig import MotorSample, Rig
+from wave_control.core.rig import MotorSample, Rig, TruthSample
 
-CommandFn = Callable[[int, MotorSample, float], float]
-"""``(sample index, motor sample, τ̂_ref or NaN) → torque command [N m]``."""
+CommandFn = Callable[[int, MotorSample, TruthSample, float], float]
+"""``(sample index, motor sample, truth, τ̂_ref or NaN) → torque command [N m]``.
+
+The truth (verification encoders) is there for baselines and logging; the estimation and
+control paths never use it."""
 
 
 def run_pipeline(rig: Rig, count: int, command: CommandFn,
@@ -31,7 +37,7 @@ def run_pipeline(rig: Rig, count: int, command: CommandFn,
         motor, truth = rig.sample()
         tau_hat = (observer.update(motor.effort_n_m, motor.velocity_rad_s)
                    if observer is not None else float('nan'))
-        torque = command(k, motor, tau_hat)
+        torque = command(k, motor, truth, tau_hat)
         rows[k] = (t, motor.position_rad, motor.velocity_rad_s, motor.current_a,
                    motor.effort_n_m, truth.reflected_torque_n_m, tau_hat, torque)
         positions[k] = truth.positions_m
@@ -55,4 +61,81 @@ def run_open_loop(rig: Rig, torque_commands_n_m: Sequence[float],
                   observer: TorqueObserver | None = None) -> RunRecord:
     """Run the rig with a precomputed torque-command sequence [N m]."""
     commands = np.asarray(torque_commands_n_m, dtype=float)
-    return run_pipeline(rig, len(commands), lambda k, _motor, _tau: float(commands[k]), observer)
+    return run_pipeline(rig, len(commands), lambda k, _m, _t, _q: float(commands[k]), observer)
+
+
+@dataclass
+class ClosedLoopRecord:
+    """A closed-loop run: the rig's record plus estimates, reference and band components."""
+
+    run: RunRecord
+    estimate_positions_m: np.ndarray
+    estimate_velocities_m_s: np.ndarray
+    components_n_m: np.ndarray
+    reference_m: np.ndarray
+    phase: list[str]
+
+
+@dataclass(frozen=True)
+class LoadChange:
+    """At ``time_s``: the rig's extra loads [kg] and the masses the estimator is told [kg]."""
+
+    time_s: float
+    rig_loads_kg: tuple[float, ...]
+    estimator_masses_kg: tuple[float, ...] | None
+
+
+def step_reference(steps: Sequence[tuple[float, float]]) -> Callable[[float], float]:
+    """Piecewise-constant reference [m]: ``steps`` of (time [s], value [m]), 0 before."""
+    ordered = sorted(steps)
+
+    def reference(time_s: float) -> float:
+        value = 0.0
+        for at, x in ordered:
+            if time_s + 1e-12 >= at:
+                value = x
+        return value
+
+    return reference
+
+
+def run_closed_loop(rig: Rig, count: int, *, observer: TorqueObserver,
+                    estimator: PositionEstimator, controller: Controller,
+                    reference: Callable[[float], float], feedback: str = 'estimate',
+                    load_changes: Sequence[LoadChange] = ()) -> ClosedLoopRecord:
+    """The whole graph in one loop: rig → observer → estimator → controller → rig.
+
+    ``feedback='encoder'`` hands the controller the verification encoders instead of the
+    estimate (a baseline that exists only here, for comparison).
+    """
+    n = rig.config.n
+    estimates = np.zeros((count, n))
+    estimate_velocities = np.zeros((count, n))
+    components = np.zeros((count, n))
+    references = np.zeros(count)
+    phases: list[str] = []
+    changes = sorted(load_changes, key=lambda c: c.time_s)
+
+    def command(k: int, motor: MotorSample, truth: TruthSample, tau_hat: float) -> float:
+        t = k * rig.config.period_ns * 1e-9  # as a node computes it from the stamp
+        while changes and t + 1e-12 >= changes[0].time_s:
+            change = changes.pop(0)
+            rig.reconfigure(load_masses_kg=change.rig_loads_kg)
+            if change.estimator_masses_kg is not None:
+                estimator.reconfigure(replace(estimator.config,
+                                              masses_kg=change.estimator_masses_kg))
+        positions, velocities, parts = estimator.update(motor.effort_n_m, motor.position_rad,
+                                                        tau_hat)
+        estimates[k], estimate_velocities[k], components[k] = positions, velocities, parts
+        if feedback == 'encoder':
+            positions, velocities = truth.positions_m, truth.velocities_m_s
+        x_ref = reference(t)
+        references[k] = x_ref
+        torque = controller.update(ControlInput(t, motor.position_rad, motor.velocity_rad_s,
+                                                tau_hat, positions, velocities, x_ref))
+        phases.append(controller.phase)
+        return torque
+
+    record = run_pipeline(rig, count, command, observer)
+    return ClosedLoopRecord(record, estimates, estimate_velocities, components, references,
+                            phases)

@@ -10,10 +10,15 @@ A scenario YAML looks like::
     simulate:
       duration_s: 10.0
       storage: mcap                           # or sqlite3
-      control: open_loop                      # open_loop (excitation) | hold (impulse test)
+      control: open_loop                      # open_loop | hold (impulse test) | closed_loop
       excitation: {kind: chirp, amplitude_a: 0.05, f0_hz: 0.5, f1_hz: 8.0, sweep_s: 10.0}
       hold: {stiffness_n_m_rad: 1.0, damping_n_m_s_rad: 3.5e-3}
-      pulse: {amplitude_n_m: 0.2, width_s: 0.01, start_s: 0.5}
+      pulse: {amplitude_n_m: 0.25, width_s: 0.08, start_s: 0.5}
+      feedback: estimate                      # closed_loop: estimate | encoder (baseline)
+      reference: [[0.5, 0.05]]                # closed_loop: steps of (time s, x_ref m)
+      load_changes: [{time_s: 5.0, rig_loads_kg: [0, 1, 1], estimator_masses_kg: [0.5, 1.5, 1.5]}]
+    estimator: {method: kalman}               # position_estimator parameters (+ _params_file)
+    controller: {mode: pid}                   # controller parameters (+ _params_file)
 
 Relative paths are looked up next to the scenario file, then in the package's config folder.
 """
@@ -26,11 +31,14 @@ from pathlib import Path
 from typing import Any
 
 from wave_control.config import config_file
+from wave_control.core.controller import CONTROLLER_PARAMS, ControllerConfig
 from wave_control.core.errors import ConfigFileError
+from wave_control.core.estimators import ESTIMATOR_PARAMS, EstimatorConfig
 from wave_control.core.excitation import Excitation
 from wave_control.core.hold import HoldConfig
 from wave_control.core.observer import OBSERVER_PARAMS, ObserverConfig
 from wave_control.core.params import ParamSpec, flatten, resolve
+from wave_control.core.pipeline import LoadChange
 from wave_control.core.rig import RIG_PARAMS, RigConfig
 from wave_control.io.yaml_params import load_yaml, node_parameters
 
@@ -39,10 +47,14 @@ SIMULATE_PARAMS: tuple[ParamSpec, ...] = (
               high=1.0e6, description='length of the simulated run'),
     ParamSpec(name='storage', default='mcap', choices=('mcap', 'sqlite3'),
               description='rosbag2 storage plugin of DIR/bag'),
-    ParamSpec(name='control', default='open_loop', choices=('open_loop', 'hold'),
-              description='open-loop excitation, or the hold loop with a pulse (impulse test)'),
+    ParamSpec(name='control', default='open_loop', choices=('open_loop', 'hold', 'closed_loop'),
+              description='open-loop excitation, the hold loop with a pulse (impulse test), '
+                          'or the controller (its mode in the controller section)'),
+    ParamSpec(name='feedback', default='estimate', choices=('estimate', 'encoder'),
+              description='closed loop: the estimate, or (a baseline only here) the encoders'),
 )
-_SECTIONS = {'rig', 'rig_params_file', 'observer', 'observer_params_file', 'simulate'}
+_SECTIONS = {'rig', 'rig_params_file', 'observer', 'observer_params_file', 'estimator',
+             'estimator_params_file', 'controller', 'controller_params_file', 'simulate'}
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -51,11 +63,16 @@ class Scenario:
 
     rig: RigConfig
     observer: ObserverConfig
+    estimator: EstimatorConfig
+    controller: ControllerConfig
     excitation: Excitation
     hold: HoldConfig
     control: str
+    feedback: str
     duration_s: float
     storage: str
+    reference_steps: tuple[tuple[float, float], ...] = ()
+    load_changes: tuple[LoadChange, ...] = ()
 
     @property
     def samples(self) -> int:
@@ -107,16 +124,42 @@ def scenario_from_mapping(document: Mapping[str, Any], base: Path | None = None)
         excitation['csv_path'] = str(_resolve_relative(str(excitation['csv_path']), base))
     hold_values = flatten({'hold': section.pop('hold', None) or {},
                            'pulse': section.pop('pulse', None) or {}})
+    steps = tuple((float(t), float(x)) for t, x in section.pop('reference', None) or ())
+    changes = tuple(_load_change(c, rig.n) for c in section.pop('load_changes', None) or ())
     sim = resolve(SIMULATE_PARAMS, section)
+    estimator_values = _section(document, 'estimator', 'position_estimator', ESTIMATOR_PARAMS,
+                                base, 'position_estimator.yaml')
+    controller_values = _section(document, 'controller', 'controller', CONTROLLER_PARAMS, base,
+                                 'controller.yaml')
     return Scenario(
         rig=rig,
         observer=ObserverConfig.from_params(observer_values),
+        estimator=EstimatorConfig.from_params(estimator_values),
+        controller=ControllerConfig.from_params(controller_values),
         excitation=Excitation.from_params(excitation),
         hold=HoldConfig.from_params(hold_values),
         control=str(sim['control']),
+        feedback=str(sim['feedback']),
         duration_s=float(sim['duration_s']),
         storage=str(sim['storage']),
+        reference_steps=steps,
+        load_changes=changes,
     )
+
+
+def _load_change(entry: Mapping[str, Any], n: int) -> LoadChange:
+    try:
+        loads = tuple(float(v) for v in entry['rig_loads_kg'])
+        masses = entry.get('estimator_masses_kg')
+        change = LoadChange(float(entry['time_s']), loads,
+                            tuple(float(v) for v in masses) if masses is not None else None)
+    except (KeyError, TypeError, ValueError) as exc:
+        raise ConfigFileError(
+            'simulate.load_changes entries need time_s, rig_loads_kg and optionally '
+            f'estimator_masses_kg: {exc}') from exc
+    if len(change.rig_loads_kg) != n or (masses is not None and len(masses) != n):
+        raise ConfigFileError(f'simulate.load_changes: need {n} values per list')
+    return change
 
 
 def load_scenario(path: Path | str) -> Scenario:

@@ -14,9 +14,19 @@ from typing import Any
 
 import numpy as np
 
+from wave_control.core.controller import Controller
+from wave_control.core.estimators import PositionEstimator
+from wave_control.core.estimators.factoriser import band_labels
 from wave_control.core.hold import HoldLoop
+from wave_control.core.metrics import estimation_metrics, step_metrics
 from wave_control.core.observer import TorqueObserver
-from wave_control.core.pipeline import CommandFn, run_pipeline
+from wave_control.core.pipeline import (
+    ClosedLoopRecord,
+    CommandFn,
+    run_closed_loop,
+    run_pipeline,
+    step_reference,
+)
 from wave_control.core.record import RunRecord
 from wave_control.core.rig import Rig
 from wave_control.io.bag import BagWriter, float_array, joint_state
@@ -24,9 +34,12 @@ from wave_control.io.scenario import Scenario, load_scenario
 from wave_control.io.topics import (
     EFFORT_COMMAND,
     ENCODER_STATES,
+    ESTIMATOR_STATES,
+    MODAL_TORQUES,
     MOTOR_JOINT,
     MOTOR_STATES,
     OBSERVER_STATES,
+    REFERENCE,
     absolute,
     mass_names,
 )
@@ -49,15 +62,25 @@ def command_function(scenario: Scenario) -> CommandFn:
     if scenario.control == 'hold':
         hold = HoldLoop(scenario.hold)
         period = scenario.rig.period_s
-        return lambda k, motor, _tau: float(commands[k]) + hold.torque_n_m(
+        return lambda k, motor, _truth, _tau: float(commands[k]) + hold.torque_n_m(
             k * period, motor.position_rad, motor.velocity_rad_s)
-    return lambda k, _motor, _tau: float(commands[k])
+    return lambda k, _motor, _truth, _tau: float(commands[k])
 
 
 def run(scenario: Scenario) -> RunRecord:
-    """Run the scenario on a fresh rig, with the observer."""
+    """Run an open-loop or hold scenario on a fresh rig, with the observer."""
     return run_pipeline(Rig(scenario.rig), scenario.samples, command_function(scenario),
                         TorqueObserver(scenario.observer))
+
+
+def run_closed(scenario: Scenario) -> ClosedLoopRecord:
+    """Run a closed-loop scenario: rig, observer, estimator and controller in one loop."""
+    return run_closed_loop(
+        Rig(scenario.rig), scenario.samples, observer=TorqueObserver(scenario.observer),
+        estimator=PositionEstimator(scenario.estimator),
+        controller=Controller(scenario.controller),
+        reference=step_reference(scenario.reference_steps), feedback=scenario.feedback,
+        load_changes=scenario.load_changes)
 
 
 def sample_stamps_ns(count: int, period_ns: int) -> np.ndarray:
@@ -66,14 +89,19 @@ def sample_stamps_ns(count: int, period_ns: int) -> np.ndarray:
 
 
 def write_bag(record: RunRecord, path: Path, *, period_ns: int, storage: str = 'mcap',
-              namespace: str = '/', custom: dict[str, str] | None = None) -> dict[str, int]:
+              namespace: str = '/', custom: dict[str, str] | None = None,
+              closed: ClosedLoopRecord | None = None,
+              band_labels: list[str] | None = None) -> dict[str, int]:
     """Write a record as the graph would publish it; returns message counts per topic."""
     names = mass_names(record.mass_positions_m.shape[1])
     keys = [MOTOR_STATES, ENCODER_STATES, EFFORT_COMMAND]
     if record.has_observer:
         keys.append(OBSERVER_STATES)
+    if closed is not None:
+        keys += [ESTIMATOR_STATES, MODAL_TORQUES, REFERENCE]
     topics = {key: absolute(key, namespace) for key in keys}
     stamps = sample_stamps_ns(len(record.time_s), period_ns)
+    references = 0
     with BagWriter(path, storage=storage) as bag:
         bag.set_custom_data('wave_control.writer', 'simulate')
         for key, value in (custom or {}).items():
@@ -89,9 +117,39 @@ def write_bag(record: RunRecord, path: Path, *, period_ns: int, storage: str = '
                 bag.write(topics[OBSERVER_STATES], joint_state(
                     stamp, [MOTOR_JOINT], [theta], [omega],
                     [record.reflected_torque_estimate_n_m[k]]), stamp)
+            if closed is not None:
+                bag.write(topics[ESTIMATOR_STATES], joint_state(
+                    stamp, names, closed.estimate_positions_m[k],
+                    closed.estimate_velocities_m_s[k]), stamp)
+                bag.write(topics[MODAL_TORQUES], float_array(
+                    closed.components_n_m[k], band_labels or []), stamp)
+                if k == 0 or closed.reference_m[k] != closed.reference_m[k - 1]:
+                    bag.write(topics[REFERENCE], float_array([closed.reference_m[k]]), stamp)
+                    references += 1
             bag.write(topics[EFFORT_COMMAND], float_array(
                 [record.torque_command_n_m[k]], [stamp_label(stamp)]), stamp)
-    return dict.fromkeys(topics.values(), len(stamps))
+    counts = dict.fromkeys(topics.values(), len(stamps))
+    if closed is not None:
+        counts[topics[REFERENCE]] = references
+    return counts
+
+
+def closed_loop_metrics(scenario: Scenario, closed: ClosedLoopRecord) -> dict[str, Any]:
+    """The contract's ``estimation`` and ``step`` blocks for a closed-loop run."""
+    names = mass_names(scenario.rig.n)
+    out: dict[str, Any] = {'estimation': estimation_metrics(
+        closed.estimate_positions_m, closed.run.mass_positions_m, names)}
+    steps = [s for s in scenario.reference_steps if s[1] != 0.0]
+    if steps:
+        target = int(scenario.controller['target_mass'])
+        step_time, final = steps[0]
+        until = steps[1][0] if len(steps) > 1 else closed.run.time_s[-1] + 1.0
+        window = closed.run.time_s < until
+        out['step'] = step_metrics(closed.run.time_s[window],
+                                   closed.run.mass_positions_m[window, target - 1],
+                                   step_time_s=step_time, initial_m=0.0, final_m=final,
+                                   mass=names[target - 1])
+    return out
 
 
 def scenario_metadata(scenario: Scenario) -> dict[str, str]:
@@ -120,10 +178,12 @@ def simulate(config: Path | str, out_dir: Path | str, *, plot: bool = False) -> 
     if bag_path.exists():
         shutil.rmtree(bag_path)
     started = time.perf_counter()
-    record = run(scenario)
+    closed = run_closed(scenario) if scenario.control == 'closed_loop' else None
+    record = closed.run if closed is not None else run(scenario)
     computed = time.perf_counter() - started
     counts = write_bag(record, bag_path, period_ns=scenario.rig.period_ns,
-                       storage=scenario.storage, custom=scenario_metadata(scenario))
+                       storage=scenario.storage, custom=scenario_metadata(scenario),
+                       closed=closed, band_labels=band_labels(scenario.rig.n))
     metrics: dict[str, Any] = {
         'simulation': {
             'samples': len(record.time_s),
@@ -141,6 +201,8 @@ def simulate(config: Path | str, out_dir: Path | str, *, plot: bool = False) -> 
         'loop': {'rate_hz': scenario.rig.rate_hz, 'missed_cycles': 0},
         'recording': {'messages': counts, 'gaps': dict.fromkeys(counts, 0)},
     }
+    if closed is not None:
+        metrics.update(closed_loop_metrics(scenario, closed))
     if plot:
         from wave_control.plots import plot_rig_record
 

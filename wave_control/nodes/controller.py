@@ -1,0 +1,201 @@
+"""``controller``: PID on the estimated position, wave-based control, hold, position moves.
+
+Subscribes ``estimator/joint_states`` and ``observer/joint_states`` (paired by stamp) and
+``controller/reference`` (``[x_ref]`` m); publishes ``motor/effort_command`` (``[τ]`` N m,
+``layout.dim[0].label = stamp=<ns>`` of the sample it answers) and ``/diagnostics``. In mode
+``hold`` it answers every observer sample without waiting for an estimate. It never subscribes
+to ``encoders/…``.
+
+Non-finite estimates or samples → zero torque and an ERROR (counted); a bad reference is
+rejected and the last good one kept. ``mode``, ``target_mass``, gains and shaping change at
+run time (bumpless: the PID integral and the wave state are kept).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from typing import Any
+
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray, MultiArrayDimension
+
+from wave_control.core.controller import (
+    CONTROLLER_PARAMS,
+    ControlInput,
+    Controller,
+    ControllerConfig,
+)
+from wave_control.core.params import ParamSpec
+from wave_control.io.topics import (
+    EFFORT_COMMAND,
+    ESTIMATOR_STATES,
+    MOTOR_JOINT,
+    OBSERVER_STATES,
+    REFERENCE,
+    mass_names,
+)
+from wave_control.nodes._diagnostics import ERROR, OK, WARN, Diagnostics
+from wave_control.nodes._joint_input import JointInput, stamp_ns
+from wave_control.nodes._params import declare, guard_changes
+from wave_control.nodes._runner import run_node
+
+NODE_PARAMS: tuple[ParamSpec, ...] = (
+    ParamSpec(name='n_masses', default=3, low=1, high=1000,
+              description='number of masses in estimator/joint_states'),
+    ParamSpec(name='reference_m', default=0.0, unit='m', low=-100.0, high=100.0,
+              description='reference before any controller/reference message'),
+    ParamSpec(name='max_gap_s', default=0.05, unit='s', low=0.0, low_exclusive=True,
+              high=60.0, runtime=True, description='a longer gap between samples is reported'),
+    ParamSpec(name='pairing_window', default=50, low=1, high=100000,
+              description='unpaired samples kept while waiting for their partner'),
+    ParamSpec(name='diagnostics_period_s', default=1.0, unit='s', low=0.01, high=3600.0,
+              description='period of /diagnostics'),
+)
+_CONTROLLER_NAMES = {spec.name for spec in CONTROLLER_PARAMS}
+
+
+class ControllerNode(Node):
+    """Thin shell over :class:`~wave_control.core.controller.Controller`."""
+
+    def __init__(self, **kwargs: Any) -> None:
+        super().__init__('controller', **kwargs)
+        values = declare(self, CONTROLLER_PARAMS + NODE_PARAMS)
+        self._values = {k: v for k, v in values.items() if k in _CONTROLLER_NAMES}
+        self.controller = Controller(ControllerConfig.from_params(self._values))
+        self.done = False
+        self.reference_m = values['reference_m']
+        self._window = values['pairing_window']
+        n = values['n_masses']
+        self._observed: dict[int, tuple[float, float, float]] = {}
+        self._estimated: dict[int, tuple[list[float], list[float]]] = {}
+        self.counters = dict.fromkeys(('commands', 'zero_torque_nonfinite', 'rejected_reference',
+                                       'unpaired_dropped'), 0)
+        qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+        gap = values['max_gap_s']
+        self._observer_in = JointInput(self, OBSERVER_STATES, [MOTOR_JOINT], max_gap_s=gap,
+                                       on_reset=self._reset, reset_on_gap=False)
+        self._estimator_in = JointInput(self, ESTIMATOR_STATES, mass_names(n), max_gap_s=gap,
+                                        fields=('position', 'velocity'), reset_on_gap=False)
+        self._command_pub = self.create_publisher(Float64MultiArray, EFFORT_COMMAND, qos)
+        self.create_subscription(JointState, OBSERVER_STATES, self._on_observer, qos)
+        self.create_subscription(JointState, ESTIMATOR_STATES, self._on_estimate, qos)
+        self.create_subscription(Float64MultiArray, REFERENCE, self._on_reference, qos)
+        self._command = Float64MultiArray(data=[0.0])
+        self._command.layout.dim = [MultiArrayDimension(label='', size=1, stride=1)]
+        self._diagnostics = Diagnostics(self)
+        self._error_text = ''
+        guard_changes(self, CONTROLLER_PARAMS + NODE_PARAMS, self._apply_changes)
+        self.create_timer(values['diagnostics_period_s'], self._publish_diagnostics)
+        self.get_logger().info(f"mode {self._values['mode']}, target mass_"
+                               f"{self._values['target_mass']}")
+
+    def _apply_changes(self, changes: Mapping[str, Any]) -> None:
+        values = dict(self._values)
+        values.update({k: v for k, v in changes.items() if k in _CONTROLLER_NAMES})
+        self.controller.configure(ControllerConfig.from_params(values))
+        self._values = values
+        if 'max_gap_s' in changes:
+            self._observer_in.max_gap_s = self._estimator_in.max_gap_s = changes['max_gap_s']
+        self.get_logger().info(f'controller changed at run time: {sorted(changes)}')
+
+    def _reset(self) -> None:
+        self.controller = Controller(self.controller.config)
+        self._observed.clear()
+        self._estimated.clear()
+
+    def _on_reference(self, msg: Float64MultiArray) -> None:
+        if len(msg.data) != 1 or not math.isfinite(msg.data[0]):
+            self.counters['rejected_reference'] += 1
+            self.get_logger().warn(f'{REFERENCE}: rejected {list(msg.data)} (want one finite '
+                                   'value in metres)', throttle_duration_sec=1.0)
+            return
+        self.reference_m = float(msg.data[0])
+
+    def _on_observer(self, msg: JointState) -> None:
+        row = self._observer_in.accept(msg)
+        if row is None:
+            return
+        stamp = stamp_ns(msg)
+        self._observed[stamp] = row[0]
+        if self._values['mode'] == 'hold':
+            n = len(self._estimator_in.expected)
+            self._answer(stamp, row[0], ([0.0] * n, [0.0] * n))
+            self._observed.pop(stamp, None)
+            return
+        self._pair(stamp)
+
+    def _on_estimate(self, msg: JointState) -> None:
+        stamp = stamp_ns(msg)
+        values = list(msg.position), list(msg.velocity)
+        row = self._estimator_in.accept(msg)
+        if row is None:
+            if self._estimator_in.last_reason.startswith('non-finite'):
+                self._estimated[stamp] = values  # answered with zero torque and an ERROR
+                self._pair(stamp)
+            return
+        self._estimated[stamp] = ([r[0] for r in row], [r[1] for r in row])
+        self._pair(stamp)
+
+    def _pair(self, stamp: int) -> None:
+        if stamp in self._observed and stamp in self._estimated:
+            observed = self._observed.pop(stamp)
+            estimate = self._estimated.pop(stamp)
+            for pending in (self._observed, self._estimated):
+                for old in [s for s in pending if s < stamp]:
+                    del pending[old]
+                    self.counters['unpaired_dropped'] += 1
+            self._answer(stamp, observed, estimate)
+            return
+        for pending in (self._observed, self._estimated):
+            while len(pending) > self._window:
+                del pending[min(pending)]
+                self.counters['unpaired_dropped'] += 1
+
+    def _answer(self, stamp: int, observed: tuple[float, float, float],
+                estimate: tuple[list[float], list[float]]) -> None:
+        positions, velocities = estimate
+        if not all(math.isfinite(v) for v in (*positions, *velocities)):
+            torque = 0.0
+            self.counters['zero_torque_nonfinite'] += 1
+            self._error_text = 'non-finite estimate: zero torque'
+            self.get_logger().error(f'{ESTIMATOR_STATES}: non-finite estimate -> zero torque',
+                                    throttle_duration_sec=1.0)
+        else:
+            position, velocity, tau_hat = observed
+            torque = self.controller.update(ControlInput(
+                stamp * 1e-9, position, velocity, tau_hat, positions, velocities,
+                self.reference_m))
+        self._command.data = [torque]
+        self._command.layout.dim[0].label = f'stamp={stamp}'
+        self._command_pub.publish(self._command)
+        self.counters['commands'] += 1
+
+    def _publish_diagnostics(self) -> None:
+        values: dict[str, object] = dict(self.counters)
+        values.update({f'observer_{k}': v for k, v in self._observer_in.counters.items()})
+        values.update({f'estimator_{k}': v for k, v in self._estimator_in.counters.items()})
+        values['mode'] = self._values['mode']
+        values['phase'] = self.controller.phase
+        values['reference_m'] = self.reference_m
+        values['torque_command_n_m'] = self._command.data[0]
+        if self._error_text:
+            level, text = ERROR, self._error_text
+            self._error_text = ''
+        elif self._observer_in.rejected or self._estimator_in.rejected or \
+                self.counters['rejected_reference']:
+            level, text = WARN, 'inputs rejected'
+        else:
+            level, text = OK, f'{values["mode"]}: {values["phase"]}'
+        self._diagnostics.publish(level, text, values)
+
+
+def main(args: list[str] | None = None) -> int:
+    """Entry point of ``ros2 run wave_control controller``."""
+    return run_node(ControllerNode, args)
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())
