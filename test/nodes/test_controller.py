@@ -1,0 +1,95 @@
+"""The controller node: the full graph in lockstep equals the batch tool; safety; the graph."""
+
+from __future__ import annotations
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+
+from wave_control.io.scenario import scenario_from_mapping
+from wave_control.tools.simulate import run_closed
+
+
+def _label_stamp(msg: Float64MultiArray) -> int:
+    return int(msg.layout.dim[0].label.split('=')[1])
+
+
+def _graph_ready(probe) -> bool:
+    node = probe.node
+    return (node.count_subscribers('/observer/joint_states') >= 2
+            and node.count_subscribers('/estimator/joint_states') >= 1
+            and node.count_publishers('/motor/effort_command') >= 1
+            and node.count_subscribers('/motor/joint_states') >= 2)
+
+
+def test_full_graph_in_lockstep_gives_the_batch_commands(start_node, probe):
+    scenario = scenario_from_mapping({'simulate': {
+        'duration_s': 2.0, 'control': 'closed_loop', 'reference': [[0.0, 0.05]]}})
+    expected = run_closed(scenario).run.torque_command_n_m
+    period = scenario.rig.period_ns
+    commands: dict[int, float] = {}
+    probe.node.create_subscription(
+        Float64MultiArray, 'motor/effort_command',
+        lambda m: commands.__setitem__(_label_stamp(m) // period, m.data[0]), 10)
+    start_node('torque_observer', {})
+    start_node('position_estimator', {})
+    controller = start_node('controller', {'reference_m': 0.05})
+    assert probe.spin_until(lambda: _graph_ready(probe), 30.0), controller.output()
+    probe.spin_for(0.5)
+    driver = start_node('motor_driver', {'mode': 'lockstep', 'duration_s': 2.0,
+                                         'lockstep_min_subscribers': 2})
+    assert probe.spin_until(lambda: len(commands) >= scenario.samples, 60.0), driver.output()
+    assert driver.wait(10.0) == 0, driver.output()
+    assert 'missed' not in driver.output()
+    missing = [k for k in range(scenario.samples) if k not in commands]
+    assert not missing, f'{len(missing)} commands not seen, first {missing[:5]}'
+    got = np.array([commands[k] for k in range(scenario.samples)])
+    assert np.max(np.abs(expected)) > 1e-3
+    assert np.max(np.abs(got - expected)) <= 1e-12
+
+    graph = probe.node.get_subscriber_names_and_types_by_node('controller', '/')
+    topics = {name for name, _ in graph}
+    assert {'/estimator/joint_states', '/observer/joint_states',
+            '/controller/reference'} <= topics
+    assert not any('encoders' in name for name in topics)
+
+
+def _state(stamp_ns: int, names: list[str], position: list[float], velocity: list[float],
+           effort: list[float] | None = None) -> JointState:
+    msg = JointState(name=names, position=position, velocity=velocity, effort=effort or [])
+    msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp_ns, 1_000_000_000)
+    return msg
+
+
+def test_non_finite_estimates_give_zero_torque_and_an_error(start_node, probe):
+    commands: list[float] = []
+    diagnostics: list[DiagnosticArray] = []
+    probe.node.create_subscription(Float64MultiArray, 'motor/effort_command',
+                                   lambda m: commands.append(m.data[0]), 10)
+    probe.node.create_subscription(DiagnosticArray, '/diagnostics', diagnostics.append, 10)
+    observer_pub = probe.node.create_publisher(JointState, 'observer/joint_states', 10)
+    estimate_pub = probe.node.create_publisher(JointState, 'estimator/joint_states', 10)
+    reference_pub = probe.node.create_publisher(Float64MultiArray, 'controller/reference', 10)
+    node = start_node('controller', {'diagnostics_period_s': 0.2})
+    assert probe.spin_until(lambda: estimate_pub.get_subscription_count() > 0
+                            and reference_pub.get_subscription_count() > 0, 20.0)
+    probe.spin_for(0.5)
+    reference_pub.publish(Float64MultiArray(data=[0.05]))
+    reference_pub.publish(Float64MultiArray(data=[float('nan')]))
+    reference_pub.publish(Float64MultiArray(data=[0.01, 0.02]))
+    names = ['mass_1', 'mass_2', 'mass_3']
+    probe.spin_for(0.2)
+    for k, x3 in enumerate([0.0, float('nan'), 0.0]):
+        stamp = (k + 1) * 1_000_000
+        observer_pub.publish(_state(stamp, ['motor_joint'], [0.0], [0.0], [0.0]))
+        estimate_pub.publish(_state(stamp, names, [0.0, 0.0, x3], [0.0, 0.0, 0.0]))
+    assert probe.spin_until(lambda: len(commands) >= 3, 10.0), node.output()
+    assert commands[0] > 0.0 and commands[1] == 0.0 and commands[2] > 0.0
+    probe.spin_until(lambda: any(d.status[0].level == b'\x02' for d in diagnostics), 5.0)
+    errors = [d for d in diagnostics if d.status[0].level == b'\x02']
+    assert errors and 'non-finite' in errors[0].status[0].message
+    values = {kv.key: kv.value for kv in diagnostics[-1].status[0].values}
+    assert values['rejected_reference'] == '2'
+    assert values['zero_torque_nonfinite'] == '1'
+    assert node.process.poll() is None
