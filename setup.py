@@ -21,6 +21,7 @@ EXECUTABLES = {
     'torque_observer': 'wave_control.nodes.torque_observer:main',
     'position_estimator': 'wave_control.nodes.position_estimator:main',
     'controller': 'wave_control.nodes.controller:main',
+    'bag_recorder': 'wave_control.nodes.bag_recorder:main',
 }
 
 
@@ -54,7 +55,8 @@ setup(
         *config_data_files(),
     ],
     python_requires='>=3.10',
-    install_requires=['numpy', 'scipy', 'pyyaml', 'rosbags>=0.10', 'matplotlib', 'control'],
+    install_requires=['numpy', 'scipy', 'pyyaml', 'rosbags>=0.10', 'matplotlib', 'control',
+                      'mcap'],
     extras_require={
         # ROS 2 Jazzy from PyPI wheels; on a full ROS install these come from the distribution.
         'pypi-ros': ['ros-jazzy-rclpy[fastrtps]', 'ros-jazzy-common-interfaces'],

@@ -6,7 +6,7 @@
     mode: realtime               # realtime (wall-clock loop) | lockstep (/clock, repeatable)
     command_timeout_s: 0.05      # a command older than this -> zero torque (assumed)
     lockstep_timeout_s: 1.0      # lockstep: wait this long for a command, then count a miss
-    lockstep_min_subscribers: 1  # lockstep: start once this many nodes subscribe motor/joint_states
+    start_min_subscribers: 0     # first sample once this many nodes subscribe motor/joint_states (lockstep: >= 1)
     duration_s: 0.0              # stop after this much (simulated) time; 0 = run until stopped
     publish_encoders: true       # verification data on encoders/joint_states
     diagnostics_period_s: 1.0

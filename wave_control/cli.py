@@ -39,6 +39,17 @@ def _identify(args: argparse.Namespace) -> int:
     return 0
 
 
+def _recover(args: argparse.Namespace) -> int:
+    from wave_control.io.recording import recover
+
+    result = recover(args.bag, args.out)
+    span = ((result['last_ns'] - result['first_ns']) * 1e-9
+            if result['first_ns'] is not None else 0.0)
+    print(f"recovered {sum(result['messages'].values())} messages ({span:.3f} s) into "
+          f"{result['bag']}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser with one sub-command per tool."""
     parser = argparse.ArgumentParser(prog='wave-control', description=__doc__)
@@ -63,6 +74,10 @@ def build_parser() -> argparse.ArgumentParser:
     ident.add_argument('--settle-s', type=float, default=0.02, help='skipped after the pulse')
     ident.add_argument('--namespace', default='/', help='namespace of the recorded topics')
     ident.set_defaults(run=_identify)
+    rec = commands.add_parser('recover', help='make a bag whose writer was killed readable')
+    rec.add_argument('bag', help='the damaged rosbag2 folder')
+    rec.add_argument('--out', default=None, help='new bag folder (default BAG_recovered)')
+    rec.set_defaults(run=_recover)
     return parser
 
 

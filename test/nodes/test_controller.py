@@ -38,7 +38,7 @@ def test_full_graph_in_lockstep_gives_the_batch_commands(start_node, probe):
     assert probe.spin_until(lambda: _graph_ready(probe), 30.0), controller.output()
     probe.spin_for(0.5)
     driver = start_node('motor_driver', {'mode': 'lockstep', 'duration_s': 2.0,
-                                         'lockstep_min_subscribers': 2})
+                                         'start_min_subscribers': 2})
     assert probe.spin_until(lambda: len(commands) >= scenario.samples, 60.0), driver.output()
     assert driver.wait(10.0) == 0, driver.output()
     assert 'missed' not in driver.output()

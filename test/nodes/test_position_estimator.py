@@ -66,7 +66,7 @@ def test_pipeline_online_equals_batch_and_never_reads_encoders(start_node, probe
         '/observer/joint_states') > 0, 20.0)  # graph matched
     probe.spin_for(0.3)
     driver = start_node('motor_driver', {'mode': 'lockstep', 'duration_s': 2.0,
-                                         'lockstep_min_subscribers': 2})
+                                         'start_min_subscribers': 2})
     assert probe.spin_until(lambda: len(estimates) >= scenario.samples, 60.0), (
         f'{len(estimates)}\n{driver.output()}\n{estimator.output()}')
     got = np.array([estimates[k] for k in range(scenario.samples)])

@@ -42,7 +42,7 @@ def test_online_observer_equals_batch_core(start_node, probe):
     observer = start_node('torque_observer', {})
     assert probe.spin_until(lambda: sub.get_publisher_count() > 0, 20.0)  # graph matched
     driver = start_node('motor_driver', {'mode': 'lockstep', 'duration_s': 2.0,
-                                         'lockstep_min_subscribers': 1})
+                                         'start_min_subscribers': 1})
     assert probe.spin_until(lambda: len(observed) >= scenario.samples, 60.0), (
         f'{len(observed)} observer samples\n{driver.output()}\n{observer.output()}')
     rows = np.array([observed[k] for k in range(scenario.samples)])

@@ -50,8 +50,9 @@ DRIVER_PARAMS: tuple[ParamSpec, ...] = (
               description='a command older than this is stale: zero torque and a WARN'),
     ParamSpec(name='lockstep_timeout_s', default=1.0, unit='s', low=0.0, low_exclusive=True,
               high=3600.0, description='lockstep: wall time to wait for a command'),
-    ParamSpec(name='lockstep_min_subscribers', default=1, low=1, high=1000,
-              description='lockstep: matched motor/joint_states subscriptions before starting'),
+    ParamSpec(name='start_min_subscribers', default=0, low=0, high=1000,
+              description='matched motor/joint_states subscriptions (and, in lockstep, a '
+                          'command publisher) before the first sample'),
     ParamSpec(name='duration_s', default=0.0, unit='s', low=0.0, high=1.0e7,
               description='stop after this much simulated time (0 = until stopped)'),
     ParamSpec(name='publish_encoders', default=True,
@@ -91,7 +92,7 @@ class MotorDriverNode(Node):
         self.mode = values['mode']
         self.command_timeout_s = values['command_timeout_s']
         self.lockstep_timeout_s = values['lockstep_timeout_s']
-        self.lockstep_min_subscribers = values['lockstep_min_subscribers']
+        self.start_min_subscribers = values['start_min_subscribers']
         self.publish_encoders = values['publish_encoders']
         config = self.rig.config
         self.period_ns = config.period_ns
@@ -215,6 +216,9 @@ class MotorDriverNode(Node):
             self.done = True
 
     def _on_tick(self) -> None:
+        if not self._started and (self._motor_pub.get_subscription_count()
+                                  < self.start_min_subscribers):
+            return
         now = self._now()
         self._tick_times.append(now)
         if self._started:
@@ -225,7 +229,7 @@ class MotorDriverNode(Node):
     # ----------------------------------------------------------------- lockstep
     def _lockstep_poll(self) -> None:
         if not self._started:
-            if (self._motor_pub.get_subscription_count() < self.lockstep_min_subscribers
+            if (self._motor_pub.get_subscription_count() < max(1, self.start_min_subscribers)
                     or self._command_sub.get_publisher_count() == 0):
                 return
             self._started = True

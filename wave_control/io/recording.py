@@ -1,0 +1,167 @@
+"""Crash-safe rosbag2 recording with rosbags, and recovery of a bag whose writer was killed.
+
+The standard rosbags writer commits sqlite3 only at close and writes an mcap chunk only per
+1 MiB, and both write ``metadata.yaml`` only at close. :class:`SafeBagWriter` flushes every
+``flush_period_s``: for mcap it closes the pending chunk (a complete, self-contained record in
+the file), for sqlite3 it commits the transaction; both are followed by an ``fsync``. A SIGKILL
+therefore loses at most the last flush period. :func:`recover` turns such a bag back into a
+readable one: it reads the complete chunks of the mcap file (or the committed rows of the
+sqlite3 database) and writes a new bag with a ``metadata.yaml``.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import sqlite3
+import time
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+from rosbags.rosbag2 import CompressionFormat, CompressionMode, Writer
+
+from wave_control.core.errors import WaveControlError
+from wave_control.io.bag import STORAGE, TYPESTORE
+
+
+class RecordingError(WaveControlError):
+    """The bag cannot be written or recovered."""
+
+
+class SafeBagWriter:
+    """A rosbags writer that flushes to disk every ``flush_period_s`` (raw CDR in, bag out)."""
+
+    def __init__(self, path: Path | str, *, storage: str = 'mcap', compression: str = 'none',
+                 flush_period_s: float = 0.1) -> None:
+        self.path = Path(path)
+        if self.path.exists():
+            raise RecordingError(f"bag '{self.path}' exists already; choose another output")
+        try:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise RecordingError(f"cannot create '{self.path.parent}': {exc.strerror}") from exc
+        if not os.access(self.path.parent, os.W_OK):
+            raise RecordingError(f"'{self.path.parent}' is not writable")
+        self.storage = storage
+        self._writer = Writer(self.path, version=Writer.VERSION_LATEST,
+                              storage_plugin=STORAGE[storage])
+        if compression == 'zstd':
+            mode = CompressionMode.STORAGE if storage == 'mcap' else CompressionMode.MESSAGE
+            self._writer.set_compression(mode, CompressionFormat.ZSTD)
+        self._connections: dict[str, Any] = {}
+        self.flush_period_s = flush_period_s
+        self._last_flush = time.monotonic()
+        self.counts: dict[str, int] = {}
+        self.bytes_written = 0
+        self.closed = False
+        try:
+            self._writer.open()
+        except OSError as exc:
+            raise RecordingError(f"cannot open '{self.path}': {exc.strerror}") from exc
+
+    def add_topic(self, topic: str, msgtype: str) -> None:
+        """Declare a topic (``pkg/msg/Type``) before writing to it."""
+        if topic not in self._connections:
+            self._connections[topic] = self._writer.add_connection(topic, msgtype,
+                                                                   typestore=TYPESTORE)
+            self.counts[topic] = 0
+
+    def write(self, topic: str, raw: bytes, timestamp_ns: int) -> None:
+        """Write one serialised message; flushes when the flush period has passed."""
+        self._writer.write(self._connections[topic], timestamp_ns, raw)
+        self.counts[topic] += 1
+        self.bytes_written += len(raw)
+        if time.monotonic() - self._last_flush >= self.flush_period_s:
+            self.flush()
+
+    def flush(self) -> None:
+        """Make everything written so far survive a SIGKILL."""
+        storage = self._writer.storage
+        if storage is None:
+            return
+        if self.storage == 'mcap':
+            if storage.chunk.bio.tell():
+                storage.close_chunk()
+            storage.bio.flush()
+            os.fsync(storage.bio.fileno())
+        else:
+            storage.conn.commit()
+        self._last_flush = time.monotonic()
+
+    def set_custom_data(self, key: str, value: str) -> None:
+        """A key/value for metadata.yaml (written at close)."""
+        self._writer.set_custom_data(key, value)
+
+    def close(self) -> None:
+        """Finish the bag (summary, metadata.yaml). Safe to call twice."""
+        if not self.closed:
+            self.closed = True
+            self._writer.close()
+
+
+def _mcap_messages(path: Path) -> Iterator[tuple[str, str, str, int, bytes]]:
+    """(topic, type, msgdef, log time, data) of every complete message in an mcap file."""
+    from mcap.records import Channel, Message, Schema
+    from mcap.stream_reader import StreamReader
+
+    schemas: dict[int, Schema] = {}
+    channels: dict[int, Channel] = {}
+    with open(path, 'rb') as stream:
+        reader = StreamReader(stream, skip_magic=False)
+        try:
+            for record in reader.records:
+                if isinstance(record, Schema):
+                    schemas[record.id] = record
+                elif isinstance(record, Channel):
+                    channels[record.id] = record
+                elif isinstance(record, Message):
+                    channel = channels[record.channel_id]
+                    schema = schemas[channel.schema_id]
+                    yield (channel.topic, schema.name, schema.data.decode(), record.log_time,
+                           bytes(record.data))
+        except Exception:
+            return
+
+
+def _sqlite_messages(path: Path) -> Iterator[tuple[str, str, str, int, bytes]]:
+    db = sqlite3.connect(f'file:{path}?mode=ro', uri=True)
+    try:
+        topics = {row[0]: (row[1], row[2]) for row in
+                  db.execute('SELECT id, name, type FROM topics')}
+        for topic_id, timestamp, data in db.execute(
+                'SELECT topic_id, timestamp, data FROM messages ORDER BY timestamp'):
+            name, msgtype = topics[topic_id]
+            yield name, msgtype, '', timestamp, bytes(data)
+    finally:
+        db.close()
+
+
+def recover(bag: Path | str, out: Path | str | None = None) -> dict[str, Any]:
+    """Rewrite a bag whose writer died into a readable one; returns counts and time span.
+
+    ``out`` defaults to ``<bag>_recovered``. The original is left as it was.
+    """
+    source = Path(bag)
+    files = sorted(source.glob('*.mcap')) or sorted(source.glob('*.db3'))
+    if not files:
+        raise RecordingError(f"'{source}' holds no .mcap or .db3 file to recover")
+    target = Path(out) if out is not None else source.with_name(source.name + '_recovered')
+    if target.exists():
+        shutil.rmtree(target)
+    storage = 'mcap' if files[0].suffix == '.mcap' else 'sqlite3'
+    reader = _mcap_messages if storage == 'mcap' else _sqlite_messages
+    writer = SafeBagWriter(target, storage=storage, flush_period_s=3600.0)
+    first, last = None, None
+    for path in files:
+        for topic, msgtype, _msgdef, timestamp, data in reader(path):
+            writer.add_topic(topic, msgtype)
+            writer.write(topic, data, timestamp)
+            first = timestamp if first is None else min(first, timestamp)
+            last = timestamp if last is None else max(last, timestamp)
+    writer.set_custom_data('wave_control.recovered_from', str(source))
+    writer.set_custom_data('wave_control.messages', json.dumps(writer.counts))
+    writer.close()
+    return {'bag': str(target), 'messages': dict(writer.counts),
+            'first_ns': first, 'last_ns': last}
