@@ -50,6 +50,37 @@ def _recover(args: argparse.Namespace) -> int:
     return 0
 
 
+def _analyze(args: argparse.Namespace) -> int:
+    from wave_control.tools.analyze import analyze
+
+    metrics = analyze(args.bag, args.out, rig_params=args.rig_params, mass=args.mass,
+                      namespace=args.namespace, identification=args.identification)
+    print(summary_table(metrics))
+    print(f'report: {args.out}/report.md')
+    return 0
+
+
+def summary_table(metrics: dict) -> str:
+    """A short plain-text summary of metrics.json."""
+    rows = []
+    step = metrics.get('step')
+    if step and step.get('stable', True):
+        settling = step.get('settling_time_s')
+        rows.append(f"step {step['mass']}: overshoot {step['overshoot_percent']:.2f} %, "
+                    f"settling {settling if settling is None else round(settling, 3)} s, "
+                    f"steady-state error {step['steady_state_error_m'] * 1e3:.4f} mm")
+    for name, e in (metrics.get('estimation') or {}).items():
+        rows.append(f"estimate {name}: rms {e['rms_error_m'] * 1e3:.4f} mm, max "
+                    f"{e['max_error_m'] * 1e3:.4f} mm, drift {e['final_drift_m'] * 1e3:.4f} mm")
+    loop = metrics.get('loop') or {}
+    if loop.get('rate_hz'):
+        rows.append(f"loop {loop['rate_hz']:.1f} Hz, missed {loop['missed_cycles']}"
+                    + (f", latency p50 {loop['latency_p50_s'] * 1e3:.3f} ms p99 "
+                       f"{loop['latency_p99_s'] * 1e3:.3f} ms" if 'latency_p50_s' in loop
+                       else ''))
+    return '\n'.join(rows)
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser with one sub-command per tool."""
     parser = argparse.ArgumentParser(prog='wave-control', description=__doc__)
@@ -74,6 +105,16 @@ def build_parser() -> argparse.ArgumentParser:
     ident.add_argument('--settle-s', type=float, default=0.02, help='skipped after the pulse')
     ident.add_argument('--namespace', default='/', help='namespace of the recorded topics')
     ident.set_defaults(run=_identify)
+    ana = commands.add_parser('analyze', help='metrics, figures and a report from a bag')
+    ana.add_argument('bag', help='rosbag2 folder (mcap or sqlite3)')
+    ana.add_argument('--out', required=True, help='output folder')
+    ana.add_argument('--rig-params', default='motor_driver.yaml',
+                     help='rig parameters (verification: reflected torque from the encoders)')
+    ana.add_argument('--mass', default=None, help='controlled mass (default: the last)')
+    ana.add_argument('--namespace', default='/', help='namespace of the recorded topics')
+    ana.add_argument('--identification', default=None,
+                     help='JSON written by identify (adds fig 6 and its metrics)')
+    ana.set_defaults(run=_analyze)
     rec = commands.add_parser('recover', help='make a bag whose writer was killed readable')
     rec.add_argument('bag', help='the damaged rosbag2 folder')
     rec.add_argument('--out', default=None, help='new bag folder (default BAG_recovered)')

@@ -35,3 +35,89 @@ def plot_rig_record(record: RunRecord, path: Path, *, crank_radius_m: float,
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+def latency_histogram(latencies_s, path: Path) -> str:
+    """Histogram of sample-to-command latency [ms] with p50/p99 marked."""
+    import numpy as np
+
+    lat = np.asarray(latencies_s) * 1e3
+    fig, ax = plt.subplots(figsize=(7, 4))
+    ax.hist(lat, bins=60, color='tab:blue', alpha=0.8)
+    for q, style in ((50, '--'), (99, ':')):
+        value = float(np.percentile(lat, q))
+        ax.axvline(value, color='k', ls=style, label=f'p{q} = {value:.3f} ms')
+    ax.set_xlabel('sample-to-command latency [ms]')
+    ax.set_ylabel('commands')
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return str(path)
+
+
+def estimate_vs_encoder(time_s, estimate_m, encoder_m, names, path: Path) -> str:
+    """One panel per mass: estimate and encoder [mm], and their difference."""
+    count = len(names)
+    fig, axes = plt.subplots(count, 1, sharex=True, figsize=(9, 2.4 * count), squeeze=False)
+    for i, name in enumerate(names):
+        ax = axes[i, 0]
+        ax.plot(time_s, encoder_m[:, i] * 1e3, 'k', lw=1.0, label=f'{name} encoder')
+        ax.plot(time_s, estimate_m[:, i] * 1e3, 'tab:orange', lw=0.9, ls='--',
+                label=f'{name} estimate')
+        ax.set_ylabel('x [mm]')
+        ax.grid(True, alpha=0.3)
+        twin = ax.twinx()
+        twin.plot(time_s, (estimate_m[:, i] - encoder_m[:, i]) * 1e3, 'tab:red', lw=0.5,
+                  alpha=0.6)
+        twin.set_ylabel('error [mm]', color='tab:red')
+        ax.legend(loc='upper left', fontsize='small')
+    axes[-1, 0].set_xlabel('time [s]')
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return str(path)
+
+
+def torque_comparison(time_s, estimate_n_m, reflected_n_m, path: Path) -> str:
+    """The observer's τ̂_ref against the reflected torque computed from the encoders (fig 4)."""
+    fig, ax = plt.subplots(figsize=(9, 4))
+    ax.plot(time_s, reflected_n_m * 1e3, 'k', lw=0.9, label='reflected (encoders, verification)')
+    ax.plot(time_s, estimate_n_m * 1e3, 'tab:orange', lw=0.7, alpha=0.8,
+            label='estimated τ̂_ref (observer)')
+    ax.set_xlabel('time [s]')
+    ax.set_ylabel('torque [mN m]')
+    ax.grid(True, alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return str(path)
+
+
+def step_response(encoders, estimator, target: str, estimate_column, steps, metrics,
+                  path: Path) -> str:
+    """The controlled mass (encoder and estimate) against the reference, metrics in the title."""
+    column = encoders.names.index(target)
+    fig, ax = plt.subplots(figsize=(9, 4.5))
+    ax.plot(encoders.time_s, encoders.position[:, column] * 1e3, 'k', lw=1.1,
+            label=f'{target} encoder')
+    if estimator is not None and estimate_column is not None:
+        ax.plot(estimator.time_s, estimator.position[:, estimate_column] * 1e3, 'tab:orange',
+                ls='--', lw=0.9, label=f'{target} estimate')
+    times = [t for t, _ in steps] + [encoders.time_s[-1]]
+    values = [x for _, x in steps]
+    ax.step(times, [values[0], *values], where='post', color='tab:blue', lw=0.8,
+            label='reference')
+    title = (f"overshoot {metrics.get('overshoot_percent', float('nan')):.2f} %, settling "
+             f"{metrics.get('settling_time_s') or float('nan'):.3f} s, sse "
+             f"{metrics.get('steady_state_error_m', float('nan')) * 1e3:.3f} mm")
+    ax.set_title(title)
+    ax.set_xlabel('time [s]')
+    ax.set_ylabel('position [mm]')
+    ax.grid(True, alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return str(path)

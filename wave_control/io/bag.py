@@ -107,6 +107,7 @@ class FloatSeries:
     log_time_ns: NDArray[np.int64]
     data: list[NDArray[np.float64]] = field(default_factory=list)
     labels: list[str] = field(default_factory=list)
+    row_labels: list[str] = field(default_factory=list)  # dim[0].label of each message
 
 
 def _pad(rows: list[NDArray[np.float64]], width: int) -> NDArray[np.float64]:
@@ -155,6 +156,7 @@ def read_bag(path: Path | str, topics: Iterable[str] | None = None) -> dict[str,
                     labels=[d.label for d in msg.layout.dim]))
                 float_rows.setdefault(connection.topic, []).append(log_time)
                 series.data.append(np.asarray(msg.data))
+                series.row_labels.append(msg.layout.dim[0].label if msg.layout.dim else '')
     out: dict[str, Any] = {}
     for topic, entry in joint.items():
         width = len(entry['names'])

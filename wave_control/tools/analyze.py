@@ -1,0 +1,222 @@
+"""``python -m wave_control analyze BAG --out DIR``: metrics, figures and a report.
+
+Works on any rosbag2 (mcap or sqlite3) with the contract topics, whoever recorded it: signals
+are aligned by ``header.stamp``; commands are matched to samples by the ``stamp=<ns>`` label
+when present. Writes ``DIR/metrics.json`` (the contract's keys), PNG figures and
+``DIR/report.md``.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from wave_control.config import config_file
+from wave_control.core.metrics import estimation_metrics, step_metrics
+from wave_control.core.rig import RIG_PARAMS, RigConfig
+from wave_control.io.bag import FloatSeries, JointSeries, read_bag, read_custom_data
+from wave_control.io.scenario import params_from_file
+from wave_control.io.topics import (
+    EFFORT_COMMAND,
+    ENCODER_STATES,
+    ESTIMATOR_STATES,
+    MOTOR_STATES,
+    OBSERVER_STATES,
+    REFERENCE,
+    absolute,
+)
+
+
+def _stamp_gaps(stamps: np.ndarray) -> tuple[float | None, int, int]:
+    """(median period [s], gaps, missed samples) of a stamp series."""
+    if len(stamps) < 3:
+        return None, 0, 0
+    steps = np.diff(np.sort(stamps)).astype(float)
+    period = float(np.median(steps))
+    if period <= 0:
+        return None, 0, 0
+    late = steps > 1.5 * period
+    missed = int(np.sum(np.round(steps[late] / period) - 1))
+    return period * 1e-9, int(np.sum(late)), missed
+
+
+def loop_metrics(motor: JointSeries, commands: FloatSeries | None) -> dict[str, Any]:
+    """Achieved rate, missed cycles and sample-to-command latency."""
+    period, _, missed = _stamp_gaps(motor.stamp_ns)
+    out: dict[str, Any] = {'rate_hz': 1.0 / period if period else None, 'missed_cycles': missed}
+    if commands is not None:
+        latencies = []
+        for log_time, label in zip(commands.log_time_ns, commands.row_labels, strict=False):
+            if label.startswith('stamp='):
+                latencies.append((log_time - int(label[6:])) * 1e-9)
+        if latencies:
+            lat = np.asarray(latencies)
+            out.update({'latency_p50_s': float(np.percentile(lat, 50)),
+                        'latency_p99_s': float(np.percentile(lat, 99)),
+                        'latency_max_s': float(np.max(lat)), 'latency_samples': len(lat)})
+            out['_latencies'] = lat
+    return out
+
+
+def _aligned(a: JointSeries, b: JointSeries) -> tuple[np.ndarray, np.ndarray]:
+    _common, ia, ib = np.intersect1d(a.stamp_ns, b.stamp_ns, return_indices=True)
+    return ia, ib
+
+
+def reflected_from_encoders(motor: JointSeries, encoders: JointSeries,
+                            rig: RigConfig) -> tuple[np.ndarray, np.ndarray]:
+    """Verification only: (stamps, r (k_1 (r θ − x_1) + c_1 (r ω − ẋ_1))) with the rig's values."""
+    im, ie = _aligned(motor, encoders)
+    r = rig.crank_radius_m
+    theta, omega = motor.position[im, 0], motor.velocity[im, 0]
+    x1, v1 = encoders.position[ie, 0], encoders.velocity[ie, 0]
+    torque = r * (rig.stiffness_n_m[0] * (r * theta - x1) + rig.damping_n_s_m[0] * (r * omega - v1))
+    return motor.stamp_ns[im], torque
+
+
+def analyze(bag: Path | str, out_dir: Path | str, *, rig_params: str = 'motor_driver.yaml',
+            mass: str | None = None, namespace: str = '/',
+            identification: str | None = None) -> dict[str, Any]:
+    """Compute the metrics, write figures and the report; returns the metrics."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    topics = read_bag(bag)
+    custom = read_custom_data(bag)
+    rig = RigConfig.from_params(params_from_file(config_file(rig_params), 'motor_driver',
+                                                 RIG_PARAMS))
+    get = {name: topics.get(absolute(name, namespace)) for name in (
+        MOTOR_STATES, ENCODER_STATES, OBSERVER_STATES, ESTIMATOR_STATES, EFFORT_COMMAND,
+        REFERENCE)}
+    metrics: dict[str, Any] = {'recording': {'messages': {}, 'gaps': {}}}
+    for topic, series in sorted(topics.items()):
+        if isinstance(series, JointSeries):
+            metrics['recording']['messages'][topic] = len(series.stamp_ns)
+            metrics['recording']['gaps'][topic] = _stamp_gaps(series.stamp_ns)[1]
+        else:
+            metrics['recording']['messages'][topic] = len(series.data)
+    figures: dict[str, str] = {}
+    from wave_control import plots
+
+    motor, encoders = get[MOTOR_STATES], get[ENCODER_STATES]
+    if motor is not None:
+        loop = loop_metrics(motor, get[EFFORT_COMMAND])
+        latencies = loop.pop('_latencies', None)
+        metrics['loop'] = loop
+        if latencies is not None:
+            figures['latency'] = plots.latency_histogram(latencies, out / 'latency.png')
+    estimator = get[ESTIMATOR_STATES]
+    if estimator is not None and encoders is not None:
+        ie, ix = _aligned(estimator, encoders)
+        names = [n for n in encoders.names if n in estimator.names]
+        cols_e = [estimator.names.index(n) for n in names]
+        cols_x = [encoders.names.index(n) for n in names]
+        metrics['estimation'] = estimation_metrics(estimator.position[np.ix_(ie, cols_e)],
+                                                   encoders.position[np.ix_(ix, cols_x)], names)
+        figures['positions'] = plots.estimate_vs_encoder(
+            estimator.time_s[ie], estimator.position[np.ix_(ie, cols_e)],
+            encoders.position[np.ix_(ix, cols_x)], names, out / 'positions.png')
+    observer = get[OBSERVER_STATES]
+    if observer is not None and motor is not None and encoders is not None:
+        stamps, reflected = reflected_from_encoders(motor, encoders, rig)
+        _, io, ir = np.intersect1d(observer.stamp_ns, stamps, return_indices=True)
+        figures['torque'] = plots.torque_comparison(
+            observer.time_s[io], observer.effort[io, 0], reflected[ir], out / 'torque.png')
+    reference = get[REFERENCE]
+    if reference is not None and encoders is not None and reference.data:
+        steps = [(t * 1e-9, float(d[0])) for t, d in zip(reference.log_time_ns, reference.data,
+                                                          strict=True) if len(d)]
+        nonzero = [s for s in steps if s[1] != 0.0]
+        target = mass or custom.get('wave_control.target_mass') or encoders.names[-1]
+        if nonzero and target in encoders.names:
+            step_time, final = nonzero[0]
+            later = [s[0] for s in steps if s[0] > step_time + 1e-9]
+            window = encoders.time_s < (later[0] if later else np.inf)
+            column = encoders.names.index(target)
+            metrics['step'] = step_metrics(encoders.time_s[window],
+                                           encoders.position[window, column],
+                                           step_time_s=step_time, initial_m=0.0,
+                                           final_m=final, mass=target)
+            est_column = estimator.names.index(target) if estimator is not None else None
+            figures['step'] = plots.step_response(encoders, estimator, target, est_column,
+                                                  steps, metrics['step'], out / 'step.png')
+    if identification:
+        found = json.loads(Path(identification).read_text())['identification']
+        metrics['identification'] = found
+        spectrum = Path(identification).with_suffix('.png')
+        if spectrum.is_file():
+            figures['spectrum'] = str(spectrum)
+    (out / 'metrics.json').write_text(json.dumps(metrics, indent=2) + '\n', encoding='utf-8')
+    write_report(out / 'report.md', bag, metrics, figures)
+    return metrics
+
+
+def _table(rows: list[tuple[str, str]]) -> str:
+    return '\n'.join(['| quantity | value |', '|---|---|', *[f'| {a} | {b} |' for a, b in rows]])
+
+
+def _fmt(value: Any, scale: float = 1.0, unit: str = '') -> str:
+    if value is None:
+        return '—'
+    if isinstance(value, float):
+        return f'{value * scale:.4g}{unit}'
+    return str(value)
+
+
+def write_report(path: Path, bag: Path | str, metrics: dict[str, Any],
+                 figures: dict[str, str]) -> Path:
+    """A one-page Markdown report linking the figures."""
+    lines = [f'# wave_control report — `{bag}`', '']
+    if 'step' in metrics:
+        s = metrics['step']
+        lines += ['## Step response (figs 11-12)', '', _table([
+            ('mass', s['mass']), ('overshoot', _fmt(s.get('overshoot_percent'), 1, ' %')),
+            ('2 % settling time', _fmt(s.get('settling_time_s'), 1, ' s')),
+            ('rise time (10-90 %)', _fmt(s.get('rise_time_s'), 1, ' s')),
+            ('steady-state error', _fmt(s.get('steady_state_error_m'), 1e3, ' mm'))]), '']
+    if 'estimation' in metrics:
+        lines += ['## Estimated vs encoder position (figs 7-9)', '',
+                  '| mass | RMS error | max error | final drift |', '|---|---|---|---|']
+        for name, e in metrics['estimation'].items():
+            lines.append(f"| {name} | {e['rms_error_m'] * 1e3:.4f} mm | "
+                         f"{e['max_error_m'] * 1e3:.4f} mm | {e['final_drift_m'] * 1e3:.4f} mm |")
+        lines.append('')
+    if 'identification' in metrics:
+        i = metrics['identification']
+        lines += ['## Impulse identification (fig 6)', '', _table([
+            ('boundary', i['boundary']),
+            ('natural frequencies', ', '.join(f'{w:.4f}' for w in
+                                              i['natural_frequencies_rad_s']) + ' rad/s'),
+            ('fitted stiffness', ', '.join(f'{k:.2f}' for k in i.get('stiffness_n_m', []))
+             + ' N/m'),
+            ('fixed-base a_i', ', '.join(f'{a:.5f}' for a in i.get('coefficients_a', [])))]),
+            '']
+    if 'loop' in metrics:
+        lo = metrics['loop']
+        lines += ['## Loop timing', '', _table([
+            ('rate', _fmt(lo.get('rate_hz'), 1, ' Hz')), ('missed cycles', _fmt(
+                lo.get('missed_cycles'))),
+            ('latency p50', _fmt(lo.get('latency_p50_s'), 1e3, ' ms')),
+            ('latency p99', _fmt(lo.get('latency_p99_s'), 1e3, ' ms')),
+            ('latency max', _fmt(lo.get('latency_max_s'), 1e3, ' ms'))]), '']
+    lines += ['## Recording', '', '| topic | messages | gaps |', '|---|---|---|']
+    for topic, count in metrics['recording']['messages'].items():
+        lines.append(f"| `{topic}` | {count} | {metrics['recording']['gaps'].get(topic, '—')} |")
+    lines += ['', '## Figures', '']
+    captions = {'torque': 'Reflected torque (from the encoders, verification) and the '
+                          "observer's estimate (fig 4)",
+                'spectrum': 'Impulse spectrum with the identified modes (fig 6)',
+                'positions': 'Estimated vs encoder position of every mass (figs 7-9)',
+                'step': 'Step response of the controlled mass and its estimate (figs 11-12)',
+                'latency': 'Sample-to-command latency'}
+    for key, caption in captions.items():
+        if key in figures:
+            relative = Path(figures[key])
+            with contextlib.suppress(ValueError):
+                relative = relative.relative_to(path.parent)
+            lines += [f'### {caption}', '', f'![{key}]({relative})', '']
+    path.write_text('\n'.join(lines) + '\n', encoding='utf-8')
+    return path
