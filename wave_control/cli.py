@@ -15,10 +15,13 @@ def _simulate(args: argparse.Namespace) -> int:
 
     metrics = simulate(args.config, args.out, plot=args.plot)
     sim = metrics['simulation']
-    print(f"simulated {sim['samples']} samples ({sim['duration_s']:g} s at {sim['rate_hz']:g} Hz, "
+    print(f"simulated {sim['samples']} samples ({sim['duration_s']:g} s, "
           f"{sim['samples_per_s']:.3g} samples/s); wrote {args.out}/bag and "
           f'{args.out}/metrics.json')
-    print(json.dumps(sim['max_abs_position_m']))
+    if 'max_abs_position_m' in sim:
+        print(json.dumps(sim['max_abs_position_m']))
+    else:
+        print(summary_table(metrics))
     return 0
 
 
@@ -81,6 +84,16 @@ def summary_table(metrics: dict) -> str:
     return '\n'.join(rows)
 
 
+def _experiment(args: argparse.Namespace) -> int:
+    from wave_control.tools.experiment import run_experiment
+
+    metrics = run_experiment(args.config, args.out, mode=args.mode,
+                             progress=not args.no_progress)
+    print(summary_table(metrics))
+    print(f'report: {args.out}/report.md (bag: {args.out}/bag)')
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser with one sub-command per tool."""
     parser = argparse.ArgumentParser(prog='wave-control', description=__doc__)
@@ -115,6 +128,13 @@ def build_parser() -> argparse.ArgumentParser:
     ana.add_argument('--identification', default=None,
                      help='JSON written by identify (adds fig 6 and its metrics)')
     ana.set_defaults(run=_analyze)
+    exp = commands.add_parser('experiment', help='the whole graph, one process per node')
+    exp.add_argument('config', help='experiment YAML (a path or a name in config/)')
+    exp.add_argument('--out', required=True, help='output folder (bag, report, logs)')
+    exp.add_argument('--mode', choices=('lockstep', 'realtime'), default=None,
+                     help="override the file's driver mode")
+    exp.add_argument('--no-progress', action='store_true', help='no progress bar')
+    exp.set_defaults(run=_experiment)
     rec = commands.add_parser('recover', help='make a bag whose writer was killed readable')
     rec.add_argument('bag', help='the damaged rosbag2 folder')
     rec.add_argument('--out', default=None, help='new bag folder (default BAG_recovered)')

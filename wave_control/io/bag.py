@@ -93,6 +93,7 @@ class JointSeries:
     position: NDArray[np.float64]
     velocity: NDArray[np.float64]
     effort: NDArray[np.float64]
+    log_time_ns: NDArray[np.int64] = field(default_factory=lambda: np.zeros(0, np.int64))
 
     @property
     def time_s(self) -> NDArray[np.float64]:
@@ -144,7 +145,8 @@ def read_bag(path: Path | str, topics: Iterable[str] | None = None) -> dict[str,
             msg = TYPESTORE.deserialize_cdr(raw, connection.msgtype)
             if connection.msgtype == JOINT_STATE:
                 entry = joint.setdefault(connection.topic, {
-                    'names': list(msg.name), 'stamp': [], 'p': [], 'v': [], 'e': []})
+                    'names': list(msg.name), 'stamp': [], 'p': [], 'v': [], 'e': [], 'log': []})
+                entry['log'].append(log_time)
                 entry['stamp'].append(msg.header.stamp.sec * 1_000_000_000
                                       + msg.header.stamp.nanosec)
                 entry['p'].append(np.asarray(msg.position))
@@ -168,6 +170,7 @@ def read_bag(path: Path | str, topics: Iterable[str] | None = None) -> dict[str,
             position=_pad(entry['p'], width)[order],
             velocity=_pad(entry['v'], width)[order],
             effort=_pad(entry['e'], width)[order],
+            log_time_ns=np.asarray(entry['log'], dtype=np.int64)[order],
         )
     for topic, series in floats.items():
         series.log_time_ns = np.asarray(float_rows[topic], dtype=np.int64)

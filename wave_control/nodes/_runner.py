@@ -14,13 +14,13 @@ from wave_control.core.errors import WaveControlError
 SPIN_TIMEOUT_S = 0.1
 
 
-def make_executor():
+def make_executor(context=None):
     """The EventsExecutor (holds 1 kHz across processes), or the default one if missing."""
     try:
         from rclpy.experimental import EventsExecutor
     except ImportError:  # pragma: no cover - older rclpy
         from rclpy.executors import SingleThreadedExecutor as EventsExecutor
-    return EventsExecutor()
+    return EventsExecutor(context=context)
 
 
 def _interrupt(_signum: int, _frame: object) -> None:

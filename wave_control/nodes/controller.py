@@ -3,8 +3,8 @@
 Subscribes ``estimator/joint_states`` and ``observer/joint_states`` (paired by stamp) and
 ``controller/reference`` (``[x_ref]`` m); publishes ``motor/effort_command`` (``[τ]`` N m,
 ``layout.dim[0].label = stamp=<ns>`` of the sample it answers) and ``/diagnostics``. In mode
-``hold`` it answers every observer sample without waiting for an estimate. It never subscribes
-to ``encoders/…``.
+``hold`` it still waits for the estimate (``hold_needs_estimate``), so that in lockstep the
+estimator stays in the loop. It never subscribes to ``encoders/…``.
 
 Non-finite estimates or samples → zero torque and an ERROR (counted); a bad reference is
 rejected and the last good one kept. ``mode``, ``target_mass``, gains and shaping change at
@@ -45,8 +45,11 @@ from wave_control.nodes._runner import run_node
 NODE_PARAMS: tuple[ParamSpec, ...] = (
     ParamSpec(name='n_masses', default=3, low=1, high=1000,
               description='number of masses in estimator/joint_states'),
-    ParamSpec(name='reference_m', default=0.0, unit='m', low=-100.0, high=100.0,
-              description='reference before any controller/reference message'),
+    ParamSpec(name='reference_m', default=0.0, unit='m', low=-100.0, high=100.0, runtime=True,
+              description='the reference [m]; a controller/reference message also sets it'),
+    ParamSpec(name='hold_needs_estimate', default=True,
+              description='in mode hold also wait for the estimate (keeps the estimator in '
+                          'the lockstep loop); false: answer the observer alone'),
     ParamSpec(name='max_gap_s', default=0.05, unit='s', low=0.0, low_exclusive=True,
               high=60.0, runtime=True, description='a longer gap between samples is reported'),
     ParamSpec(name='pairing_window', default=50, low=1, high=100000,
@@ -67,13 +70,14 @@ class ControllerNode(Node):
         self.controller = Controller(ControllerConfig.from_params(self._values))
         self.done = False
         self.reference_m = values['reference_m']
+        self._hold_needs_estimate = values['hold_needs_estimate']
         self._window = values['pairing_window']
         n = values['n_masses']
         self._observed: dict[int, tuple[float, float, float]] = {}
         self._estimated: dict[int, tuple[list[float], list[float]]] = {}
         self.counters = dict.fromkeys(('commands', 'zero_torque_nonfinite', 'rejected_reference',
                                        'unpaired_dropped'), 0)
-        qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+        qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
         gap = values['max_gap_s']
         self._observer_in = JointInput(self, OBSERVER_STATES, [MOTOR_JOINT], max_gap_s=gap,
                                        on_reset=self._reset, reset_on_gap=False)
@@ -99,6 +103,8 @@ class ControllerNode(Node):
         self._values = values
         if 'max_gap_s' in changes:
             self._observer_in.max_gap_s = self._estimator_in.max_gap_s = changes['max_gap_s']
+        if 'reference_m' in changes:
+            self.reference_m = changes['reference_m']
         self.get_logger().info(f'controller changed at run time: {sorted(changes)}')
 
     def _reset(self) -> None:
@@ -120,7 +126,7 @@ class ControllerNode(Node):
             return
         stamp = stamp_ns(msg)
         self._observed[stamp] = row[0]
-        if self._values['mode'] == 'hold':
+        if self._values['mode'] == 'hold' and not self._hold_needs_estimate:
             n = len(self._estimator_in.expected)
             self._answer(stamp, row[0], ([0.0] * n, [0.0] * n))
             self._observed.pop(stamp, None)
@@ -165,6 +171,8 @@ class ControllerNode(Node):
                                     throttle_duration_sec=1.0)
         else:
             position, velocity, tau_hat = observed
+            if self._values['mode'] == 'hold':  # the hold loop uses the motor alone
+                positions, velocities = [0.0] * len(positions), [0.0] * len(velocities)
             torque = self.controller.update(ControlInput(
                 stamp * 1e-9, position, velocity, tau_hat, positions, velocities,
                 self.reference_m))

@@ -53,6 +53,9 @@ DRIVER_PARAMS: tuple[ParamSpec, ...] = (
     ParamSpec(name='start_min_subscribers', default=0, low=0, high=1000,
               description='matched motor/joint_states subscriptions (and, in lockstep, a '
                           'command publisher) before the first sample'),
+    ParamSpec(name='pause_at_s', default=0.0, unit='s', low=0.0, high=1.0e7, runtime=True,
+              description='lockstep: hold before the first sample at or after this time until '
+                          'it is raised (0 = never); lets an experiment switch phases exactly'),
     ParamSpec(name='duration_s', default=0.0, unit='s', low=0.0, high=1.0e7,
               description='stop after this much simulated time (0 = until stopped)'),
     ParamSpec(name='publish_encoders', default=True,
@@ -92,6 +95,8 @@ class MotorDriverNode(Node):
         self.mode = values['mode']
         self.command_timeout_s = values['command_timeout_s']
         self.lockstep_timeout_s = values['lockstep_timeout_s']
+        self.pause_at_ns = round(values['pause_at_s'] * 1e9)
+        self.paused = False
         self.start_min_subscribers = values['start_min_subscribers']
         self.publish_encoders = values['publish_encoders']
         config = self.rig.config
@@ -111,6 +116,7 @@ class MotorDriverNode(Node):
         self._sample_stamp_ns = 0
         self._stale_reported = False
         self._started = False
+        self._resume_timer = None
 
         qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
         self._motor_pub = self.create_publisher(JointState, MOTOR_STATES, qos)
@@ -136,6 +142,9 @@ class MotorDriverNode(Node):
 
     # ----------------------------------------------------------------- parameters
     def _apply_changes(self, changes: Mapping[str, Any]) -> None:
+        if 'pause_at_s' in changes:
+            self.pause_at_ns = round(changes['pause_at_s'] * 1e9)
+            self._resume_timer = self._resume_timer or self.create_timer(0.001, self._resume)
         if 'command_timeout_s' in changes:
             self.command_timeout_s = changes['command_timeout_s']
         rig_changes = {_RUNTIME_RIG[k]: (tuple(v) if isinstance(v, list) else v)
@@ -244,8 +253,20 @@ class MotorDriverNode(Node):
             self._command_answered = self._sample_stamp_ns
             self._lockstep_advance(0.0)
 
+    def _resume(self) -> None:
+        if self._resume_timer is not None:
+            self._resume_timer.cancel()
+            self.destroy_timer(self._resume_timer)
+            self._resume_timer = None
+        if self.paused:
+            self._lockstep_publish()
+
     def _lockstep_publish(self) -> None:
         stamp_ns = self.rig.sample_index * self.period_ns
+        self.paused = 0 < self.pause_at_ns <= stamp_ns
+        if self.paused:
+            self._command_answered = stamp_ns  # nothing is waited for while paused
+            return
         clock = Clock()
         clock.clock.sec, clock.clock.nanosec = divmod(stamp_ns, 1_000_000_000)
         self._clock_pub.publish(clock)
@@ -262,6 +283,7 @@ class MotorDriverNode(Node):
     def _publish_diagnostics(self) -> None:
         values: dict[str, object] = dict(self.counters)
         values['mode'] = self.mode
+        values['paused'] = self.paused
         values['torque_command_n_m'] = self._command
         values['torque_limit_n_m'] = self.rig.config.torque_limit_n_m
         ticks = self._tick_times

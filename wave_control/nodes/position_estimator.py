@@ -74,7 +74,7 @@ class PositionEstimatorNode(Node):
         self._motor: dict[int, float] = {}
         self._observed: dict[int, tuple[float, float]] = {}
         self.counters = {'published': 0, 'unpaired_dropped': 0}
-        qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+        qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
         gap = values['max_gap_s']
         self._motor_in = JointInput(self, MOTOR_STATES, [MOTOR_JOINT], max_gap_s=gap,
                                     on_reset=self._reset, reset_on_gap=False)

@@ -51,7 +51,7 @@ class TorqueObserverNode(Node):
         self.observer = TorqueObserver(ObserverConfig.from_params(
             {k: v for k, v in values.items() if k in _FIELDS}))
         self.done = False
-        qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+        qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
         self._input = JointInput(self, MOTOR_STATES, [MOTOR_JOINT],
                                  max_gap_s=values['max_gap_s'], on_reset=self.observer.reset)
         self._pub = self.create_publisher(JointState, OBSERVER_STATES, qos)

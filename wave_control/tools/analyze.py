@@ -53,8 +53,9 @@ def loop_metrics(motor: JointSeries, commands: FloatSeries | None) -> dict[str, 
         for log_time, label in zip(commands.log_time_ns, commands.row_labels, strict=False):
             if label.startswith('stamp='):
                 latencies.append((log_time - int(label[6:])) * 1e-9)
-        if latencies:
-            lat = np.asarray(latencies)
+        lat = np.asarray(latencies)
+        # Only when the recorder's clock is the stamps' clock (not in lockstep with wall time).
+        if latencies and abs(float(np.median(lat))) < 1.0:
             out.update({'latency_p50_s': float(np.percentile(lat, 50)),
                         'latency_p99_s': float(np.percentile(lat, 99)),
                         'latency_max_s': float(np.max(lat)), 'latency_samples': len(lat)})
@@ -76,6 +77,19 @@ def reflected_from_encoders(motor: JointSeries, encoders: JointSeries,
     x1, v1 = encoders.position[ie, 0], encoders.velocity[ie, 0]
     torque = r * (rig.stiffness_n_m[0] * (r * theta - x1) + rig.damping_n_s_m[0] * (r * omega - v1))
     return motor.stamp_ns[im], torque
+
+
+def reference_time_s(log_time_ns: int, clock: JointSeries) -> float:
+    """A reference's time on the stamp clock: the stamp of the first sample recorded after it.
+
+    The recorder's receive times and the samples' stamps may run on different clocks (wall
+    time and simulated time in lockstep); both messages pass the same recorder, so its order
+    of arrival maps one onto the other.
+    """
+    by_arrival = np.argsort(clock.log_time_ns, kind='stable')
+    index = int(np.searchsorted(clock.log_time_ns[by_arrival], log_time_ns, side='left'))
+    index = min(index, len(by_arrival) - 1)
+    return float(clock.stamp_ns[by_arrival[index]]) * 1e-9
 
 
 def analyze(bag: Path | str, out_dir: Path | str, *, rig_params: str = 'motor_driver.yaml',
@@ -127,8 +141,9 @@ def analyze(bag: Path | str, out_dir: Path | str, *, rig_params: str = 'motor_dr
             observer.time_s[io], observer.effort[io, 0], reflected[ir], out / 'torque.png')
     reference = get[REFERENCE]
     if reference is not None and encoders is not None and reference.data:
-        steps = [(t * 1e-9, float(d[0])) for t, d in zip(reference.log_time_ns, reference.data,
-                                                          strict=True) if len(d)]
+        clock = motor if motor is not None else encoders
+        steps = [(reference_time_s(t, clock), float(d[0]))
+                 for t, d in zip(reference.log_time_ns, reference.data, strict=True) if len(d)]
         nonzero = [s for s in steps if s[1] != 0.0]
         target = mass or custom.get('wave_control.target_mass') or encoders.names[-1]
         if nonzero and target in encoders.names:

@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from wave_control.config import config_file
 from wave_control.core.controller import Controller
 from wave_control.core.estimators import PositionEstimator
 from wave_control.core.estimators.factoriser import band_labels
@@ -28,8 +29,9 @@ from wave_control.core.pipeline import (
     step_reference,
 )
 from wave_control.core.record import RunRecord
-from wave_control.core.rig import Rig
+from wave_control.core.rig import RIG_PARAMS, Rig, RigConfig
 from wave_control.io.bag import BagWriter, float_array, joint_state
+from wave_control.io.experiment_config import ExperimentConfig, is_experiment, load_experiment
 from wave_control.io.scenario import Scenario, load_scenario
 from wave_control.io.topics import (
     EFFORT_COMMAND,
@@ -43,6 +45,7 @@ from wave_control.io.topics import (
     absolute,
     mass_names,
 )
+from wave_control.io.yaml_params import load_yaml
 
 
 def stamp_label(stamp_ns: int) -> str:
@@ -152,6 +155,34 @@ def closed_loop_metrics(scenario: Scenario, closed: ClosedLoopRecord) -> dict[st
     return out
 
 
+def simulate_experiment(config: ExperimentConfig, out: Path, *, plot: bool = False,
+                        ) -> dict[str, Any]:
+    """An experiment file in one process; the bag and report as ``experiment`` leaves them."""
+    from wave_control.tools.analyze import analyze
+    from wave_control.tools.experiment_batch import run_experiment_batch
+
+    started = time.perf_counter()
+    batch = run_experiment_batch(config, out)
+    computed = time.perf_counter() - started
+    driver = config.node_params('motor_driver')
+    rig = RigConfig.from_params({k: v for k, v in driver.items()
+                                 if k in {s.name for s in RIG_PARAMS}})
+    write_bag(batch.closed.run, out / 'bag', period_ns=rig.period_ns, storage=config.storage,
+              custom={'wave_control.writer': 'simulate', 'wave_control.experiment': config.name,
+                      'wave_control.target_mass':
+                          f"mass_{config.node_params('controller').get('target_mass', 3)}"},
+              closed=batch.closed, band_labels=band_labels(rig.n))
+    identification = str(batch.identified.with_suffix('.json')) if batch.identified else None
+    metrics = analyze(out / 'bag', out, identification=identification)
+    samples = len(batch.closed.run.time_s)
+    metrics['simulation'] = {'samples': samples, 'duration_s': config.duration_s,
+                             'compute_time_s': computed,
+                             'samples_per_s': samples / computed if computed > 0 else None,
+                             'experiment': config.name}
+    (out / 'metrics.json').write_text(json.dumps(metrics, indent=2) + '\n', encoding='utf-8')
+    return metrics
+
+
 def scenario_metadata(scenario: Scenario) -> dict[str, str]:
     """Custom bag metadata that lets ``identify`` know how the data was taken."""
     data = {'wave_control.boundary': scenario.boundary,
@@ -171,12 +202,14 @@ def simulate(config: Path | str, out_dir: Path | str, *, plot: bool = False) -> 
 
     With ``plot``, also ``out_dir/positions.png``.
     """
-    scenario = load_scenario(config)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     bag_path = out / 'bag'
     if bag_path.exists():
         shutil.rmtree(bag_path)
+    if is_experiment(load_yaml(config_file(config))):
+        return simulate_experiment(load_experiment(config), out, plot=plot)
+    scenario = load_scenario(config)
     started = time.perf_counter()
     closed = run_closed(scenario) if scenario.control == 'closed_loop' else None
     record = closed.run if closed is not None else run(scenario)

@@ -1,0 +1,16 @@
+# The recommended methods: impulse test under the hold loop, identification, the Kalman
+# estimate and the collocated PID (derivative on the motor's own velocity), a 50 mm step of
+# mass_3, then 1 kg added to the middle and last masses (rig and estimator, as in figs 11-12).
+name: recommended (kalman + collocated PID)
+mode: lockstep
+params:
+  position_estimator: {method: kalman}
+  controller: {target_mass: 3, pid: {derivative_on: actuator_velocity}}
+phases:
+  - impulse_test: {duration_s: 3.0}
+  - identify: {window_s: 2.0}
+  - closed_loop:
+      duration_s: 8.0
+      mode: pid
+      reference: [[0.5, 0.05]]
+      load_change: {at_s: 4.0, rig_loads_kg: [0.0, 1.0, 1.0], estimator_masses_kg: [0.5, 1.5, 1.5]}

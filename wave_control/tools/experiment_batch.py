@@ -1,0 +1,150 @@
+"""The batch twin of ``experiment``: the same phases and events, one process, no graph.
+
+``simulate`` runs this when its config is an experiment file. Sample ``k`` at stamp
+``k · period_ns``; an event at time ``T`` applies before the first sample stamped at or after
+``T`` — exactly where the lockstep driver pauses, so both compute the same numbers.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from wave_control.core.controller import (
+    CONTROLLER_PARAMS,
+    ControlInput,
+    Controller,
+    ControllerConfig,
+)
+from wave_control.core.estimators import ESTIMATOR_PARAMS, EstimatorConfig, PositionEstimator
+from wave_control.core.identification import ChainIdentification, identify_chain
+from wave_control.core.observer import OBSERVER_PARAMS, ObserverConfig, TorqueObserver
+from wave_control.core.pipeline import ClosedLoopRecord
+from wave_control.core.record import RunRecord
+from wave_control.core.rig import RIG_PARAMS, Rig, RigConfig
+from wave_control.io.experiment_config import Event, ExperimentConfig
+
+
+def subset(values: dict[str, Any], specs) -> dict[str, Any]:
+    """The entries of ``values`` named by ``specs``."""
+    names = {spec.name for spec in specs}
+    return {k: v for k, v in values.items() if k in names}
+
+
+def impulse_identification(config: ExperimentConfig, tau_hat: np.ndarray, event: Event,
+                           estimator_values: dict[str, Any]) -> ChainIdentification:
+    """Identify the chain from the impulse phase's τ̂ (the pulse timing from the controller)."""
+    controller = config.node_params('controller')
+    observer = ObserverConfig.from_params(subset(config.node_params('torque_observer'),
+                                                 OBSERVER_PARAMS))
+    rate = float(config.node_params('motor_driver').get('rate_hz', 1000.0))
+    pulse_end = float(controller.get('pulse.start_s', 0.5)) + float(
+        controller.get('pulse.width_s', 0.08))
+    start = round((pulse_end + event.data['settle_s']) * rate)
+    window = min(event.data['window_s'], len(tau_hat) / rate - pulse_end - event.data['settle_s'])
+    masses = EstimatorConfig.from_params(estimator_values).masses_kg
+    return identify_chain(
+        tau_hat, rate, start_index=start, window_s=window, masses_kg=np.asarray(masses),
+        boundary='closed_loop', motor_inertia_kg_m2=observer.inertia_kg_m2,
+        crank_radius_m=observer.crank_radius_m,
+        hold_stiffness_n_m_rad=float(controller.get('hold.stiffness_n_m_rad', 0.2)),
+        band_rad_s=(1.0, 2.0 * observer.g_dist_rad_s))
+
+
+def write_identification(result: ChainIdentification, out_dir: Path) -> Path:
+    """``identified.yaml`` (+ .json, .png) as ``identify`` writes them; returns the YAML path."""
+    import json
+
+    from wave_control.tools.identify import estimator_parameters, metrics, plot_spectrum
+
+    out_dir.mkdir(parents=True, exist_ok=True)
+    path = out_dir / 'identified.yaml'
+    path.write_text(yaml.safe_dump(estimator_parameters(result), sort_keys=False),
+                    encoding='utf-8')
+    path.with_suffix('.json').write_text(json.dumps({'identification': metrics(result)},
+                                                    indent=2) + '\n', encoding='utf-8')
+    plot_spectrum(result, path.with_suffix('.png'))
+    return path
+
+
+@dataclass
+class BatchExperiment:
+    """The record of a batch experiment and what it identified."""
+
+    closed: ClosedLoopRecord
+    identified: Path | None
+
+
+def run_experiment_batch(config: ExperimentConfig, out_dir: Path) -> BatchExperiment:
+    """Run every phase of ``config`` sample by sample."""
+    from wave_control.nodes.position_estimator import identification_values
+
+    driver = config.node_params('motor_driver')
+    rig = Rig(RigConfig.from_params(subset(driver, RIG_PARAMS)))
+    period_ns = rig.config.period_ns
+    observer = TorqueObserver(ObserverConfig.from_params(
+        subset(config.node_params('torque_observer'), OBSERVER_PARAMS)))
+    estimator_values = subset(config.node_params('position_estimator'), ESTIMATOR_PARAMS)
+    estimator = PositionEstimator(EstimatorConfig.from_params(estimator_values))
+    controller_values = subset(config.node_params('controller'), CONTROLLER_PARAMS)
+    controller = Controller(ControllerConfig.from_params(controller_values))
+    reference = float(config.node_params('controller').get('reference_m', 0.0))
+    count = round(config.duration_s * 1e9) // period_ns
+    n = rig.config.n
+    rows = np.zeros((count, 8))
+    truth_x, truth_v = np.zeros((count, n)), np.zeros((count, n))
+    est_x, est_v, parts = np.zeros((count, n)), np.zeros((count, n)), np.zeros((count, n))
+    references = np.zeros(count)
+    phases: list[str] = []
+    pending = list(config.events)
+    identified: Path | None = None
+    for k in range(count):
+        stamp = k * period_ns
+        while pending and stamp >= round(pending[0].time_s * 1e9):
+            event = pending.pop(0)
+            if event.kind == 'mode':
+                controller_values['mode'] = event.data['mode']
+                controller.configure(ControllerConfig.from_params(controller_values))
+            elif event.kind == 'reference':
+                reference = event.data['reference_m']
+            elif event.kind == 'load':
+                rig.reconfigure(load_masses_kg=tuple(event.data['rig_loads_kg']))
+                if event.data['estimator_masses_kg'] is not None:
+                    estimator_values['chain.masses_kg'] = list(event.data['estimator_masses_kg'])
+                    estimator.reconfigure(EstimatorConfig.from_params(estimator_values))
+                    controller_values['wave.masses_kg'] = list(event.data['estimator_masses_kg'])
+                    controller.configure(ControllerConfig.from_params(controller_values))
+            elif event.kind == 'identify':
+                result = impulse_identification(config, rows[:k, 6], event, estimator_values)
+                identified = write_identification(result, out_dir)
+                estimator_values.update(identification_values(str(identified)))
+                estimator.reconfigure(EstimatorConfig.from_params(estimator_values))
+        t = stamp * 1e-9
+        motor, truth = rig.sample()
+        tau_hat = observer.update(motor.effort_n_m, motor.velocity_rad_s)
+        positions, velocities, components = estimator.update(motor.effort_n_m,
+                                                             motor.position_rad, tau_hat)
+        if controller_values['mode'] == 'hold':
+            fed_x, fed_v = [0.0] * n, [0.0] * n  # the node does not wait for estimates in hold
+        else:
+            fed_x, fed_v = positions.tolist(), velocities.tolist()
+        torque = controller.update(ControlInput(t, motor.position_rad, motor.velocity_rad_s,
+                                                tau_hat, fed_x, fed_v, reference))
+        rows[k] = (t, motor.position_rad, motor.velocity_rad_s, motor.current_a,
+                   motor.effort_n_m, truth.reflected_torque_n_m, tau_hat, torque)
+        truth_x[k], truth_v[k] = truth.positions_m, truth.velocities_m_s
+        est_x[k], est_v[k], parts[k] = positions, velocities, components
+        references[k] = reference
+        phases.append(controller.phase)
+        rig.advance(torque)
+    run = RunRecord(time_s=rows[:, 0], motor_position_rad=rows[:, 1],
+                    motor_velocity_rad_s=rows[:, 2], motor_current_a=rows[:, 3],
+                    motor_effort_n_m=rows[:, 4], torque_command_n_m=rows[:, 7],
+                    mass_positions_m=truth_x, mass_velocities_m_s=truth_v,
+                    reflected_torque_n_m=rows[:, 5], reflected_torque_estimate_n_m=rows[:, 6])
+    return BatchExperiment(ClosedLoopRecord(run, est_x, est_v, parts, references, phases),
+                           identified)
