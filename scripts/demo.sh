@@ -1,11 +1,12 @@
 #!/usr/bin/env bash
-# The main job (for now: a simulated open-loop chirp of the default rig, with a plot).
-# Output folder: first argument, default out/demo.
+# The main job: the recommended experiment on a live ROS graph (one process per node, lockstep):
+# impulse test, identification, Kalman estimate + collocated PID, a 50 mm step of mass_3 and a
+# load change; recorded, analysed, summarised. Output folder: first argument (default out/demo).
 set -euo pipefail
 repo=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 . "$repo/scripts/setup.sh"
 cd "$repo"
 out=${1:-out/demo}
 export MPLBACKEND=Agg
-python -m wave_control simulate simulate/chirp.yaml --out "$out" --plot
-echo "report: $out/metrics.json, $out/positions.png; bag: $out/bag"
+wave-control experiment experiments/recommended.yaml --out "$out"
+echo "open $out/report.md for the figures (bag: $out/bag, logs: $out/logs)"

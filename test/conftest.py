@@ -108,6 +108,26 @@ class Probe:
         """Spin for a while."""
         self.spin_until(lambda: False, seconds)
 
+    def wait_ready(self, *nodes: str, timeout: float = 30.0) -> bool:
+        """Wait for a /diagnostics status of each named node: it is fully constructed.
+
+        Starting the driver while another node is still creating its entities was seen to
+        leave the driver unheard (Fast DDS), so tests start it only after this.
+        """
+        from diagnostic_msgs.msg import DiagnosticArray
+
+        seen: set[str] = set()
+
+        def note(msg: DiagnosticArray) -> None:
+            for status in msg.status:
+                seen.add(status.name.rsplit('/', 1)[-1])
+
+        sub = self.node.create_subscription(DiagnosticArray, '/diagnostics', note, 100)
+        try:
+            return self.spin_until(lambda: set(nodes) <= seen, timeout)
+        finally:
+            self.node.destroy_subscription(sub)
+
     def close(self) -> None:
         """Destroy the node and shut its context down."""
         self.executor.shutdown()

@@ -94,6 +94,13 @@ def _experiment(args: argparse.Namespace) -> int:
     return 0
 
 
+def _compare(args: argparse.Namespace) -> int:
+    from wave_control.tools.compare import compare
+
+    print(f'comparison: {compare(args.runs, args.out)}')
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser with one sub-command per tool."""
     parser = argparse.ArgumentParser(prog='wave-control', description=__doc__)
@@ -135,6 +142,10 @@ def build_parser() -> argparse.ArgumentParser:
                      help="override the file's driver mode")
     exp.add_argument('--no-progress', action='store_true', help='no progress bar')
     exp.set_defaults(run=_experiment)
+    cmp_ = commands.add_parser('compare', help='several runs side by side')
+    cmp_.add_argument('runs', nargs='+', help='output folders of experiment or simulate')
+    cmp_.add_argument('--out', required=True, help='folder for comparison.md and .png')
+    cmp_.set_defaults(run=_compare)
     rec = commands.add_parser('recover', help='make a bag whose writer was killed readable')
     rec.add_argument('bag', help='the damaged rosbag2 folder')
     rec.add_argument('--out', default=None, help='new bag folder (default BAG_recovered)')

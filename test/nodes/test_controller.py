@@ -35,6 +35,7 @@ def test_full_graph_in_lockstep_gives_the_batch_commands(start_node, probe):
     start_node('torque_observer', {})
     start_node('position_estimator', {})
     controller = start_node('controller', {'reference_m': 0.05})
+    assert probe.wait_ready('torque_observer', 'position_estimator', 'controller')
     assert probe.spin_until(lambda: _graph_ready(probe), 30.0), controller.output()
     probe.spin_for(0.5)
     driver = start_node('motor_driver', {'mode': 'lockstep', 'duration_s': 2.0,

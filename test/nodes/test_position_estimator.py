@@ -61,6 +61,7 @@ def test_pipeline_online_equals_batch_and_never_reads_encoders(start_node, probe
                                    modal.append, 10)
     start_node('torque_observer', {})
     estimator = start_node('position_estimator', {'identification_file': str(identified)})
+    assert probe.wait_ready('torque_observer', 'position_estimator')
     assert probe.spin_until(lambda: sub.get_publisher_count() > 0 and probe.node.count_publishers(
         '/observer/joint_states') > 0 and probe.node.count_subscribers(
         '/observer/joint_states') > 0, 20.0)  # graph matched

@@ -40,6 +40,7 @@ def test_online_observer_equals_batch_core(start_node, probe):
 
     sub = probe.node.create_subscription(JointState, 'observer/joint_states', answer, 10)
     observer = start_node('torque_observer', {})
+    assert probe.wait_ready('torque_observer')
     assert probe.spin_until(lambda: sub.get_publisher_count() > 0, 20.0)  # graph matched
     driver = start_node('motor_driver', {'mode': 'lockstep', 'duration_s': 2.0,
                                          'start_min_subscribers': 1})

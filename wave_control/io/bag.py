@@ -141,7 +141,9 @@ def read_bag(path: Path | str, topics: Iterable[str] | None = None) -> dict[str,
         connections = [c for c in reader.connections
                        if (wanted is None or c.topic in wanted)
                        and c.msgtype in (JOINT_STATE, FLOAT64_ARRAY)]
-        for connection, log_time, raw in reader.messages(connections=connections):
+        # rosbags reads every connection when given none: skip the read instead.
+        messages = reader.messages(connections=connections) if connections else ()
+        for connection, log_time, raw in messages:
             msg = TYPESTORE.deserialize_cdr(raw, connection.msgtype)
             if connection.msgtype == JOINT_STATE:
                 entry = joint.setdefault(connection.topic, {

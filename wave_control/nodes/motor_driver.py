@@ -279,11 +279,17 @@ class MotorDriverNode(Node):
         self.rig.advance(command)
         self._lockstep_publish()
 
+    def close(self) -> None:
+        """Say how many samples were published (the recorder's loss is counted against it)."""
+        self.get_logger().info(f"published {self.counters['samples']} samples")
+
     # ----------------------------------------------------------------- diagnostics
     def _publish_diagnostics(self) -> None:
         values: dict[str, object] = dict(self.counters)
         values['mode'] = self.mode
         values['paused'] = self.paused
+        values['subscribers'] = self._motor_pub.get_subscription_count()
+        values['started'] = self._started
         values['torque_command_n_m'] = self._command
         values['torque_limit_n_m'] = self.rig.config.torque_limit_n_m
         ticks = self._tick_times

@@ -123,6 +123,10 @@ class Conductor:
         self.node.create_subscription(Float64MultiArray, 'motor/effort_command',
                                       self._on_command, qos)
         self._clients: dict[str, Any] = {}
+        self.ready: set[str] = set()
+        from diagnostic_msgs.msg import DiagnosticArray
+
+        self.node.create_subscription(DiagnosticArray, '/diagnostics', self._on_diagnostics, 100)
         self._reference = self.node.create_publisher(Float64MultiArray, 'controller/reference',
                                                      qos)
 
@@ -131,6 +135,10 @@ class Conductor:
         from std_msgs.msg import Float64MultiArray
 
         self._reference.publish(Float64MultiArray(data=[value]))
+
+    def _on_diagnostics(self, msg) -> None:
+        for status in msg.status:
+            self.ready.add(status.name.rsplit('/', 1)[-1])
 
     def _index(self, msg) -> int:
         return (msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec) // self.period_ns
@@ -280,9 +288,11 @@ def run_experiment(config_path: Path | str, out_dir: Path | str, *, mode: str | 
                                      'rate_hz': rate})
         for node in ('torque_observer', 'position_estimator', 'controller'):
             graph.start(node, config.node_params(node))
-        if not conductor.spin_until(lambda: conductor.node.count_subscribers(
-                '/motor/joint_states') >= 4, 60.0, graph):
-            raise ExperimentError('the nodes did not come up within 60 s (see logs/)')
+        # Every node fully constructed (its first /diagnostics) before the driver starts.
+        nodes = {'bag_recorder', 'torque_observer', 'position_estimator', 'controller'}
+        if not conductor.spin_until(lambda: nodes <= conductor.ready, 60.0, graph):
+            raise ExperimentError('the nodes did not come up within 60 s (see logs/): '
+                                  f'missing {sorted(nodes - conductor.ready)}')
         graph.start('motor_driver', {
             **driver_params, 'mode': config.mode, 'start_min_subscribers': 4,
             'pause_at_s': boundaries[0] if config.mode == 'lockstep' else 0.0,

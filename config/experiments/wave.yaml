@@ -1,0 +1,11 @@
+# O'Connor's wave-based control with the observer's interface force (and the Kalman estimate's
+# momentum to keep the force integral from drifting): impulse test, identification, a 50 mm step.
+name: wave-based control
+mode: lockstep
+params:
+  position_estimator: {method: kalman}
+  controller: {target_mass: 3}
+phases:
+  - impulse_test: {duration_s: 3.0}
+  - identify: {window_s: 2.0}
+  - closed_loop: {duration_s: 6.0, mode: wave, reference: [[0.5, 0.05]]}

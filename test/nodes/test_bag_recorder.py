@@ -1,0 +1,92 @@
+"""bag_recorder: nothing lost at full rate, SIGKILL + recover, clean close, bad targets."""
+
+from __future__ import annotations
+
+import re
+import signal
+import time
+
+import numpy as np
+from sensor_msgs.msg import JointState
+
+from wave_control.io.bag import read_bag, read_custom_data
+from wave_control.io.recording import recover
+
+
+def _published(driver) -> int:
+    found = re.findall(r'published (\d+) samples', driver.output())
+    assert found, driver.output()
+    return int(found[-1])
+
+
+def test_sixty_seconds_at_full_rate_lose_nothing(start_node, probe, tmp_path):
+    bag = tmp_path / 'bag'
+    recorder = start_node('bag_recorder', {'output': str(bag),
+                                           'topics': 'motor/joint_states,encoders/joint_states'})
+    assert probe.wait_ready('bag_recorder'), recorder.output()
+    driver = start_node('motor_driver', {'duration_s': 60.0, 'start_min_subscribers': 1})
+    assert driver.wait(120.0) == 0, driver.output()
+    published = _published(driver)
+    probe.spin_for(0.5)
+    assert recorder.stop() == 0
+    topics = read_bag(bag)
+    for topic in ('/motor/joint_states', '/encoders/joint_states'):
+        stamps = topics[topic].stamp_ns
+        print(f'{topic}: published {published}, recorded {len(np.unique(stamps))}')
+        assert len(np.unique(stamps)) == published  # every stamp the driver sent
+    assert 'wave_control.messages' in read_custom_data(bag)
+
+
+def test_sigkill_loses_at_most_the_flush_period_and_recover_reads_it(start_node, probe,
+                                                                     tmp_path):
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+
+    bag = tmp_path / 'bag'
+    last_sent = [0]
+    probe.node.create_subscription(
+        JointState, 'motor/joint_states',
+        lambda m: last_sent.__setitem__(0, m.header.stamp.sec * 10**9 + m.header.stamp.nanosec),
+        100)
+    recorder = start_node('bag_recorder', {'output': str(bag)})
+    assert probe.wait_ready('bag_recorder'), recorder.output()
+    start_node('motor_driver', {'start_min_subscribers': 2})
+    probe.spin_for(3.0)
+    recorder.process.send_signal(signal.SIGKILL)
+    killed_at = last_sent[0]
+    recorder.process.wait(10)
+    result = recover(bag)
+    recovered = read_bag(result['bag'])['/motor/joint_states']
+    lost_s = (killed_at - int(recovered.stamp_ns[-1])) * 1e-9
+    print(f'SIGKILL: {len(recovered.stamp_ns)} motor samples recovered, last {lost_s:.3f} s lost')
+    assert len(recovered.stamp_ns) > 1000
+    assert lost_s <= 0.2
+    with open(next((tmp_path / 'bag_recovered').glob('*.mcap')), 'rb') as stream:
+        reader = make_reader(stream, decoder_factories=[DecoderFactory()])
+        count = sum(1 for _ in reader.iter_decoded_messages(topics=['/motor/joint_states']))
+    assert count == len(recovered.stamp_ns)
+
+
+def test_sigterm_twice_still_closes_the_bag(start_node, probe, tmp_path):
+    bag = tmp_path / 'bag'
+    recorder = start_node('bag_recorder', {'output': str(bag), 'storage': 'sqlite3'})
+    assert probe.wait_ready('bag_recorder'), recorder.output()
+    driver = start_node('motor_driver', {'duration_s': 2.0, 'start_min_subscribers': 1})
+    assert driver.wait(30.0) == 0
+    probe.spin_for(0.3)
+    recorder.process.send_signal(signal.SIGTERM)
+    time.sleep(0.01)
+    recorder.process.send_signal(signal.SIGTERM)
+    assert recorder.process.wait(20.0) == 0, recorder.output()
+    topics = read_bag(bag)
+    assert len(topics['/motor/joint_states'].stamp_ns) == _published(driver)
+
+
+def test_unwritable_target_is_a_clear_error(start_node, tmp_path):
+    blocker = tmp_path / 'a_file'  # a file where a folder should be: fails even for root
+    blocker.write_text('x')
+    recorder = start_node('bag_recorder', {'output': str(blocker / 'bag')})
+    code = recorder.wait(30.0)
+    output = recorder.output()
+    assert code == 2, output
+    assert 'cannot create' in output

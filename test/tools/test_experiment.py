@@ -1,0 +1,115 @@
+"""``experiment`` on a live graph against ``simulate`` of the same file; ``analyze`` on bags
+from another writer; ``compare``."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+from rosbags.rosbag2 import Reader, StoragePlugin, Writer
+
+from wave_control.io.bag import TYPESTORE, read_bag
+
+SHORT = {
+    'name': 'short recommended',
+    'mode': 'lockstep',
+    'params': {'position_estimator': {'method': 'kalman'},
+               'controller': {'target_mass': 3, 'pid': {'derivative_on': 'actuator_velocity'}}},
+    'phases': [
+        {'impulse_test': {'duration_s': 2.6}},
+        {'identify': {'window_s': 2.0}},
+        {'closed_loop': {'duration_s': 2.4, 'mode': 'pid', 'reference': [[0.2, 0.05]],
+                         'load_change': {'at_s': 1.8, 'rig_loads_kg': [0.0, 1.0, 1.0],
+                                         'estimator_masses_kg': [0.5, 1.5, 1.5]}}},
+    ],
+}
+
+
+def _cli(*args: str, timeout: float = 300.0) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, '-m', 'wave_control', *args], capture_output=True,
+                          text=True, timeout=timeout, check=False)
+
+
+@pytest.fixture(scope='module')
+def runs(tmp_path_factory):
+    """The same short experiment on the live graph (lockstep) and in the batch tool."""
+    root = tmp_path_factory.mktemp('experiment')
+    config = root / 'short.yaml'
+    config.write_text(yaml.safe_dump(SHORT, sort_keys=False))
+    live = _cli('experiment', str(config), '--out', str(root / 'live'), '--no-progress')
+    assert live.returncode == 0, live.stdout + live.stderr
+    batch = _cli('simulate', str(config), '--out', str(root / 'batch'))
+    assert batch.returncode == 0, batch.stderr
+    return root, live
+
+
+def test_lockstep_experiment_equals_simulate(runs):
+    root, _ = runs
+    live, batch = read_bag(root / 'live' / 'bag'), read_bag(root / 'batch' / 'bag')
+    for topic in ('/encoders/joint_states', '/estimator/joint_states'):
+        a, b = live[topic], batch[topic]
+        np.testing.assert_array_equal(a.stamp_ns, b.stamp_ns)  # nothing lost, same samples
+        assert np.max(np.abs(a.position - b.position)) <= 1e-9
+    assert len(live['/encoders/joint_states'].stamp_ns) == 5000
+
+
+def test_experiment_leaves_a_report_with_every_mass_and_the_step(runs):
+    root, live = runs
+    out = root / 'live'
+    metrics = json.loads((out / 'metrics.json').read_text())
+    assert set(metrics['estimation']) == {'mass_1', 'mass_2', 'mass_3'}
+    assert metrics['step']['mass'] == 'mass_3'
+    assert metrics['identification']['boundary'] == 'closed_loop'
+    assert all(v == 0 for v in metrics['experiment']['exit_codes'].values())
+    report = (out / 'report.md').read_text()
+    for figure in ('positions.png', 'step.png', 'torque.png', 'identified.png'):
+        assert figure in report and (out / figure).stat().st_size > 10_000
+    assert 'step mass_3' in live.stdout
+    gaps = metrics['recording']['gaps']
+    assert all(gaps[t] == 0 for t in ('/motor/joint_states', '/observer/joint_states',
+                                      '/estimator/joint_states', '/encoders/joint_states'))
+
+
+def _rewrite_as_another_recorder(source: Path, target: Path) -> None:
+    """The bag as ``ros2 bag record`` might lay it out: sqlite3, version 8, no custom data,
+    receive times 0.3 ms after the stamps, topics in another order."""
+    with Reader(source) as reader, Writer(target, version=8,
+                                         storage_plugin=StoragePlugin.SQLITE3) as writer:
+        connections = {}
+        for connection in sorted(reader.connections, key=lambda c: c.topic, reverse=True):
+            connections[connection.id] = writer.add_connection(
+                connection.topic, connection.msgtype, typestore=TYPESTORE)
+        for connection, stamp, raw in reader.messages():
+            message = TYPESTORE.deserialize_cdr(raw, connection.msgtype)
+            writer.write(connections[connection.id], stamp + 300_000,
+                         TYPESTORE.serialize_cdr(message, connection.msgtype))
+
+
+def test_analyze_gives_the_same_metrics_on_another_writers_bag(runs, tmp_path):
+    root, _ = runs
+    other = tmp_path / 'other_bag'
+    _rewrite_as_another_recorder(root / 'batch' / 'bag', other)
+    ours = json.loads((root / 'batch' / 'metrics.json').read_text())
+    result = _cli('analyze', str(other), '--out', str(tmp_path / 'analysis'))
+    assert result.returncode == 0, result.stderr
+    theirs = json.loads((tmp_path / 'analysis' / 'metrics.json').read_text())
+    assert theirs['estimation'] == ours['estimation']
+    for key in ('overshoot_percent', 'settling_time_s', 'steady_state_error_m'):
+        assert theirs['step'][key] == pytest.approx(ours['step'][key], rel=1e-9, abs=1e-12)
+
+
+def test_compare_reports_runs_side_by_side(runs, tmp_path):
+    root, _ = runs
+    shutil.copytree(root / 'batch', tmp_path / 'batch')
+    result = _cli('compare', str(root / 'live'), str(tmp_path / 'batch'), '--out',
+                  str(tmp_path / 'cmp'))
+    assert result.returncode == 0, result.stderr
+    table = (tmp_path / 'cmp' / 'comparison.md').read_text()
+    assert table.count('short recommended') == 2
+    assert (tmp_path / 'cmp' / 'comparison.png').stat().st_size > 10_000

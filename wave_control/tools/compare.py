@@ -1,0 +1,71 @@
+"""``python -m wave_control compare DIR... --out DIR``: results of several runs side by side.
+
+Each input folder is the output of ``experiment`` or ``simulate`` (``metrics.json`` and
+``bag/``). Writes ``comparison.md`` with a table of the step and estimation metrics and
+``comparison.png`` with the controlled mass of every run overlaid.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+from wave_control.io.bag import read_bag
+from wave_control.tools.analyze import reference_time_s
+
+
+def _label(folder: Path, metrics: dict[str, Any]) -> str:
+    return metrics.get('experiment', {}).get('name') or metrics.get('simulation', {}).get(
+        'experiment') or folder.name
+
+
+def compare(folders: list[Path | str], out_dir: Path | str) -> Path:
+    """Write the comparison report; returns its path."""
+    from wave_control.plots import plt
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    rows = ['| run | overshoot | 2 % settling | rise | steady-state error | estimate RMS '
+            '(controlled mass) |', '|---|---|---|---|---|---|']
+    fig, ax = plt.subplots(figsize=(9, 4.5))
+    for folder in map(Path, folders):
+        metrics = json.loads((folder / 'metrics.json').read_text())
+        label = _label(folder, metrics)
+        step = metrics.get('step', {})
+        mass = step.get('mass', 'mass_3')
+        est = metrics.get('estimation', {}).get(mass, {})
+
+        def fmt(value, scale=1.0, unit=''):
+            return '—' if value is None else f'{value * scale:.4g}{unit}'
+
+        rows.append(f"| {label} | {fmt(step.get('overshoot_percent'), 1, ' %')} | "
+                    f"{fmt(step.get('settling_time_s'), 1, ' s')} | "
+                    f"{fmt(step.get('rise_time_s'), 1, ' s')} | "
+                    f"{fmt(step.get('steady_state_error_m'), 1e3, ' mm')} | "
+                    f"{fmt(est.get('rms_error_m'), 1e3, ' mm')} |")
+        topics = read_bag(folder / 'bag', ['/encoders/joint_states', '/motor/joint_states',
+                                           '/controller/reference'])
+        encoders = topics['/encoders/joint_states']
+        column = encoders.names.index(mass) if mass in encoders.names else -1
+        start = 0.0
+        reference = topics.get('/controller/reference')
+        if reference is not None:
+            nonzero = [t for t, d in zip(reference.log_time_ns, reference.data, strict=True)
+                       if len(d) and d[0] != 0.0]
+            if nonzero:
+                start = reference_time_s(nonzero[0], topics['/motor/joint_states'])
+        keep = encoders.time_s >= start - 0.2
+        ax.plot(encoders.time_s[keep] - start, encoders.position[keep, column] * 1e3,
+                label=label)
+    ax.set_xlabel('time after the step [s]')
+    ax.set_ylabel('position of the controlled mass [mm]')
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize='small')
+    fig.tight_layout()
+    fig.savefig(out / 'comparison.png', dpi=110)
+    plt.close(fig)
+    report = out / 'comparison.md'
+    report.write_text('# Comparison\n\n' + '\n'.join(rows)
+                      + '\n\n![controlled mass of every run](comparison.png)\n', encoding='utf-8')
+    return report
