@@ -266,6 +266,8 @@ class MotorDriverNode(Node):
         self.paused = 0 < self.pause_at_ns <= stamp_ns
         if self.paused:
             self._command_answered = stamp_ns  # nothing is waited for while paused
+            self._paused_at_ns = stamp_ns
+            self._publish_diagnostics()  # tells an experiment that the driver now holds
             return
         clock = Clock()
         clock.clock.sec, clock.clock.nanosec = divmod(stamp_ns, 1_000_000_000)
@@ -288,6 +290,8 @@ class MotorDriverNode(Node):
         values: dict[str, object] = dict(self.counters)
         values['mode'] = self.mode
         values['paused'] = self.paused
+        if self.paused:
+            values['paused_at_ns'] = self._paused_at_ns
         values['subscribers'] = self._motor_pub.get_subscription_count()
         values['started'] = self._started
         values['torque_command_n_m'] = self._command

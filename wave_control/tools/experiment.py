@@ -114,16 +114,14 @@ class Conductor:
         self.executor.add_node(self.node)
         self.period_ns = period_ns
         self.tau_hat: dict[int, float] = {}
-        self.last_answered = -1
         self.last_sample = -1
         qos = QoSProfile(depth=10000, reliability=ReliabilityPolicy.RELIABLE)
         self.node.create_subscription(JointState, 'observer/joint_states', self._on_observer,
                                       qos)
         self.node.create_subscription(JointState, 'motor/joint_states', self._on_motor, qos)
-        self.node.create_subscription(Float64MultiArray, 'motor/effort_command',
-                                      self._on_command, qos)
         self._clients: dict[str, Any] = {}
         self.ready: set[str] = set()
+        self.paused_at_ns = -1
         from diagnostic_msgs.msg import DiagnosticArray
 
         self.node.create_subscription(DiagnosticArray, '/diagnostics', self._on_diagnostics, 100)
@@ -138,7 +136,12 @@ class Conductor:
 
     def _on_diagnostics(self, msg) -> None:
         for status in msg.status:
-            self.ready.add(status.name.rsplit('/', 1)[-1])
+            name = status.name.rsplit('/', 1)[-1]
+            self.ready.add(name)
+            if name == 'motor_driver':
+                for kv in status.values:
+                    if kv.key == 'paused_at_ns':
+                        self.paused_at_ns = int(kv.value)
 
     def _index(self, msg) -> int:
         return (msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec) // self.period_ns
@@ -148,11 +151,6 @@ class Conductor:
 
     def _on_motor(self, msg) -> None:
         self.last_sample = max(self.last_sample, self._index(msg))
-
-    def _on_command(self, msg) -> None:
-        if msg.layout.dim and msg.layout.dim[0].label.startswith('stamp='):
-            index = int(msg.layout.dim[0].label[6:]) // self.period_ns
-            self.last_answered = max(self.last_answered, index)
 
     def spin_until(self, done, timeout: float, graph: Graph | None = None) -> bool:
         """Spin until ``done()`` (True) or the timeout (False)."""
@@ -195,7 +193,7 @@ class Conductor:
 CONTRACT_EDGES = (  # topic, publishers, subscriptions (the recorder included)
     ('/motor/joint_states', 1, 4), ('/encoders/joint_states', 1, 1),
     ('/observer/joint_states', 1, 4), ('/estimator/joint_states', 1, 2),
-    ('/estimator/modal_torques', 1, 1), ('/motor/effort_command', 1, 3),
+    ('/estimator/modal_torques', 1, 1), ('/motor/effort_command', 1, 2),
 )
 
 
@@ -308,9 +306,9 @@ def run_experiment(config_path: Path | str, out_dir: Path | str, *, mode: str | 
                 if progress:
                     _progress(max(0, conductor.last_sample) * period_ns * 1e-9,
                               config.duration_s, label)
-                target = conductor.last_answered if config.mode == 'lockstep' else \
-                    conductor.last_sample
-                return target >= last
+                if config.mode == 'lockstep':  # the driver itself says it holds there
+                    return conductor.paused_at_ns == (last + 1) * period_ns
+                return conductor.last_sample >= last
 
             if not conductor.spin_until(reached, 120.0 + boundary * 10.0, graph):
                 raise ExperimentError(f'the run stalled before t = {boundary:g} s')
