@@ -67,7 +67,7 @@ def summary_table(metrics: dict) -> str:
     """A short plain-text summary of metrics.json."""
     rows = []
     step = metrics.get('step')
-    if step and step.get('stable', True):
+    if step and step.get('overshoot_percent') is not None:
         settling = step.get('settling_time_s')
         rows.append(f"step {step['mass']}: overshoot {step['overshoot_percent']:.2f} %, "
                     f"settling {settling if settling is None else round(settling, 3)} s, "

@@ -109,9 +109,12 @@ def step_response(encoders, estimator, target: str, estimate_column, steps, metr
     values = [x for _, x in steps]
     ax.step(times, [values[0], *values], where='post', color='tab:blue', lw=0.8,
             label='reference')
-    title = (f"overshoot {metrics.get('overshoot_percent', float('nan')):.2f} %, settling "
-             f"{metrics.get('settling_time_s') or float('nan'):.3f} s, sse "
-             f"{metrics.get('steady_state_error_m', float('nan')) * 1e3:.3f} mm")
+    def number(key: str, scale: float = 1.0) -> float:
+        value = metrics.get(key)
+        return float('nan') if value is None else value * scale
+
+    title = (f"overshoot {number('overshoot_percent'):.2f} %, settling "
+             f"{number('settling_time_s'):.3f} s, sse {number('steady_state_error_m', 1e3):.3f} mm")
     ax.set_title(title)
     ax.set_xlabel('time [s]')
     ax.set_ylabel('position [mm]')

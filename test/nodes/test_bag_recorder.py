@@ -44,14 +44,17 @@ def test_sigkill_loses_at_most_the_flush_period_and_recover_reads_it(start_node,
 
     bag = tmp_path / 'bag'
     last_sent = [0]
-    probe.node.create_subscription(
-        JointState, 'motor/joint_states',
-        lambda m: last_sent.__setitem__(0, m.header.stamp.sec * 10**9 + m.header.stamp.nanosec),
-        100)
+    received = [0]
+
+    def note(msg: JointState) -> None:
+        last_sent[0] = msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec
+        received[0] += 1
+
+    probe.node.create_subscription(JointState, 'motor/joint_states', note, 100)
     recorder = start_node('bag_recorder', {'output': str(bag)})
     assert probe.wait_ready('bag_recorder'), recorder.output()
     start_node('motor_driver', {'start_min_subscribers': 2})
-    probe.spin_for(3.0)
+    assert probe.spin_until(lambda: received[0] >= 2000, 30.0)  # two seconds at 1 kHz
     recorder.process.send_signal(signal.SIGKILL)
     killed_at = last_sent[0]
     recorder.process.wait(10)
@@ -90,3 +93,30 @@ def test_unwritable_target_is_a_clear_error(start_node, tmp_path):
     output = recorder.output()
     assert code == 2, output
     assert 'cannot create' in output
+
+
+def test_zstd_split_and_topic_regex(start_node, probe, tmp_path):
+    """Compressed mcap, split by size into ``<output>_NNN`` bags, topics chosen by regex."""
+    output = tmp_path / 'bag'
+    recorder = start_node('bag_recorder', {
+        'output': str(output), 'compression': 'zstd', 'split_size_mb': 0.2,
+        'topics': 'motor/joint_states', 'topic_regex': '^/encoders/'})
+    assert probe.wait_ready('bag_recorder'), recorder.output()
+    driver = start_node('motor_driver', {'duration_s': 3.0, 'start_min_subscribers': 1})
+    assert probe.spin_until(lambda: probe.node.count_subscribers('/encoders/joint_states') >= 1,
+                            20.0)  # the regex subscription found the topic
+    assert driver.wait(30.0) == 0
+    probe.spin_for(0.5)
+    assert recorder.stop() == 0
+    parts = sorted(tmp_path.glob('bag_[0-9]*'))
+    assert len(parts) >= 2, recorder.output()
+    motor = np.concatenate([read_bag(p)['/motor/joint_states'].stamp_ns for p in parts])
+    assert len(np.unique(motor)) == _published(driver)
+    assert any('/encoders/joint_states' in read_bag(p) for p in parts)
+    from mcap.records import Chunk
+    from mcap.stream_reader import StreamReader
+
+    with open(next(parts[0].glob('*.mcap')), 'rb') as stream:
+        chunks = [r for r in StreamReader(stream, emit_chunks=True).records
+                  if isinstance(r, Chunk)]
+    assert chunks and all(chunk.compression == 'zstd' for chunk in chunks)

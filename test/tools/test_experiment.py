@@ -113,3 +113,27 @@ def test_compare_reports_runs_side_by_side(runs, tmp_path):
     table = (tmp_path / 'cmp' / 'comparison.md').read_text()
     assert table.count('short recommended') == 2
     assert (tmp_path / 'cmp' / 'comparison.png').stat().st_size > 10_000
+
+
+def test_realtime_experiment_runs_on_the_wall_clock(tmp_path):
+    """Realtime mode runs the same graph on the wall clock and measures the loop. It is not
+    repeatable, and on this 2-core machine the cross-process latency (several ms with the
+    recorder running) is too long for the motor loops: control quality in realtime is the
+    real-time performance issue's, so only the run itself and its figures are checked."""
+    config = tmp_path / 'rt.yaml'
+    config.write_text(yaml.safe_dump({
+        'name': 'realtime', 'mode': 'realtime',
+        'params': {'controller': {'pid': {'derivative_on': 'actuator_velocity'}}},
+        'phases': [{'closed_loop': {'duration_s': 2.0, 'mode': 'pid',
+                                    'reference': [[0.5, 0.01]]}}]}))
+    result = _cli('experiment', str(config), '--out', str(tmp_path / 'rt'), '--no-progress')
+    assert result.returncode == 0, result.stdout + result.stderr
+    metrics = json.loads((tmp_path / 'rt' / 'metrics.json').read_text())
+    loop = metrics['loop']
+    print(f"realtime experiment: {loop['rate_hz']:.1f} Hz, missed {loop['missed_cycles']}, "
+          f"latency p50 {loop['latency_p50_s'] * 1e3:.2f} ms, "
+          f"p99 {loop['latency_p99_s'] * 1e3:.2f} ms")
+    assert metrics['experiment']['mode'] == 'realtime'
+    assert 800.0 < loop['rate_hz'] < 1200.0
+    assert loop['latency_p50_s'] > 0.0
+    assert metrics['recording']['messages']['/motor/joint_states'] > 1500

@@ -42,7 +42,12 @@ def step_metrics(time_s: NDArray[np.float64], position_m: NDArray[np.float64], *
     height = final_m - initial_m
     if not np.all(np.isfinite(yy)) or height == 0.0:
         return {'mass': mass, 'stable': False}
-    info = control.step_info(yy, tt, yfinal=height, SettlingTimeThreshold=0.02)
+    try:
+        info = control.step_info(yy, tt, yfinal=height, SettlingTimeThreshold=0.02)
+    except (IndexError, ValueError):  # the response never rose through 10 % / 90 %
+        return {'mass': mass, 'stable': bool(np.max(np.abs(yy)) < 10.0 * abs(height)),
+                'overshoot_percent': None, 'settling_time_s': None, 'rise_time_s': None,
+                'steady_state_error_m': float(np.mean(yy[-max(1, len(yy) // 10):]) - height)}
     tail = max(1, len(yy) // 10)
     settled = bool(np.all(np.abs(yy[-tail:] - height) <= 0.02 * abs(height)))
     return {

@@ -7,6 +7,7 @@ import sys
 from collections.abc import Callable, Sequence
 
 import rclpy
+from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
 from wave_control.core.errors import WaveControlError
@@ -47,8 +48,13 @@ def run_node(factory: Callable[[], Node], args: Sequence[str] | None = None) -> 
     except WaveControlError as exc:
         print(f'[FATAL] {exc}', file=sys.stderr, flush=True)
         code = 2
-    except KeyboardInterrupt:
+    except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except RuntimeError:
+        # SIGINT makes rclpy shut the context down; the EventsExecutor may then raise from
+        # inside spin_once. That is a normal stop; anything else is re-raised.
+        if rclpy.ok():
+            raise
     finally:
         if node is not None:
             close = getattr(node, 'close', None)

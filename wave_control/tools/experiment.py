@@ -113,7 +113,8 @@ class Conductor:
         self.executor = make_executor(self.context)
         self.executor.add_node(self.node)
         self.period_ns = period_ns
-        self.tau_hat: dict[int, float] = {}
+        self.tau_hat: list[tuple[int, float]] = []
+        self.origin_ns: int | None = None  # stamp of the first sample (0 in lockstep)
         self.last_sample = -1
         qos = QoSProfile(depth=10000, reliability=ReliabilityPolicy.RELIABLE)
         self.node.create_subscription(JointState, 'observer/joint_states', self._on_observer,
@@ -143,14 +144,29 @@ class Conductor:
                     if kv.key == 'paused_at_ns':
                         self.paused_at_ns = int(kv.value)
 
-    def _index(self, msg) -> int:
-        return (msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec) // self.period_ns
+    def _stamp(self, msg) -> int:
+        stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+        if self.origin_ns is None:
+            self.origin_ns = stamp
+        return stamp - self.origin_ns
 
     def _on_observer(self, msg) -> None:
-        self.tau_hat[self._index(msg)] = msg.effort[0]
+        self.tau_hat.append((self._stamp(msg), msg.effort[0]))
 
     def _on_motor(self, msg) -> None:
-        self.last_sample = max(self.last_sample, self._index(msg))
+        self.last_sample = max(self.last_sample, self._stamp(msg) // self.period_ns)
+
+    def impulse_record(self, until_s: float, *, exact: bool) -> np.ndarray:
+        """τ̂ of the samples stamped before ``until_s`` (all of them when ``exact``)."""
+        until = round(until_s * 1e9)
+        rows = sorted(r for r in self.tau_hat if r[0] < until)
+        expected = math.ceil(until / self.period_ns)
+        if exact and [r[0] for r in rows] != [k * self.period_ns for k in range(expected)]:
+            raise ExperimentError(f'{expected - len(rows)} observer samples of the impulse '
+                                  'test missed')
+        if len(rows) < 0.9 * expected:
+            raise ExperimentError(f'only {len(rows)} of {expected} impulse-test samples seen')
+        return np.array([value for _, value in rows])
 
     def spin_until(self, done, timeout: float, graph: Graph | None = None) -> bool:
         """Spin until ``done()`` (True) or the timeout (False)."""
@@ -163,17 +179,24 @@ class Conductor:
                 graph.check_alive()
         return True
 
-    def set_parameters(self, node: str, values: dict[str, Any]) -> None:
-        """Set parameters on a node and wait for the answer; raise if refused."""
+    def connect(self, node: str) -> Any:
+        """The parameter client of ``node``, its service found (call before the run)."""
         from rcl_interfaces.srv import SetParameters
-        from rclpy.parameter import Parameter
 
         client = self._clients.get(node)
         if client is None:
             client = self.node.create_client(SetParameters, f'/{node}/set_parameters')
             self._clients[node] = client
-        if not client.wait_for_service(timeout_sec=10.0):
+        if not self.spin_until(client.service_is_ready, 20.0):
             raise ExperimentError(f'{node} offers no parameter service')
+        return client
+
+    def set_parameters(self, node: str, values: dict[str, Any]) -> None:
+        """Set parameters on a node and wait for the answer; raise if refused."""
+        from rcl_interfaces.srv import SetParameters
+        from rclpy.parameter import Parameter
+
+        client = self.connect(node)
         request = SetParameters.Request(parameters=[
             Parameter(name, value=value).to_parameter_msg() for name, value in values.items()])
         future = client.call_async(request)
@@ -242,11 +265,7 @@ def apply_event(event: Event, conductor: Conductor, config: ExperimentConfig, ou
             conductor.set_parameters('controller', {'wave.masses_kg': masses})
         return 'load change'
     if event.kind == 'identify':
-        count = round(event.time_s * 1e9) // conductor.period_ns
-        missing = [k for k in range(count) if k not in conductor.tau_hat]
-        if missing:
-            raise ExperimentError(f'{len(missing)} observer samples of the impulse test missed')
-        tau = np.array([conductor.tau_hat[k] for k in range(count)])
+        tau = conductor.impulse_record(event.time_s, exact=config.mode == 'lockstep')
         values = config.node_params('position_estimator')
         from wave_control.core.estimators import ESTIMATOR_PARAMS
         from wave_control.tools.experiment_batch import subset
@@ -294,9 +313,12 @@ def run_experiment(config_path: Path | str, out_dir: Path | str, *, mode: str | 
         graph.start('motor_driver', {
             **driver_params, 'mode': config.mode, 'start_min_subscribers': 4,
             'pause_at_s': boundaries[0] if config.mode == 'lockstep' else 0.0,
-            'duration_s': config.duration_s if config.mode == 'realtime' else 0.0})
+            # realtime: a margin, the experiment stops the graph itself at the end
+            'duration_s': config.duration_s + 5.0 if config.mode == 'realtime' else 0.0})
         if not conductor.spin_until(lambda: _graph_matched(conductor), 60.0, graph):
             raise ExperimentError('the contract topics did not all match within 60 s')
+        for node in ('motor_driver', 'controller', 'position_estimator'):
+            conductor.connect(node)
         pending = [e for e in config.events if e.time_s > 0.0]
         label = 'running'
         for index, boundary in enumerate(boundaries):

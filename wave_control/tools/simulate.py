@@ -86,6 +86,15 @@ def run_closed(scenario: Scenario) -> ClosedLoopRecord:
         load_changes=scenario.load_changes)
 
 
+def estimate_offline(scenario: Scenario, record: RunRecord) -> ClosedLoopRecord:
+    """The estimators over an open-loop record (batch), packaged like a closed-loop run."""
+    estimate = PositionEstimator(scenario.estimator).run(
+        record.motor_effort_n_m, record.motor_position_rad, record.reflected_torque_estimate_n_m)
+    count = len(record.time_s)
+    return ClosedLoopRecord(record, estimate.positions_m, estimate.velocities_m_s,
+                            estimate.components_n_m, np.zeros(count), [scenario.control] * count)
+
+
 def sample_stamps_ns(count: int, period_ns: int) -> np.ndarray:
     """Integer-nanosecond stamps ``k × period_ns`` of ``count`` samples."""
     return np.arange(count, dtype=np.int64) * period_ns
@@ -105,6 +114,7 @@ def write_bag(record: RunRecord, path: Path, *, period_ns: int, storage: str = '
     topics = {key: absolute(key, namespace) for key in keys}
     stamps = sample_stamps_ns(len(record.time_s), period_ns)
     references = 0
+    closed_loop = closed is not None and any(p not in ('open_loop', 'hold') for p in closed.phase)
     with BagWriter(path, storage=storage) as bag:
         bag.set_custom_data('wave_control.writer', 'simulate')
         for key, value in (custom or {}).items():
@@ -126,7 +136,7 @@ def write_bag(record: RunRecord, path: Path, *, period_ns: int, storage: str = '
                     closed.estimate_velocities_m_s[k]), stamp)
                 bag.write(topics[MODAL_TORQUES], float_array(
                     closed.components_n_m[k], band_labels or []), stamp)
-                if k == 0 or closed.reference_m[k] != closed.reference_m[k - 1]:
+                if closed_loop and (k == 0 or closed.reference_m[k] != closed.reference_m[k - 1]):
                     bag.write(topics[REFERENCE], float_array([closed.reference_m[k]]), stamp)
                     references += 1
             bag.write(topics[EFFORT_COMMAND], float_array(
@@ -211,8 +221,11 @@ def simulate(config: Path | str, out_dir: Path | str, *, plot: bool = False) -> 
         return simulate_experiment(load_experiment(config), out, plot=plot)
     scenario = load_scenario(config)
     started = time.perf_counter()
-    closed = run_closed(scenario) if scenario.control == 'closed_loop' else None
-    record = closed.run if closed is not None else run(scenario)
+    if scenario.control == 'closed_loop':
+        closed = run_closed(scenario)
+    else:  # open loop or hold: the estimator still runs on the motor's signals, for analysis
+        closed = estimate_offline(scenario, run(scenario))
+    record = closed.run
     computed = time.perf_counter() - started
     counts = write_bag(record, bag_path, period_ns=scenario.rig.period_ns,
                        storage=scenario.storage, custom=scenario_metadata(scenario),
@@ -234,8 +247,7 @@ def simulate(config: Path | str, out_dir: Path | str, *, plot: bool = False) -> 
         'loop': {'rate_hz': scenario.rig.rate_hz, 'missed_cycles': 0},
         'recording': {'messages': counts, 'gaps': dict.fromkeys(counts, 0)},
     }
-    if closed is not None:
-        metrics.update(closed_loop_metrics(scenario, closed))
+    metrics.update(closed_loop_metrics(scenario, closed))
     if plot:
         from wave_control.plots import plot_rig_record
 
