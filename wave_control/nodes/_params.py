@@ -23,6 +23,16 @@ from rclpy.parameter import Parameter
 from wave_control.core.errors import ParameterError
 from wave_control.core.params import ParamSpec
 
+PAIRING_PARAMS: tuple[ParamSpec, ...] = (
+    ParamSpec(name='max_gap_s', default=0.05, unit='s', low=0.0, low_exclusive=True,
+              high=60.0, runtime=True, description='a longer gap between samples is reported'),
+    ParamSpec(name='pairing_window', default=50, low=1, high=100000,
+              description='unpaired samples kept while waiting for their partner'),
+    ParamSpec(name='diagnostics_period_s', default=1.0, unit='s', low=0.01, high=3600.0,
+              description='period of /diagnostics'),
+)
+"""Parameters of the nodes that pair two input topics by stamp."""
+
 _TYPES = {
     bool: ParameterType.PARAMETER_BOOL,
     int: ParameterType.PARAMETER_INTEGER,

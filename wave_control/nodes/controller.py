@@ -28,6 +28,7 @@ from wave_control.core.controller import (
     Controller,
     ControllerConfig,
 )
+from wave_control.core.pairing import StampPairer
 from wave_control.core.params import ParamSpec
 from wave_control.io.topics import (
     EFFORT_COMMAND,
@@ -39,7 +40,7 @@ from wave_control.io.topics import (
 )
 from wave_control.nodes._diagnostics import ERROR, OK, WARN, Diagnostics
 from wave_control.nodes._joint_input import JointInput, stamp_ns
-from wave_control.nodes._params import declare, guard_changes
+from wave_control.nodes._params import PAIRING_PARAMS, declare, guard_changes
 from wave_control.nodes._runner import run_node
 
 NODE_PARAMS: tuple[ParamSpec, ...] = (
@@ -50,12 +51,7 @@ NODE_PARAMS: tuple[ParamSpec, ...] = (
     ParamSpec(name='hold_needs_estimate', default=True,
               description='in mode hold also wait for the estimate (keeps the estimator in '
                           'the lockstep loop); false: answer the observer alone'),
-    ParamSpec(name='max_gap_s', default=0.05, unit='s', low=0.0, low_exclusive=True,
-              high=60.0, runtime=True, description='a longer gap between samples is reported'),
-    ParamSpec(name='pairing_window', default=50, low=1, high=100000,
-              description='unpaired samples kept while waiting for their partner'),
-    ParamSpec(name='diagnostics_period_s', default=1.0, unit='s', low=0.01, high=3600.0,
-              description='period of /diagnostics'),
+    *PAIRING_PARAMS,
 )
 _CONTROLLER_NAMES = {spec.name for spec in CONTROLLER_PARAMS}
 
@@ -71,12 +67,10 @@ class ControllerNode(Node):
         self.done = False
         self.reference_m = values['reference_m']
         self._hold_needs_estimate = values['hold_needs_estimate']
-        self._window = values['pairing_window']
         n = values['n_masses']
-        self._observed: dict[int, tuple[float, float, float]] = {}
-        self._estimated: dict[int, tuple[list[float], list[float]]] = {}
-        self.counters = dict.fromkeys(('commands', 'zero_torque_nonfinite', 'rejected_reference',
-                                       'unpaired_dropped'), 0)
+        self._pairs = StampPairer(values['pairing_window'])
+        self.counters = dict.fromkeys(('commands', 'zero_torque_nonfinite', 'rejected_reference'),
+                                      0)
         qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
         gap = values['max_gap_s']
         self._observer_in = JointInput(self, OBSERVER_STATES, [MOTOR_JOINT], max_gap_s=gap,
@@ -109,8 +103,7 @@ class ControllerNode(Node):
 
     def _reset(self) -> None:
         self.controller = Controller(self.controller.config)
-        self._observed.clear()
-        self._estimated.clear()
+        self._pairs.clear()
 
     def _on_reference(self, msg: Float64MultiArray) -> None:
         if len(msg.data) != 1 or not math.isfinite(msg.data[0]):
@@ -124,41 +117,25 @@ class ControllerNode(Node):
         row = self._observer_in.accept(msg)
         if row is None:
             return
-        stamp = stamp_ns(msg)
-        self._observed[stamp] = row[0]
         if self._values['mode'] == 'hold' and not self._hold_needs_estimate:
             n = len(self._estimator_in.expected)
-            self._answer(stamp, row[0], ([0.0] * n, [0.0] * n))
-            self._observed.pop(stamp, None)
+            self._answer(stamp_ns(msg), row[0], ([0.0] * n, [0.0] * n))
             return
-        self._pair(stamp)
+        self._pair(self._pairs.add(0, stamp_ns(msg), row[0]))
 
     def _on_estimate(self, msg: JointState) -> None:
-        stamp = stamp_ns(msg)
-        values = list(msg.position), list(msg.velocity)
         row = self._estimator_in.accept(msg)
-        if row is None:
-            if self._estimator_in.last_reason.startswith('non-finite'):
-                self._estimated[stamp] = values  # answered with zero torque and an ERROR
-                self._pair(stamp)
+        if row is not None:
+            estimate = ([r[0] for r in row], [r[1] for r in row])
+        elif self._estimator_in.last_reason.startswith('non-finite'):
+            estimate = (list(msg.position), list(msg.velocity))  # answered with zero torque
+        else:
             return
-        self._estimated[stamp] = ([r[0] for r in row], [r[1] for r in row])
-        self._pair(stamp)
+        self._pair(self._pairs.add(1, stamp_ns(msg), estimate))
 
-    def _pair(self, stamp: int) -> None:
-        if stamp in self._observed and stamp in self._estimated:
-            observed = self._observed.pop(stamp)
-            estimate = self._estimated.pop(stamp)
-            for pending in (self._observed, self._estimated):
-                for old in [s for s in pending if s < stamp]:
-                    del pending[old]
-                    self.counters['unpaired_dropped'] += 1
-            self._answer(stamp, observed, estimate)
-            return
-        for pending in (self._observed, self._estimated):
-            while len(pending) > self._window:
-                del pending[min(pending)]
-                self.counters['unpaired_dropped'] += 1
+    def _pair(self, pair: tuple[int, Any, Any] | None) -> None:
+        if pair is not None:
+            self._answer(*pair)
 
     def _answer(self, stamp: int, observed: tuple[float, float, float],
                 estimate: tuple[list[float], list[float]]) -> None:
@@ -183,6 +160,7 @@ class ControllerNode(Node):
 
     def _publish_diagnostics(self) -> None:
         values: dict[str, object] = dict(self.counters)
+        values['unpaired_dropped'] = self._pairs.dropped
         values.update({f'observer_{k}': v for k, v in self._observer_in.counters.items()})
         values.update({f'estimator_{k}': v for k, v in self._estimator_in.counters.items()})
         values['mode'] = self._values['mode']

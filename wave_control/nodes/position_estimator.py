@@ -24,6 +24,7 @@ from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 from wave_control.config import config_file
 from wave_control.core.errors import ParameterError, WaveControlError
 from wave_control.core.estimators import ESTIMATOR_PARAMS, EstimatorConfig, PositionEstimator
+from wave_control.core.pairing import StampPairer
 from wave_control.core.params import ParamSpec
 from wave_control.io.topics import (
     ESTIMATOR_STATES,
@@ -36,18 +37,13 @@ from wave_control.io.topics import (
 from wave_control.io.yaml_params import load_yaml, node_parameters
 from wave_control.nodes._diagnostics import OK, WARN, Diagnostics
 from wave_control.nodes._joint_input import JointInput, stamp_ns
-from wave_control.nodes._params import declare, guard_changes
+from wave_control.nodes._params import PAIRING_PARAMS, declare, guard_changes
 from wave_control.nodes._runner import run_node
 
 NODE_PARAMS: tuple[ParamSpec, ...] = (
     ParamSpec(name='identification_file', default='', runtime=True,
               description='YAML written by `wave-control identify` (empty: use the parameters)'),
-    ParamSpec(name='max_gap_s', default=0.05, unit='s', low=0.0, low_exclusive=True,
-              high=60.0, runtime=True, description='a longer gap between samples is reported'),
-    ParamSpec(name='pairing_window', default=50, low=1, high=100000,
-              description='unpaired samples kept while waiting for their partner'),
-    ParamSpec(name='diagnostics_period_s', default=1.0, unit='s', low=0.01, high=3600.0,
-              description='period of /diagnostics'),
+    *PAIRING_PARAMS,
 )
 _ESTIMATOR_NAMES = {spec.name for spec in ESTIMATOR_PARAMS}
 
@@ -70,10 +66,8 @@ class PositionEstimatorNode(Node):
         config = EstimatorConfig.from_params(self._values)
         self.estimator = PositionEstimator(config)
         self.done = False
-        self._window = values['pairing_window']
-        self._motor: dict[int, float] = {}
-        self._observed: dict[int, tuple[float, float]] = {}
-        self.counters = {'published': 0, 'unpaired_dropped': 0}
+        self._pairs = StampPairer(values['pairing_window'])
+        self.counters = {'published': 0}
         qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
         gap = values['max_gap_s']
         self._motor_in = JointInput(self, MOTOR_STATES, [MOTOR_JOINT], max_gap_s=gap,
@@ -117,36 +111,23 @@ class PositionEstimatorNode(Node):
 
     def _reset(self) -> None:
         self.estimator = PositionEstimator(self.estimator.config)
-        self._motor.clear()
-        self._observed.clear()
+        self._pairs.clear()
 
     # ----------------------------------------------------------------- samples
     def _on_motor(self, msg: JointState) -> None:
         row = self._motor_in.accept(msg)
         if row is not None:
-            self._motor[stamp_ns(msg)] = row[0][2]
-            self._pair(stamp_ns(msg))
+            self._pair(self._pairs.add(0, stamp_ns(msg), row[0][2]))
 
     def _on_observer(self, msg: JointState) -> None:
         row = self._observer_in.accept(msg)
         if row is not None:
-            self._observed[stamp_ns(msg)] = (row[0][0], row[0][2])
-            self._pair(stamp_ns(msg))
+            self._pair(self._pairs.add(1, stamp_ns(msg), (row[0][0], row[0][2])))
 
-    def _pair(self, stamp: int) -> None:
-        if stamp in self._motor and stamp in self._observed:
-            effort = self._motor.pop(stamp)
-            position, tau_hat = self._observed.pop(stamp)
-            for pending in (self._motor, self._observed):
-                for old in [s for s in pending if s < stamp]:
-                    del pending[old]
-                    self.counters['unpaired_dropped'] += 1
+    def _pair(self, pair: tuple[int, float, tuple[float, float]] | None) -> None:
+        if pair is not None:
+            stamp, effort, (position, tau_hat) = pair
             self._estimate(stamp, effort, position, tau_hat)
-            return
-        for pending in (self._motor, self._observed):
-            while len(pending) > self._window:
-                del pending[min(pending)]
-                self.counters['unpaired_dropped'] += 1
 
     def _estimate(self, stamp: int, effort: float, position: float, tau_hat: float) -> None:
         positions, velocities, components = self.estimator.update(effort, position, tau_hat)
@@ -163,12 +144,13 @@ class PositionEstimatorNode(Node):
         values: dict[str, object] = {f'motor_{k}': v for k, v in self._motor_in.counters.items()}
         values.update({f'observer_{k}': v for k, v in self._observer_in.counters.items()})
         values.update(self.counters)
+        values['unpaired_dropped'] = self._pairs.dropped
         config = self.estimator.config
         values['method'] = config.method
         values['masses_kg'] = list(config.masses_kg)
         values['frequencies_rad_s'] = [round(w, 4) for w in config.frequencies_rad_s]
         bad = self._motor_in.rejected + self._observer_in.rejected
-        level = WARN if bad or self.counters['unpaired_dropped'] else OK
+        level = WARN if bad or self._pairs.dropped else OK
         self._diagnostics.publish(level, f'{bad} samples rejected' if bad else 'running', values)
 
 
