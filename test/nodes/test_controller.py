@@ -94,3 +94,20 @@ def test_non_finite_estimates_give_zero_torque_and_an_error(start_node, probe):
     assert values['rejected_reference'] == '2'
     assert values['zero_torque_nonfinite'] == '1'
     assert node.process.poll() is None
+
+
+def test_missing_estimates_are_an_error_and_no_command(start_node, probe):
+    diagnostics: list[DiagnosticArray] = []
+    commands: list[Float64MultiArray] = []
+    probe.node.create_subscription(DiagnosticArray, '/diagnostics', diagnostics.append, 100)
+    probe.node.create_subscription(Float64MultiArray, 'motor/effort_command', commands.append,
+                                   10)
+    observer_pub = probe.node.create_publisher(JointState, 'observer/joint_states', 10)
+    node = start_node('controller', {'diagnostics_period_s': 0.2})
+    assert probe.wait_ready('controller'), node.output()
+    for k in range(1, 200):  # observer samples, no estimator running
+        observer_pub.publish(_state(k * 1_000_000, ['motor_joint'], [0.0], [0.0], [0.0]))
+        probe.spin_for(0.005)
+    assert probe.spin_until(lambda: any(
+        'estimates stale' in d.status[0].message for d in diagnostics), 5.0), node.output()
+    assert commands == []  # nothing to answer with: the driver's timeout gives zero torque

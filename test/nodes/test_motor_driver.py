@@ -149,3 +149,27 @@ def test_bad_parameters_stop_the_node_with_a_clear_message(start_node, params, n
     assert driver.wait(30.0) == 2
     assert needle in driver.output()
 
+
+
+def test_lockstep_counts_a_missed_command_and_goes_on_with_zero_torque(start_node, probe):
+    samples: list[JointState] = []
+    diagnostics: list[DiagnosticArray] = []
+    pub = probe.node.create_publisher(Float64MultiArray, 'motor/effort_command', 10)
+
+    def answer_only_the_first_ten(msg: JointState) -> None:
+        samples.append(msg)
+        if len(samples) <= 10:
+            pub.publish(_command(0.05, _stamp_ns(msg)))
+
+    probe.node.create_subscription(JointState, 'motor/joint_states', answer_only_the_first_ten,
+                                   10)
+    probe.node.create_subscription(DiagnosticArray, '/diagnostics', diagnostics.append, 10)
+    driver = start_node('motor_driver', {'mode': 'lockstep', 'lockstep_timeout_s': 0.1,
+                                         'diagnostics_period_s': 0.2,
+                                         'sensors.current_noise_a': 0.0})
+    assert probe.spin_until(lambda: len(samples) >= 15, 20.0), driver.output()
+    probe.spin_until(lambda: diagnostics and int(
+        _diagnostic_values(diagnostics).get('missed_commands', 0)) >= 3, 5.0)
+    assert int(_diagnostic_values(diagnostics)['missed_commands']) >= 3
+    assert samples[12].effort[0] == 0.0  # the missed samples were advanced with zero torque
+    assert samples[5].effort[0] > 0.0

@@ -73,7 +73,8 @@ def test_pipeline_online_equals_batch_and_never_reads_encoders(start_node, probe
     got = np.array([estimates[k] for k in range(scenario.samples)])
     assert np.max(np.abs(got - batch.positions_m)) <= 1e-9
     assert np.max(np.abs(got[:, 2])) > 1e-3
-    assert [d.label for d in modal[-1].layout.dim] == ['low_1', 'band_2', 'high_3']
+    dims = modal[-1].layout.dim
+    assert len(dims) == 1 and dims[0].label == 'low_1,band_2,high_3' and dims[0].size == 3
 
     graph = probe.node.get_subscriber_names_and_types_by_node('position_estimator', '/')
     topics = {name for name, _ in graph}

@@ -47,10 +47,10 @@ def joint_state(stamp_ns: int, names: Sequence[str], position: Iterable[float],
     )
 
 
-def float_array(values: Iterable[float], labels: Sequence[str] = ()) -> Any:
-    """A rosbags ``std_msgs/Float64MultiArray`` with one dimension, labelled if given."""
+def float_array(values: Iterable[float], label: str | None = None) -> Any:
+    """A rosbags ``std_msgs/Float64MultiArray``: one dimension, labelled if ``label`` given."""
     data = np.asarray(list(values), dtype=np.float64)
-    dims = [_Dim(label=label, size=1, stride=1) for label in labels]
+    dims = [] if label is None else [_Dim(label=label, size=len(data), stride=len(data))]
     return _Float64MultiArray(layout=_Layout(dim=dims, data_offset=0), data=data)
 
 

@@ -85,6 +85,7 @@ class ControllerNode(Node):
         self._command.layout.dim = [MultiArrayDimension(label='', size=1, stride=1)]
         self._diagnostics = Diagnostics(self)
         self._error_text = ''
+        self._seen = (0, 0)  # (observer samples, commands) at the last diagnostics
         guard_changes(self, CONTROLLER_PARAMS + NODE_PARAMS, self._apply_changes)
         self.create_timer(values['diagnostics_period_s'], self._publish_diagnostics)
         self.get_logger().info(f"mode {self._values['mode']}, target mass_"
@@ -167,6 +168,12 @@ class ControllerNode(Node):
         values['phase'] = self.controller.phase
         values['reference_m'] = self.reference_m
         values['torque_command_n_m'] = self._command.data[0]
+        seen = (self._observer_in.counters['accepted'], self.counters['commands'])
+        if seen[0] > self._seen[0] and seen[1] == self._seen[1]:
+            self._error_text = ('estimates stale: motor samples arrive but no estimate pairs with '
+                                'them; no command is sent, the driver times out to zero torque')
+            self.get_logger().error(self._error_text, throttle_duration_sec=5.0)
+        self._seen = seen
         if self._error_text:
             level, text = ERROR, self._error_text
             self._error_text = ''

@@ -80,8 +80,9 @@ class PositionEstimatorNode(Node):
         self.create_subscription(JointState, OBSERVER_STATES, self._on_observer, qos)
         self._states = JointState(name=mass_names(config.n))
         self._modal = Float64MultiArray()
-        self._modal.layout.dim = [MultiArrayDimension(label=label, size=1, stride=1)
-                                  for label in self.estimator.labels]
+        bands = len(self.estimator.labels)  # one dimension, its label naming the bands
+        self._modal.layout.dim = [MultiArrayDimension(
+            label=','.join(self.estimator.labels), size=bands, stride=bands)]
         self._diagnostics = Diagnostics(self)
         guard_changes(self, ESTIMATOR_PARAMS + NODE_PARAMS, self._apply_changes)
         self.create_timer(values['diagnostics_period_s'], self._publish_diagnostics)

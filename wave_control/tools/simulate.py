@@ -135,12 +135,12 @@ def write_bag(record: RunRecord, path: Path, *, period_ns: int, storage: str = '
                     stamp, names, closed.estimate_positions_m[k],
                     closed.estimate_velocities_m_s[k]), stamp)
                 bag.write(topics[MODAL_TORQUES], float_array(
-                    closed.components_n_m[k], band_labels or []), stamp)
+                    closed.components_n_m[k], ','.join(band_labels or [])), stamp)
                 if closed_loop and (k == 0 or closed.reference_m[k] != closed.reference_m[k - 1]):
                     bag.write(topics[REFERENCE], float_array([closed.reference_m[k]]), stamp)
                     references += 1
             bag.write(topics[EFFORT_COMMAND], float_array(
-                [record.torque_command_n_m[k]], [stamp_label(stamp)]), stamp)
+                [record.torque_command_n_m[k]], stamp_label(stamp)), stamp)
     counts = dict.fromkeys(topics.values(), len(stamps))
     if closed is not None:
         counts[topics[REFERENCE]] = references

@@ -54,7 +54,8 @@ def design_bank(config: EstimatorConfig) -> list[NDArray[np.float64]]:
 
 
 def band_labels(n: int) -> list[str]:
-    """Names of the bands (``layout.dim[0].label`` of estimator/modal_torques)."""
+    """Names of the bands; joined by commas they are ``layout.dim[0].label`` of
+    estimator/modal_torques."""
     if n == 1:
         return ['all']
     return ['low_1', *[f'band_{j}' for j in range(2, n)], f'high_{n}']
