@@ -111,3 +111,27 @@ def test_missing_estimates_are_an_error_and_no_command(start_node, probe):
     assert probe.spin_until(lambda: any(
         'estimates stale' in d.status[0].message for d in diagnostics), 5.0), node.output()
     assert commands == []  # nothing to answer with: the driver's timeout gives zero torque
+
+
+def test_mode_gains_and_shaping_change_at_run_time(start_node, probe):
+    from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+    from rcl_interfaces.srv import SetParameters
+
+    node = start_node('controller', {})
+    client = probe.node.create_client(SetParameters, '/controller/set_parameters')
+    assert client.wait_for_service(timeout_sec=20.0), node.output()
+
+    def set_one(name: str, value: ParameterValue):
+        future = client.call_async(SetParameters.Request(
+            parameters=[Parameter(name=name, value=value)]))
+        assert probe.spin_until(future.done, 10.0)
+        return future.result().results[0]
+
+    text = ParameterType.PARAMETER_STRING
+    number = ParameterType.PARAMETER_DOUBLE
+    assert set_one('mode', ParameterValue(type=text, string_value='wave')).successful
+    assert set_one('pid.p', ParameterValue(type=number, double_value=3.0)).successful
+    assert set_one('shaping.kind', ParameterValue(type=text, string_value='zvd')).successful
+    refused = set_one('pid.antiwindup', ParameterValue(type=text, string_value='magic'))
+    assert not refused.successful and "parameter 'pid.antiwindup'" in refused.reason
+    assert 'controller changed at run time' in node.output()
