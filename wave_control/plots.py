@@ -13,6 +13,23 @@ from wave_control.core.record import RunRecord
 from wave_control.io.topics import mass_names
 
 
+def save(fig, path: Path, *, ax=None, xlabel: str = '', ylabel: str = '',
+         legend: bool = True) -> str:
+    """Label, grid, lay out, write (110 dpi PNG) and close a figure; returns the path."""
+    if ax is not None:
+        if xlabel:
+            ax.set_xlabel(xlabel)
+        if ylabel:
+            ax.set_ylabel(ylabel)
+        ax.grid(True, alpha=0.3)
+        if legend:
+            ax.legend(fontsize='small')
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return str(path)
+
+
 def plot_rig_record(record: RunRecord, path: Path, *, crank_radius_m: float,
                     title: str = '') -> Path:
     """Mass positions (encoders), crank position r θ and measured current over time."""
@@ -31,9 +48,7 @@ def plot_rig_record(record: RunRecord, path: Path, *, crank_radius_m: float,
     bottom.grid(True, alpha=0.3)
     if title:
         top.set_title(title)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save(fig, path)
     return path
 
 
@@ -47,13 +62,7 @@ def latency_histogram(latencies_s, path: Path) -> str:
     for q, style in ((50, '--'), (99, ':')):
         value = float(np.percentile(lat, q))
         ax.axvline(value, color='k', ls=style, label=f'p{q} = {value:.3f} ms')
-    ax.set_xlabel('sample-to-command latency [ms]')
-    ax.set_ylabel('commands')
-    ax.legend()
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return str(path)
+    return save(fig, path, ax=ax, xlabel='sample-to-command latency [ms]', ylabel='commands')
 
 
 def estimate_vs_encoder(time_s, estimate_m, encoder_m, names, path: Path) -> str:
@@ -73,10 +82,7 @@ def estimate_vs_encoder(time_s, estimate_m, encoder_m, names, path: Path) -> str
         twin.set_ylabel('error [mm]', color='tab:red')
         ax.legend(loc='upper left', fontsize='small')
     axes[-1, 0].set_xlabel('time [s]')
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return str(path)
+    return save(fig, path)
 
 
 def torque_comparison(time_s, estimate_n_m, reflected_n_m, path: Path) -> str:
@@ -85,14 +91,7 @@ def torque_comparison(time_s, estimate_n_m, reflected_n_m, path: Path) -> str:
     ax.plot(time_s, reflected_n_m * 1e3, 'k', lw=0.9, label='reflected (encoders, verification)')
     ax.plot(time_s, estimate_n_m * 1e3, 'tab:orange', lw=0.7, alpha=0.8,
             label='estimated τ̂_ref (observer)')
-    ax.set_xlabel('time [s]')
-    ax.set_ylabel('torque [mN m]')
-    ax.grid(True, alpha=0.3)
-    ax.legend()
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return str(path)
+    return save(fig, path, ax=ax, xlabel='time [s]', ylabel='torque [mN m]')
 
 
 def step_response(encoders, estimator, target: str, estimate_column, steps, metrics,
@@ -105,10 +104,11 @@ def step_response(encoders, estimator, target: str, estimate_column, steps, metr
     if estimator is not None and estimate_column is not None:
         ax.plot(estimator.time_s, estimator.position[:, estimate_column] * 1e3, 'tab:orange',
                 ls='--', lw=0.9, label=f'{target} estimate')
-    times = [t for t, _ in steps] + [encoders.time_s[-1]]
-    values = [x for _, x in steps]
-    ax.step(times, [values[0], *values], where='post', color='tab:blue', lw=0.8,
+    times = [encoders.time_s[0]] + [t for t, _ in steps] + [encoders.time_s[-1]]
+    values = [0.0] + [x * 1e3 for _, x in steps]
+    ax.step(times, [*values, values[-1]], where='post', color='tab:blue', lw=0.8,
             label='reference')
+
     def number(key: str, scale: float = 1.0) -> float:
         value = metrics.get(key)
         return float('nan') if value is None else value * scale
@@ -116,11 +116,4 @@ def step_response(encoders, estimator, target: str, estimate_column, steps, metr
     title = (f"overshoot {number('overshoot_percent'):.2f} %, settling "
              f"{number('settling_time_s'):.3f} s, sse {number('steady_state_error_m', 1e3):.3f} mm")
     ax.set_title(title)
-    ax.set_xlabel('time [s]')
-    ax.set_ylabel('position [mm]')
-    ax.grid(True, alpha=0.3)
-    ax.legend()
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return str(path)
+    return save(fig, path, ax=ax, xlabel='time [s]', ylabel='position [mm]')

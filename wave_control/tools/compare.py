@@ -22,7 +22,7 @@ def _label(folder: Path, metrics: dict[str, Any]) -> str:
 
 def compare(folders: list[Path | str], out_dir: Path | str) -> Path:
     """Write the comparison report; returns its path."""
-    from wave_control.plots import plt
+    from wave_control.plots import plt, save
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -58,13 +58,8 @@ def compare(folders: list[Path | str], out_dir: Path | str) -> Path:
         keep = encoders.time_s >= start - 0.2
         ax.plot(encoders.time_s[keep] - start, encoders.position[keep, column] * 1e3,
                 label=label)
-    ax.set_xlabel('time after the step [s]')
-    ax.set_ylabel('position of the controlled mass [mm]')
-    ax.grid(True, alpha=0.3)
-    ax.legend(fontsize='small')
-    fig.tight_layout()
-    fig.savefig(out / 'comparison.png', dpi=110)
-    plt.close(fig)
+    save(fig, out / 'comparison.png', ax=ax, xlabel='time after the step [s]',
+         ylabel='position of the controlled mass [mm]')
     report = out / 'comparison.md'
     report.write_text('# Comparison\n\n' + '\n'.join(rows)
                       + '\n\n![controlled mass of every run](comparison.png)\n', encoding='utf-8')

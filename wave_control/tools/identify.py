@@ -137,7 +137,7 @@ def metrics(result: ChainIdentification) -> dict[str, Any]:
 
 def plot_spectrum(result: ChainIdentification, path: Path) -> Path:
     """Spectrum of τ̂_ref after the pulse with the FFT peaks and ESPRIT modes marked."""
-    from wave_control.plots import plt
+    from wave_control.plots import plt, save
 
     spectrum = result.spectrum
     band = spectrum.omega_rad_s <= 2.5 * max(result.measured_rad_s)
@@ -157,10 +157,7 @@ def plot_spectrum(result: ChainIdentification, path: Path) -> Path:
     ax.set_title(f'impulse test, boundary {result.boundary}: a_i = '
                  + ', '.join(f'{a:.4f}' for a in result.coefficients))
     ax.grid(True, which='both', alpha=0.3)
-    ax.legend(loc='best', fontsize='small')
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save(fig, path, ax=ax)
     return path
 
 
