@@ -22,6 +22,7 @@ EXECUTABLES = {
     'position_estimator': 'wave_control.nodes.position_estimator:main',
     'controller': 'wave_control.nodes.controller:main',
     'bag_recorder': 'wave_control.nodes.bag_recorder:main',
+    'composed': 'wave_control.nodes.composed:main',
 }
 
 

@@ -15,7 +15,7 @@ from sensor_msgs.msg import JointState
 
 REPO = Path(__file__).resolve().parents[1]
 CONTRACT_EXECUTABLES = {'motor_driver', 'torque_observer', 'position_estimator', 'controller',
-                        'bag_recorder', 'wave-control'}
+                        'bag_recorder', 'composed', 'wave-control'}
 IGNORED = shutil.ignore_patterns('.venv', '.git', 'build', 'install', 'log', 'out',
                                  '__pycache__', '*.egg-info', '.pytest_cache', '.ruff_cache')
 

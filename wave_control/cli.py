@@ -101,6 +101,17 @@ def _compare(args: argparse.Namespace) -> int:
     return 0
 
 
+def _bench(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from wave_control.tools.bench import bench, table
+
+    rates = [float(r) for r in args.rates.split(',')]
+    print(table(bench(duration_s=args.duration, rates=rates, out=Path(args.out))))
+    print(f'wrote {args.out}/bench.json')
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser with one sub-command per tool."""
     parser = argparse.ArgumentParser(prog='wave-control', description=__doc__)
@@ -146,6 +157,11 @@ def build_parser() -> argparse.ArgumentParser:
     cmp_.add_argument('runs', nargs='+', help='output folders of experiment or simulate')
     cmp_.add_argument('--out', required=True, help='folder for comparison.md and .png')
     cmp_.set_defaults(run=_compare)
+    ben = commands.add_parser('bench', help='does this machine hold the control rate?')
+    ben.add_argument('--duration', type=float, default=60.0, help='seconds per graph run')
+    ben.add_argument('--rates', default='1000,2000', help='comma-separated rates [Hz]')
+    ben.add_argument('--out', default='out/bench', help='folder for bench.json and logs')
+    ben.set_defaults(run=_bench)
     rec = commands.add_parser('recover', help='make a bag whose writer was killed readable')
     rec.add_argument('bag', help='the damaged rosbag2 folder')
     rec.add_argument('--out', default=None, help='new bag folder (default BAG_recovered)')

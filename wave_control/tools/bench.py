@@ -1,0 +1,200 @@
+"""``python -m wave_control bench``: does this machine hold the control rate?
+
+Runs the graph (driver in ``realtime``, observer, estimator, PID controller) as separate
+processes and composed in one process, at the requested rates, and measures from the stamps
+the contract carries: achieved rate, share of cycles on time, missed cycles, sample-to-command
+latency (command arrival at the bench's own node minus the stamp of the sample it answers)
+and CPU per process; then the batch closed-loop throughput and the per-sample cost of
+observer + estimator + controller. Prints a table and writes JSON. Figures, not assertions.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import random
+import subprocess
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from wave_control.io.yaml_params import ros_parameter_file
+from wave_control.tools.experiment import executable
+
+NODES = ('torque_observer', 'position_estimator', 'controller', 'motor_driver')
+
+
+def _cpu_seconds(pid: int) -> float | None:
+    try:
+        fields = Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()
+    except OSError:
+        return None
+    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
+
+
+def graph_run(*, composed: bool, rate_hz: float, duration_s: float, out: Path) -> dict[str, Any]:
+    """One run of the live graph; returns its loop figures."""
+    import rclpy
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64MultiArray
+
+    from wave_control.nodes._runner import make_executor
+
+    domain = str(random.Random(os.getpid() ^ time.time_ns()).randint(1, 100))
+    env = {**os.environ, 'ROS_DOMAIN_ID': domain, 'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST'}
+    os.environ.update({'ROS_DOMAIN_ID': domain, 'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST'})
+    params = {
+        'motor_driver': {'mode': 'realtime', 'rate_hz': rate_hz, 'duration_s': duration_s,
+                         'start_min_subscribers': 3},
+        'torque_observer': {'rate_hz': rate_hz},
+        'position_estimator': {'rate_hz': rate_hz},
+        'controller': {'rate_hz': rate_hz, 'pid.derivative_on': 'actuator_velocity'},
+    }
+    out.mkdir(parents=True, exist_ok=True)
+    document: dict[str, Any] = {}
+    for node, values in params.items():
+        document.update(ros_parameter_file(node, values))
+    params_file = out / 'bench_params.yaml'
+    params_file.write_text(yaml.safe_dump(document))
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    node = rclpy.create_node('wave_control_bench', context=context)
+    spinner = make_executor(context)
+    spinner.add_node(node)
+    stamps: list[int] = []
+    latencies: list[float] = []
+    qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+    node.create_subscription(JointState, 'motor/joint_states', lambda m: stamps.append(
+        m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec), qos)
+
+    def on_command(msg: Float64MultiArray) -> None:
+        if msg.layout.dim and msg.layout.dim[0].label.startswith('stamp='):
+            latencies.append(node.get_clock().now().nanoseconds - int(msg.layout.dim[0].label[6:]))
+
+    commands = node.create_subscription(Float64MultiArray, 'motor/effort_command', on_command,
+                                        qos)
+    processes: dict[str, subprocess.Popen] = {}
+    names = ('composed',) if composed else NODES
+    cpu: dict[str, float] = {}
+    try:
+        for name in names:
+            log = open(out / f'{name}.log', 'wb')  # noqa: SIM115 - closed with the process
+            processes[name] = subprocess.Popen(
+                [executable(name), '--ros-args', '--params-file', str(params_file)], env=env,
+                stdout=log, stderr=subprocess.STDOUT)
+            if not composed and name == 'controller':
+                # the consumers up and heard before the driver starts
+                wait_until = time.monotonic() + 30.0
+                while time.monotonic() < wait_until and (
+                        commands.get_publisher_count() == 0
+                        or node.count_subscribers('/motor/joint_states') < 3):
+                    spinner.spin_once(timeout_sec=0.05)
+                time.sleep(0.5)
+        driver = processes['composed' if composed else 'motor_driver']
+        deadline = time.monotonic() + duration_s + 60.0
+        while driver.poll() is None and time.monotonic() < deadline:
+            spinner.spin_once(timeout_sec=0.01)
+            for name, process in processes.items():
+                value = _cpu_seconds(process.pid)
+                if value is not None:
+                    cpu[name] = value
+        end = time.monotonic() + 0.5
+        while time.monotonic() < end:
+            spinner.spin_once(timeout_sec=0.01)
+    finally:
+        for process in processes.values():
+            if process.poll() is None:
+                process.send_signal(2)
+                try:
+                    process.wait(timeout=10)
+                except subprocess.TimeoutExpired:
+                    process.kill()
+        spinner.shutdown()
+        node.destroy_node()
+        context.try_shutdown()
+    period_ns = 1e9 / rate_hz
+    s = np.sort(np.asarray(stamps, dtype=np.int64))
+    steps = np.diff(s).astype(float)
+    lat = np.asarray(latencies) * 1e-9
+    span = (s[-1] - s[0]) * 1e-9 if len(s) > 1 else float('nan')
+    late = steps > 1.5 * period_ns
+    return {
+        'mode': 'composed' if composed else f'{len(NODES)} processes',
+        'requested_hz': rate_hz,
+        'samples': len(s),
+        'rate_hz': (len(s) - 1) / span if len(s) > 1 else None,
+        'on_time_fraction': float(np.mean(~late)) if len(steps) else None,
+        'missed_cycles': int(np.sum(np.round(steps[late] / period_ns) - 1)),
+        'latency_p50_s': float(np.percentile(lat, 50)) if len(lat) else None,
+        'latency_p99_s': float(np.percentile(lat, 99)) if len(lat) else None,
+        'latency_max_s': float(np.max(lat)) if len(lat) else None,
+        'cpu_fraction': {k: v / duration_s for k, v in cpu.items()},
+    }
+
+
+def batch_throughput(seconds: float = 5.0) -> float:
+    """Samples/s of the batch closed loop (rig + observer + Kalman + PID)."""
+    from wave_control.io.scenario import scenario_from_mapping
+    from wave_control.tools.simulate import run_closed
+
+    scenario = scenario_from_mapping({'simulate': {
+        'duration_s': seconds, 'control': 'closed_loop', 'reference': [[0.1, 0.05]]}})
+    started = time.perf_counter()
+    run_closed(scenario)
+    return scenario.samples / (time.perf_counter() - started)
+
+
+def per_sample_cost_us(samples: int = 5000) -> float:
+    """Mean µs of observer + estimator + controller for one sample (online path)."""
+    from wave_control.core.controller import ControlInput, Controller, ControllerConfig
+    from wave_control.core.estimators import EstimatorConfig, PositionEstimator
+    from wave_control.core.observer import ObserverConfig, TorqueObserver
+
+    observer = TorqueObserver(ObserverConfig.from_params({}))
+    estimator = PositionEstimator(EstimatorConfig.from_params({}))
+    controller = Controller(ControllerConfig.from_params({}))
+    rng = np.random.default_rng(0)
+    effort, velocity = rng.normal(0, 0.01, samples), rng.normal(0, 1.0, samples)
+    started = time.perf_counter()
+    for k in range(samples):
+        tau = observer.update(effort[k], velocity[k])
+        x, v, _ = estimator.update(effort[k], 0.0, tau)
+        controller.update(ControlInput(k * 1e-3, 0.0, velocity[k], tau, x, v, 0.05))
+    return (time.perf_counter() - started) / samples * 1e6
+
+
+def bench(*, duration_s: float, rates: list[float], out: Path) -> dict[str, Any]:
+    """All the figures; also written to ``out/bench.json``."""
+    results: dict[str, Any] = {'graph': []}
+    for composed in (False, True):
+        for rate in rates:
+            folder = out / f"{'composed' if composed else 'processes'}_{rate:g}"
+            results['graph'].append(graph_run(composed=composed, rate_hz=rate,
+                                              duration_s=duration_s, out=folder))
+    results['batch_samples_per_s'] = batch_throughput()
+    results['per_sample_cost_us'] = per_sample_cost_us()
+    (out / 'bench.json').write_text(json.dumps(results, indent=2) + '\n', encoding='utf-8')
+    return results
+
+
+def table(results: dict[str, Any]) -> str:
+    """The figures as a plain-text table."""
+    def ms(value: float | None) -> str:
+        return '—' if value is None else f'{value * 1e3:.3f}'
+
+    lines = [f"{'mode':<12} {'Hz asked':>8} {'Hz got':>8} {'on time':>8} {'missed':>7} "
+             f"{'p50 ms':>8} {'p99 ms':>8} {'max ms':>8}  cpu"]
+    for row in results['graph']:
+        cpu = ', '.join(f'{k} {v:.0%}' for k, v in row['cpu_fraction'].items())
+        lines.append(f"{row['mode']:<12} {row['requested_hz']:>8.0f} "
+                     f"{(row['rate_hz'] or 0):>8.1f} {(row['on_time_fraction'] or 0):>8.2%} "
+                     f"{row['missed_cycles']:>7} {ms(row['latency_p50_s']):>8} "
+                     f"{ms(row['latency_p99_s']):>8} {ms(row['latency_max_s']):>8}  {cpu}")
+    lines.append(f"batch closed loop: {results['batch_samples_per_s']:.3g} samples/s; online "
+                 'observer + estimator + controller: '
+                 f"{results['per_sample_cost_us']:.1f} µs/sample")
+    return '\n'.join(lines)
