@@ -53,6 +53,10 @@ DRIVER_PARAMS: tuple[ParamSpec, ...] = (
     ParamSpec(name='start_min_subscribers', default=0, low=0, high=1000,
               description='matched motor/joint_states subscriptions (and, in lockstep, a '
                           'command publisher) before the first sample'),
+    ParamSpec(name='start_settle_s', default=0.25, unit='s', low=0.0, high=60.0,
+              description='wait this long after the subscribers matched before the first '
+                          'sample (matching is seen by the publisher first; the reader may '
+                          'still drop the first samples)'),
     ParamSpec(name='pause_at_s', default=0.0, unit='s', low=0.0, high=1.0e7, runtime=True,
               description='lockstep: hold before the first sample at or after this time until '
                           'it is raised (0 = never); lets an experiment switch phases exactly'),
@@ -98,6 +102,8 @@ class MotorDriverNode(Node):
         self.pause_at_ns = round(values['pause_at_s'] * 1e9)
         self.paused = False
         self.start_min_subscribers = values['start_min_subscribers']
+        self.start_settle_s = values['start_settle_s']
+        self._matched_since: float | None = None
         self.publish_encoders = values['publish_encoders']
         config = self.rig.config
         self.period_ns = config.period_ns
@@ -224,9 +230,18 @@ class MotorDriverNode(Node):
         if self.max_samples is not None and self.counters['samples'] >= self.max_samples:
             self.done = True
 
+    def _ready_to_start(self, minimum: int, *, commands: bool = False) -> bool:
+        matched = self._motor_pub.get_subscription_count() >= minimum and (
+            not commands or self._command_sub.get_publisher_count() > 0)
+        if not matched:
+            self._matched_since = None
+            return False
+        if self._matched_since is None:
+            self._matched_since = self._now()
+        return self._now() - self._matched_since >= self.start_settle_s
+
     def _on_tick(self) -> None:
-        if not self._started and (self._motor_pub.get_subscription_count()
-                                  < self.start_min_subscribers):
+        if not self._started and not self._ready_to_start(self.start_min_subscribers):
             return
         now = self._now()
         self._tick_times.append(now)
@@ -238,8 +253,7 @@ class MotorDriverNode(Node):
     # ----------------------------------------------------------------- lockstep
     def _lockstep_poll(self) -> None:
         if not self._started:
-            if (self._motor_pub.get_subscription_count() < max(1, self.start_min_subscribers)
-                    or self._command_sub.get_publisher_count() == 0):
+            if not self._ready_to_start(max(1, self.start_min_subscribers), commands=True):
                 return
             self._started = True
             self._lockstep_publish()
