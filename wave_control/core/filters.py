@@ -76,25 +76,47 @@ class DoubleIntegrator:
 
 
 class SosBank:
-    """A bank of SOS filters on one input; per-sample and batch through scipy.signal.sosfilt."""
+    """A bank of SOS filters on one input.
+
+    Per sample: a scalar transposed-direct-form-II loop in plain floats (sosfilt's own
+    recursion; calling sosfilt for one sample costs ~25 µs a filter). Whole records:
+    scipy.signal.sosfilt, from and into the same state. The two agree to round-off.
+    """
 
     def __init__(self, sections: list[NDArray[np.float64]]) -> None:
         self.sections = [np.asarray(s, dtype=float) for s in sections]
-        self.states = [np.zeros((s.shape[0], 2)) for s in self.sections]
+        self._coefficients = [[tuple(float(v) for v in row) for row in sos]
+                              for sos in self.sections]
+        self._state = [[[0.0, 0.0] for _ in sos] for sos in self.sections]
+
+    @property
+    def states(self) -> list[NDArray[np.float64]]:
+        """Filter states in sosfilt's ``zi`` layout (sections × 2), one array per filter."""
+        return [np.array(state) for state in self._state]
+
+    @states.setter
+    def states(self, values: list[NDArray[np.float64]]) -> None:
+        self._state = [[[float(a), float(b)] for a, b in np.asarray(v)] for v in values]
 
     def update(self, x: float) -> NDArray[np.float64]:
         """One sample → one output per filter."""
-        out = np.empty(len(self.sections))
-        sample = np.array([x])
-        for i, (sos, zi) in enumerate(zip(self.sections, self.states, strict=True)):
-            y, self.states[i] = scipy.signal.sosfilt(sos, sample, zi=zi)
-            out[i] = y[0]
+        out = np.empty(len(self._coefficients))
+        for i, (sos, state) in enumerate(zip(self._coefficients, self._state, strict=True)):
+            y = x
+            for (b0, b1, b2, _a0, a1, a2), z in zip(sos, state, strict=True):
+                value = y
+                y = b0 * value + z[0]
+                z[0] = b1 * value - a1 * y + z[1]
+                z[1] = b2 * value - a2 * y
+            out[i] = y
         return out
 
     def run(self, x: NDArray[np.float64]) -> NDArray[np.float64]:
         """A whole record → array (samples × filters)."""
         x = np.asarray(x, dtype=float)
         out = np.empty((len(x), len(self.sections)))
-        for i, (sos, zi) in enumerate(zip(self.sections, self.states, strict=True)):
-            out[:, i], self.states[i] = scipy.signal.sosfilt(sos, x, zi=zi)
+        states = self.states
+        for i, sos in enumerate(self.sections):
+            out[:, i], states[i] = scipy.signal.sosfilt(sos, x, zi=states[i])
+        self.states = states
         return out
