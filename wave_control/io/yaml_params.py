@@ -45,3 +45,13 @@ def node_parameters(document: Mapping[str, Any], node_name: str) -> dict[str, An
 def ros_parameter_file(node_name: str, values: Mapping[str, Any]) -> dict[str, Any]:
     """A parameter-file document giving ``values`` to ``node_name`` in any namespace."""
     return {f'/**/{node_name}': {'ros__parameters': dict(values)}}
+
+
+def identification_values(path: str | Path) -> dict[str, Any]:
+    """The position_estimator parameters in an identification YAML (``identify --out``)."""
+    from wave_control.config import config_file
+    from wave_control.core.estimators import ESTIMATOR_PARAMS
+
+    names = {spec.name for spec in ESTIMATOR_PARAMS}
+    values = node_parameters(load_yaml(config_file(path)), 'position_estimator')
+    return {k: v for k, v in values.items() if k in names}

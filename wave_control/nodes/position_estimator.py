@@ -21,7 +21,6 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
-from wave_control.config import config_file
 from wave_control.core.errors import ParameterError, WaveControlError
 from wave_control.core.estimators import ESTIMATOR_PARAMS, EstimatorConfig, PositionEstimator
 from wave_control.core.pairing import StampPairer
@@ -34,7 +33,7 @@ from wave_control.io.topics import (
     OBSERVER_STATES,
     mass_names,
 )
-from wave_control.io.yaml_params import load_yaml, node_parameters
+from wave_control.io.yaml_params import identification_values
 from wave_control.nodes._diagnostics import OK, WARN, Diagnostics
 from wave_control.nodes._joint_input import JointInput, stamp_ns
 from wave_control.nodes._params import PAIRING_PARAMS, declare, guard_changes
@@ -46,12 +45,6 @@ NODE_PARAMS: tuple[ParamSpec, ...] = (
     *PAIRING_PARAMS,
 )
 _ESTIMATOR_NAMES = {spec.name for spec in ESTIMATOR_PARAMS}
-
-
-def identification_values(path: str) -> dict[str, Any]:
-    """Estimator parameters from an identification YAML (only the estimator's names)."""
-    values = node_parameters(load_yaml(config_file(path)), 'position_estimator')
-    return {k: v for k, v in values.items() if k in _ESTIMATOR_NAMES}
 
 
 class PositionEstimatorNode(Node):

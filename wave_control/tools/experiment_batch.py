@@ -27,6 +27,7 @@ from wave_control.core.pipeline import ClosedLoopRecord
 from wave_control.core.record import RunRecord
 from wave_control.core.rig import RIG_PARAMS, Rig, RigConfig
 from wave_control.io.experiment_config import Event, ExperimentConfig
+from wave_control.io.yaml_params import identification_values
 
 
 def subset(values: dict[str, Any], specs) -> dict[str, Any]:
@@ -81,8 +82,6 @@ class BatchExperiment:
 
 def run_experiment_batch(config: ExperimentConfig, out_dir: Path) -> BatchExperiment:
     """Run every phase of ``config`` sample by sample."""
-    from wave_control.nodes.position_estimator import identification_values
-
     driver = config.node_params('motor_driver')
     rig = Rig(RigConfig.from_params(subset(driver, RIG_PARAMS)))
     period_ns = rig.config.period_ns
