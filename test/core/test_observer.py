@@ -52,6 +52,7 @@ def test_step_response_follows_g_over_s_plus_g(method):
     assert np.max(np.abs(estimate / step - continuous)) <= bound
     assert estimate[-1] / step == pytest.approx(1.0, abs=1e-3)  # settles on the disturbance
     lag = t[np.argmax(estimate / step >= 1.0 - np.exp(-1.0))]
+    print(f'{method}: 63 % lag {lag * 1e3:.1f} ms (1/g = {1e3 / G:.1f} ms)')
     assert abs(lag - 1.0 / G) <= 1e-3
 
 

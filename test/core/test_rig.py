@@ -46,6 +46,7 @@ def test_plant_matches_solve_ivp_on_a_chirp(params):
             solver.step()
         z = solver.y
         worst = max(worst, float(np.max(np.abs(z[1:n + 1] - record.mass_positions_m[k + 1]))))
+    print(f'plant vs DOP853: worst position difference {worst:.2e} m')
     assert np.max(np.abs(record.mass_positions_m)) > 1e-3  # the chirp really moved the chain
     assert worst <= 1e-9
 

@@ -149,3 +149,20 @@ def require_length(name: str, values: Sequence[float], n: int, reference: str) -
             f"parameter '{name}' has {len(values)} entries but '{reference}' has {n}: "
             f'allowed exactly {n} entries (one per mass)'
         )
+
+
+class SampledChain:
+    """Mixin for configs with ``masses_kg`` and ``rate_hz``: the chain size and sample period."""
+
+    masses_kg: tuple[float, ...]
+    rate_hz: float
+
+    @property
+    def n(self) -> int:
+        """Number of masses."""
+        return len(self.masses_kg)
+
+    @property
+    def period_s(self) -> float:
+        """Sample period [s]."""
+        return 1.0 / self.rate_hz

@@ -22,7 +22,7 @@ import scipy.linalg
 from numpy.typing import NDArray
 
 from wave_control.core.chain import chain_matrices
-from wave_control.core.params import ParamSpec, require_length, resolve
+from wave_control.core.params import ParamSpec, SampledChain, require_length, resolve
 
 PAPER = 'the paper (Khalil & Sabanovic)'
 
@@ -80,7 +80,7 @@ RIG_PARAMS: tuple[ParamSpec, ...] = (
 
 
 @dataclass(frozen=True, kw_only=True)
-class RigConfig:
+class RigConfig(SampledChain):
     """Validated rig parameters in SI units (see :data:`RIG_PARAMS` for meaning and ranges)."""
 
     rate_hz: float
@@ -103,16 +103,6 @@ class RigConfig:
     current_noise_a: float
     seed: int
     linear_encoder_resolution_m: float
-
-    @property
-    def n(self) -> int:
-        """Number of masses."""
-        return len(self.masses_kg)
-
-    @property
-    def period_s(self) -> float:
-        """Sample period [s]."""
-        return 1.0 / self.rate_hz
 
     @property
     def period_ns(self) -> int:

@@ -7,6 +7,8 @@ from collections.abc import Mapping
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.node import Node
 
+from wave_control.io.topics import DIAGNOSTICS
+
 OK = DiagnosticStatus.OK
 WARN = DiagnosticStatus.WARN
 ERROR = DiagnosticStatus.ERROR
@@ -23,7 +25,7 @@ class Diagnostics:
 
     def __init__(self, node: Node, hardware_id: str = '') -> None:
         self._node = node
-        self._pub = node.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self._pub = node.create_publisher(DiagnosticArray, DIAGNOSTICS, 10)
         self._name = f'wave_control{node.get_fully_qualified_name()}'
         self._hardware_id = hardware_id
 

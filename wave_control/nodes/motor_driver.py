@@ -30,6 +30,7 @@ from std_msgs.msg import Float64MultiArray
 from wave_control.core.params import ParamSpec
 from wave_control.core.rig import RIG_PARAMS, Rig, RigConfig
 from wave_control.io.topics import (
+    CLOCK,
     EFFORT_COMMAND,
     ENCODER_STATES,
     MOTOR_JOINT,
@@ -128,7 +129,7 @@ class MotorDriverNode(Node):
         self._motor_pub = self.create_publisher(JointState, MOTOR_STATES, qos)
         self._encoder_pub = (self.create_publisher(JointState, ENCODER_STATES, qos)
                              if self.publish_encoders else None)
-        self._clock_pub = (self.create_publisher(Clock, '/clock', qos)
+        self._clock_pub = (self.create_publisher(Clock, CLOCK, qos)
                            if self.mode == 'lockstep' else None)
         self._command_sub = self.create_subscription(Float64MultiArray, EFFORT_COMMAND,
                                                      self._on_command, qos)

@@ -53,8 +53,8 @@ def executable(name: str) -> str:
 class Graph:
     """The node processes of one experiment, their logs and parameter files."""
 
-    def __init__(self, out: Path, config: ExperimentConfig, env: dict[str, str]) -> None:
-        self.out, self.config, self.env = out, config, env
+    def __init__(self, out: Path, env: dict[str, str]) -> None:
+        self.out, self.env = out, env
         self.processes: dict[str, subprocess.Popen] = {}
         self._logs: dict[str, Any] = {}
         (out / 'params').mkdir(parents=True, exist_ok=True)
@@ -296,7 +296,7 @@ def run_experiment(config_path: Path | str, out_dir: Path | str, *, mode: str | 
     rate = float(driver_params.get('rate_hz', 1000.0))
     period_ns = round(1e9 / rate)
     boundaries = sorted({e.time_s for e in config.events if e.time_s > 0.0})
-    graph = Graph(out, config, env)
+    graph = Graph(out, env)
     conductor = Conductor(period_ns)
     started = time.monotonic()
     try:

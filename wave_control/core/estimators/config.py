@@ -10,7 +10,7 @@ import numpy as np
 
 from wave_control.core.chain import natural_frequencies
 from wave_control.core.errors import ParameterError
-from wave_control.core.params import ParamSpec, require_length, resolve
+from wave_control.core.params import ParamSpec, SampledChain, require_length, resolve
 
 METHODS = ('rigid', 'modal_factoriser', 'kalman')
 _DEFAULT_FREQUENCIES = [float(w) for w in natural_frequencies([0.5] * 3, [200.0] * 3)]
@@ -87,7 +87,7 @@ ESTIMATOR_PARAMS: tuple[ParamSpec, ...] = (
 
 
 @dataclass(frozen=True, kw_only=True)
-class EstimatorConfig:
+class EstimatorConfig(SampledChain):
     """Validated estimator parameters (SI units; see :data:`ESTIMATOR_PARAMS`)."""
 
     rate_hz: float
@@ -112,16 +112,6 @@ class EstimatorConfig:
     use_reflected_torque: bool
     reflected_torque_noise_n_m: float
     g_dist_rad_s: float
-
-    @property
-    def n(self) -> int:
-        """Number of masses."""
-        return len(self.masses_kg)
-
-    @property
-    def period_s(self) -> float:
-        """Sample period [s]."""
-        return 1.0 / self.rate_hz
 
     @classmethod
     def from_params(cls, values: Mapping[str, Any] | None = None) -> EstimatorConfig:
