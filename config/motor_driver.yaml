@@ -4,7 +4,7 @@
   ros__parameters:
     backend: sim                 # sim (this package's simulated rig)
     mode: realtime               # realtime (wall-clock loop) | lockstep (/clock, repeatable)
-    command_timeout_s: 0.05      # a command older than this -> zero torque (assumed)
+    command_timeout_periods: 3   # no new command for more periods -> zero torque (assumed)
     lockstep_timeout_s: 1.0      # lockstep: wait this long for a command, then count a miss
     start_min_subscribers: 0     # first sample once this many nodes subscribe motor/joint_states (lockstep: >= 1)
     duration_s: 0.0              # stop after this much (simulated) time; 0 = run until stopped
@@ -22,6 +22,7 @@
     drive:
       nominal_torque_constant_n_m_a: 0.105  # k_tn the drive reports effort with (paper's k_t)
       torque_limit_n_m: 0.3      # (assumed) commands are clipped to +-0.3 N m
+      position_limit_rad: 50.0   # (assumed) soft limit: beyond +-50 rad brake, then inward torque only
     crank:
       radius_m: 0.01             # (assumed) r of the linear map x_0 = r theta
     chain:                       # (assumed) n = 3 as in the paper's analysis

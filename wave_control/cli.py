@@ -112,6 +112,15 @@ def _bench(args: argparse.Namespace) -> int:
     return 0
 
 
+def _faults(args: argparse.Namespace) -> int:
+    from wave_control.tools.faults import format_table, run_faults
+
+    result = run_faults(args.out, rate_hz=args.rate_hz)
+    print(format_table(result))
+    print(f'wrote {args.out}/faults.json and {args.out}/faults.md')
+    return 0 if result['faults_survived'] == result['faults_tried'] else 1
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser with one sub-command per tool."""
     parser = argparse.ArgumentParser(prog='wave-control', description=__doc__)
@@ -162,6 +171,10 @@ def build_parser() -> argparse.ArgumentParser:
     ben.add_argument('--rates', default='1000,2000', help='comma-separated rates [Hz]')
     ben.add_argument('--out', default='out/bench', help='folder for bench.json and logs')
     ben.set_defaults(run=_bench)
+    flt = commands.add_parser('faults', help='inject faults into a live graph, print a table')
+    flt.add_argument('--out', default='out/faults', help='folder for faults.json, bags, logs')
+    flt.add_argument('--rate-hz', type=float, default=1000.0, help='driver rate [Hz]')
+    flt.set_defaults(run=_faults)
     rec = commands.add_parser('recover', help='make a bag whose writer was killed readable')
     rec.add_argument('bag', help='the damaged rosbag2 folder')
     rec.add_argument('--out', default=None, help='new bag folder (default BAG_recovered)')

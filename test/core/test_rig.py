@@ -78,6 +78,21 @@ def test_torque_and_current_limits_clip_the_command():
     assert rig.current_command_a(-10.0) == -2.0
 
 
+def test_soft_position_limit_stops_a_runaway_motor():
+    rig = Rig(_noise_free(**{'drive.position_limit_rad': 5.0}))
+    angles = []
+    for _ in range(3000):  # full torque outwards for 3 s would turn it ~1000 rad
+        rig.advance(1.0)
+        angles.append(rig.sample()[0].position_rad)
+    assert 5.0 < max(angles) < 15.0  # braked
+    assert abs(angles[-1]) < 15.0
+    assert rig.position_limited_samples > 0
+    before = rig.state[0]
+    rig.advance(-1.0)  # torque back towards the range passes
+    rig.advance(-1.0)
+    assert rig.applied_torque_n_m == pytest.approx(-0.3) and rig.state[0] < before
+
+
 def test_true_torque_constant_differs_from_nominal():
     config = _noise_free(**{'motor.torque_constant_n_m_a': 0.0945})
     record = run_open_loop(Rig(config), np.full(10, 0.0105))

@@ -31,7 +31,7 @@ def test_full_graph_in_lockstep_gives_the_batch_commands(start_node, probe):
     commands: dict[int, float] = {}
     probe.node.create_subscription(
         Float64MultiArray, 'motor/effort_command',
-        lambda m: commands.__setitem__(_label_stamp(m) // period, m.data[0]), 10)
+        lambda m: commands.__setitem__(_label_stamp(m) // period, m.data[0]), 5000)
     start_node('torque_observer', {})
     start_node('position_estimator', {})
     controller = start_node('controller', {'reference_m': 0.05})

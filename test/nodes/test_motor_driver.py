@@ -78,7 +78,8 @@ def test_realtime_limits_torque_and_rejects_bad_commands(start_node, probe):
         lambda m: (efforts.append(m.effort[0]), stamps.append(_stamp_ns(m))), 10)
     probe.node.create_subscription(DiagnosticArray, '/diagnostics', diagnostics.append, 10)
     driver = start_node('motor_driver', {'diagnostics_period_s': 0.2,
-                                         'sensors.current_noise_a': 0.0})
+                                         'sensors.current_noise_a': 0.0,
+                                         'drive.position_limit_rad': 0.0})  # no braking
     assert probe.spin_until(lambda: len(efforts) > 100, 20.0), driver.output()
 
     # 10 N m asked, 0.3 N m allowed: the drive's effort shows the clipped current.
@@ -88,7 +89,7 @@ def test_realtime_limits_torque_and_rejects_bad_commands(start_node, probe):
     assert max(efforts) == pytest.approx(0.3, abs=1e-9)
     for bad in ([float('nan')], [float('inf')], [0.1, 0.2], []):
         pub.publish(Float64MultiArray(data=bad))
-    probe.spin_for(0.3)  # longer than command_timeout_s: stale -> zero torque
+    probe.spin_for(0.3)  # longer than command_timeout_periods: stale -> zero torque
     assert efforts[-1] == 0.0
     probe.spin_until(lambda: diagnostics and
                      int(_diagnostic_values(diagnostics).get('rejected_length', 0)) >= 2, 5.0)
@@ -101,6 +102,35 @@ def test_realtime_limits_torque_and_rejects_bad_commands(start_node, probe):
     assert 500.0 < float(values['rate_hz']) < 1500.0
     assert np.all(np.diff(stamps) > 0)
     assert driver.process.poll() is None  # bad input never crashes it
+
+
+def test_lost_commands_give_zero_torque_within_the_timeout(start_node, probe):
+    """Answer every sample with 0.1 N m, stop: at most 3 more samples show it, then zero."""
+    import time
+
+    samples: list[tuple[int, float]] = []
+    state = {'answering': True, 'last_sent_ns': 0}
+    pub = probe.node.create_publisher(Float64MultiArray, 'motor/effort_command', 10)
+
+    def answer(msg: JointState) -> None:
+        samples.append((_stamp_ns(msg), msg.effort[0]))
+        if state['answering']:
+            pub.publish(_command(0.1, _stamp_ns(msg)))
+            state['last_sent_ns'] = time.time_ns()
+
+    probe.node.create_subscription(JointState, 'motor/joint_states', answer, 10)
+    driver = start_node('motor_driver', {'sensors.current_noise_a': 0.0,
+                                         'command_timeout_periods': 3})
+    assert probe.spin_until(lambda: sum(e == pytest.approx(0.1) for _, e in samples) > 200,
+                            30.0), driver.output()
+    state['answering'] = False
+    stopped = len(samples)
+    probe.spin_for(0.2)
+    after = [e for stamp, e in samples[stopped:] if stamp > state['last_sent_ns']]
+    held = next(k for k, e in enumerate(after) if e == 0.0)
+    print(f'\nsamples still at 0.1 N m after the last command: {held}')
+    assert held <= 3
+    assert all(e == 0.0 for e in after[held:]) and len(after) > 100
 
 
 def _set_parameter(probe, name: str, value: ParameterValue):

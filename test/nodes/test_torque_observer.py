@@ -73,7 +73,7 @@ def test_bad_motor_samples_are_rejected_and_counted(start_node, probe):
         _sample(2_000_000, values=(0.0, float('nan'), 0.01)),
         _sample(2_000_000, names=('wheel',)),
         _sample(1_000_000),                       # duplicate stamp
-        _sample(500_000),                          # backwards: reset, accepted
+        _sample(500_000),                          # backwards: off the timeline
         _sample(3_000_000, values=(0.0, float('inf'), 0.0)),
     ]
     wrong_length = _sample(4_000_000)
@@ -81,17 +81,18 @@ def test_bad_motor_samples_are_rejected_and_counted(start_node, probe):
     samples.append(wrong_length)
     for sample in samples:
         pub.publish(sample)
-    probe.spin_until(lambda: len(out) >= 2 and diagnostics and
+    probe.spin_until(lambda: len(out) >= 1 and diagnostics and
                      'resets' in {kv.key for kv in diagnostics[-1].status[0].values}
                      and int({kv.key: kv.value for kv in diagnostics[-1].status[0].values}
                              ['rejected_length']) == 1, 5.0)
     values = {kv.key: kv.value for kv in diagnostics[-1].status[0].values}
-    assert [_stamp_ns(m) for m in out] == [1_000_000, 500_000]
+    assert [_stamp_ns(m) for m in out] == [1_000_000]
     assert values['rejected_nonfinite'] == '2'
     assert values['rejected_names'] == '1'
     assert values['rejected_duplicate'] == '1'
     assert values['rejected_length'] == '1'
-    assert values['resets'] == '1'
+    assert values['rejected_stamp'] == '1'
+    assert values['resets'] == '0'
     assert node.process.poll() is None
 
     client = probe.node.create_client(SetParameters, '/torque_observer/set_parameters')

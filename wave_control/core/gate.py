@@ -1,9 +1,15 @@
 """Input checks on joint-state samples, shared by every node that consumes them.
 
 A :class:`SampleGate` accepts a sample (stamp, names, arrays) or says why not, and counts.
-It never raises: bad input is rejected, and a stamp that goes backwards (or, with
-``reset_on_gap``, a gap longer than ``max_gap_s``) is accepted as a fresh start after asking
-the caller to reset. Gaps are counted either way.
+It never raises. Stamps must move forward by at most ``max_gap_s``: a sample off that
+timeline (a stamp that goes backwards, a reordered or rogue one, a jump into the future) is
+rejected, unless ``confirm_samples`` consecutive samples agree on a new timeline (a restarted
+driver, a real gap) while the old timeline is silent (no sample accepted for ``max_gap_s``
+of arrival time, when the caller gives arrival times): then the gate asks the caller to reset
+(always for a stamp that went backwards; for a forward gap only with ``reset_on_gap``) and
+follows the new timeline. So one
+rogue stamp, or a replay of old samples while the source runs, costs nothing; a restart
+costs ``confirm_samples - 1`` samples.
 """
 
 from __future__ import annotations
@@ -12,7 +18,9 @@ import math
 from collections.abc import Callable, Sequence
 
 COUNTERS = ('accepted', 'rejected_names', 'rejected_length', 'rejected_nonfinite',
-            'rejected_duplicate', 'resets', 'gaps')
+            'rejected_duplicate', 'rejected_stamp', 'resets', 'gaps')
+CONFIRM_SAMPLES = 3
+"""Consecutive samples on a new timeline before the gate follows it."""
 
 
 class SampleGate:
@@ -21,13 +29,16 @@ class SampleGate:
     def __init__(self, expected: Sequence[str], *, max_gap_s: float,
                  on_reset: Callable[[], None] | None = None,
                  fields: tuple[str, ...] = ('position', 'velocity', 'effort'),
-                 reset_on_gap: bool = True) -> None:
+                 reset_on_gap: bool = True, confirm_samples: int = CONFIRM_SAMPLES) -> None:
+        self.confirm_samples = confirm_samples
+        self._candidate: tuple[int, int] | None = None  # (last stamp, samples) off-timeline
         self.expected = list(expected)
         self.reset_on_gap = reset_on_gap
         self.max_gap_s = max_gap_s
         self.fields = fields
         self._on_reset = on_reset
         self.last_stamp_ns: int | None = None
+        self._last_arrival_ns: int | None = None
         self.counters = dict.fromkeys(COUNTERS, 0)
         self.last_reason = ''
 
@@ -40,9 +51,12 @@ class SampleGate:
         self.counters[counter] += 1
         self.last_reason = reason
 
-    def accept(self, stamp_ns: int, names: Sequence[str],
-               arrays: dict[str, Sequence[float]]) -> list[tuple[float, ...]] | None:
-        """Rows ``(field values…)`` for each expected joint, or None (rejected, counted)."""
+    def accept(self, stamp_ns: int, names: Sequence[str], arrays: dict[str, Sequence[float]],
+               *, arrival_ns: int | None = None) -> list[tuple[float, ...]] | None:
+        """Rows ``(field values…)`` for each expected joint, or None (rejected, counted).
+
+        ``arrival_ns``: when the sample arrived (a monotonic clock), if known.
+        """
         names = list(names)
         if names != self.expected:
             try:
@@ -67,16 +81,39 @@ class SampleGate:
             if stamp_ns == last:
                 self._reject('rejected_duplicate', f'repeated stamp {stamp_ns} ns')
                 return None
-            gap = (stamp_ns - last) * 1e-9 > self.max_gap_s
-            if gap:
-                self.counters['gaps'] += 1
-                self.last_reason = f'gap of {(stamp_ns - last) * 1e-9:.3f} s'
-            if stamp_ns < last or (gap and self.reset_on_gap):
-                self.counters['resets'] += 1
-                if stamp_ns < last:
-                    self.last_reason = 'stamp went backwards'
-                if self._on_reset is not None:
-                    self._on_reset()
+            if not 0 < stamp_ns - last <= self.max_gap_s * 1e9 and \
+                    not self._confirmed(stamp_ns, arrival_ns):
+                return None
+        self._candidate = None
         self.last_stamp_ns = stamp_ns
+        self._last_arrival_ns = arrival_ns
         self.counters['accepted'] += 1
         return rows
+
+    def _confirmed(self, stamp_ns: int, arrival_ns: int | None) -> bool:
+        """An off-timeline stamp: count it towards a new timeline; True once confirmed."""
+        candidate = self._candidate
+        if candidate is not None and 0 < stamp_ns - candidate[0] <= self.max_gap_s * 1e9:
+            count = candidate[1] + 1
+        else:
+            count = 1
+        self._candidate = (stamp_ns, count)
+        last = self.last_stamp_ns
+        backwards = stamp_ns < last
+        previous = self._last_arrival_ns
+        running = (arrival_ns is not None and previous is not None
+                   and arrival_ns - previous < self.max_gap_s * 1e9)
+        if count < self.confirm_samples or running:
+            self._reject('rejected_stamp', f'stamp {stamp_ns} ns is off the timeline '
+                         f'(last {last} ns, {"backwards" if backwards else "a jump ahead"})')
+            return False
+        if backwards:
+            self.last_reason = 'stamps went backwards (a restarted source?): reset'
+        else:
+            self.counters['gaps'] += 1
+            self.last_reason = f'gap of {(stamp_ns - last) * 1e-9:.3f} s'
+        if backwards or self.reset_on_gap:
+            self.counters['resets'] += 1
+            if self._on_reset is not None:
+                self._on_reset()
+        return True

@@ -13,6 +13,7 @@ sample and held over it (the only approximation). Sample ``k`` at ``t_k = k / ra
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass, replace
 from typing import Any
@@ -53,6 +54,11 @@ RIG_PARAMS: tuple[ParamSpec, ...] = (
               description="the drive's nominal k_tn: effort = k_tn i_meas, i_ref = tau / k_tn"),
     ParamSpec(name='drive.torque_limit_n_m', default=0.3, unit='N m', low=0.0, high=1000.0,
               runtime=True, description='commanded torque is clipped to +-this value'),
+    ParamSpec(name='drive.position_limit_rad', default=50.0, unit='rad', low=0.0, high=1.0e9,
+              runtime=True,
+              description='soft limit: beyond +-this motor angle the drive brakes at the torque '
+                          'limit while the motor moves outwards, then passes only torque back '
+                          'inwards; 0 = off'),
     ParamSpec(name='crank.radius_m', default=0.01, unit='m', low=0.0, low_exclusive=True,
               high=10.0, description='crank radius r of the linear map x_0 = r theta (eq 12)'),
     ParamSpec(name='chain.masses_kg', default=[0.5, 0.5, 0.5], unit='kg', low=0.0,
@@ -93,6 +99,7 @@ class RigConfig(SampledChain):
     current_loop_bandwidth_rad_s: float
     nominal_torque_constant_n_m_a: float
     torque_limit_n_m: float
+    position_limit_rad: float
     crank_radius_m: float
     masses_kg: tuple[float, ...]
     stiffness_n_m: tuple[float, ...]
@@ -133,6 +140,7 @@ class RigConfig(SampledChain):
             current_loop_bandwidth_rad_s=p['motor.current_loop_bandwidth_rad_s'],
             nominal_torque_constant_n_m_a=p['drive.nominal_torque_constant_n_m_a'],
             torque_limit_n_m=p['drive.torque_limit_n_m'],
+            position_limit_rad=p['drive.position_limit_rad'],
             crank_radius_m=p['crank.radius_m'],
             masses_kg=tuple(p['chain.masses_kg']),
             stiffness_n_m=tuple(p['chain.stiffness_n_m']),
@@ -227,6 +235,7 @@ class Rig:
         self._build()
         self.state = np.zeros(self._a_d.shape[0])
         self._applied_current_a = 0.0
+        self.position_limited_samples = 0
         self._previous_angle_rad = 0.0
 
     def _build(self) -> None:
@@ -251,12 +260,27 @@ class Rig:
         self.config = config
         self._build()
 
+    @property
+    def applied_torque_n_m(self) -> float:
+        """Torque [N m] the drive was asked for over the last period (k_tn · current reference)."""
+        return self._applied_current_a * self.config.nominal_torque_constant_n_m_a
+
     def current_command_a(self, torque_command_n_m: float) -> float:
         """Drive's current reference for a torque command: clipped, divided by k_tn, clipped."""
         c = self.config
         if not np.isfinite(torque_command_n_m):
             return 0.0
         torque = min(max(torque_command_n_m, -c.torque_limit_n_m), c.torque_limit_n_m)
+        limit = c.position_limit_rad
+        angle = self.state[0]
+        if limit > 0.0 and abs(angle) > limit:
+            outward_speed = angle * self.state[c.n + 1]
+            if outward_speed > 0.0:  # still moving out: brake at the torque limit
+                self.position_limited_samples += 1
+                torque = -math.copysign(c.torque_limit_n_m, angle)
+            elif torque * angle > 0.0:  # pushing out again: nothing
+                self.position_limited_samples += 1
+                torque = 0.0
         current = torque / c.nominal_torque_constant_n_m_a
         return min(max(current, -c.current_limit_a), c.current_limit_a)
 

@@ -38,6 +38,10 @@ class SafeBagWriter:
         self.path = Path(path)
         if self.path.exists():
             raise RecordingError(f"bag '{self.path}' exists already; choose another output")
+        blocked = next((p for p in self.path.parents if p.exists() and not p.is_dir()), None)
+        if blocked is not None:
+            raise RecordingError(f"cannot create '{self.path}': '{blocked}' is a file, not a "
+                                 'folder')
         try:
             self.path.parent.mkdir(parents=True, exist_ok=True)
         except OSError as exc:

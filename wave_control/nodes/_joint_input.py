@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable, Sequence
 
 from rclpy.node import Node
@@ -31,7 +32,8 @@ class JointInput(SampleGate):
         """Rows for the expected joints of a message, or None (rejected, logged, counted)."""
         events = self.counters['resets'] + self.counters['gaps']
         rows = super().accept(stamp_ns(msg), msg.name, {
-            'position': msg.position, 'velocity': msg.velocity, 'effort': msg.effort})
+            'position': msg.position, 'velocity': msg.velocity, 'effort': msg.effort},
+            arrival_ns=time.monotonic_ns())
         if rows is None:
             self._logger.warn(f'{self._topic}: rejected: {self.last_reason}',
                               throttle_duration_sec=1.0)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import difflib
 from collections.abc import Callable, Iterable, Mapping
 from typing import Any
 
@@ -92,7 +93,27 @@ def declare(node: Node, specs: Iterable[ParamSpec]) -> dict[str, Any]:
         if isinstance(value, int) and spec.kind is float and not isinstance(value, bool):
             value = float(value)
         values[spec.name] = spec.check(list(value) if spec.kind is list else value)
+    refuse_unknown(node)
     return values
+
+
+def refuse_unknown(node: Node) -> None:
+    """Raise :class:`ParameterError` for a parameter given to ``node`` that it does not have.
+
+    ROS ignores undeclared parameters silently, so a misspelt gain would run with its default;
+    here it stops the node and names the closest parameter it does have.
+    """
+    overrides = getattr(node, '_parameter_overrides', {})
+    unknown = sorted(name for name in overrides if not node.has_parameter(name))
+    if not unknown:
+        return
+    known = [name for name in node._parameters]
+    hints = []
+    for name in unknown:
+        close = difflib.get_close_matches(name, known, n=1)
+        hints.append(f"'{name}'" + (f" (did you mean '{close[0]}'?)" if close else ''))
+    raise ParameterError(f"{node.get_name()} has no parameter {', '.join(hints)}; "
+                         'see its parameter descriptors for the names it takes')
 
 
 def guard_changes(

@@ -178,7 +178,13 @@ class BagRecorderNode(Node):
             signal.signal(sig, signal.SIG_IGN)
         self.done = True
         if not self._writer.closed:
-            self._finish(self._writer)
+            try:
+                self._finish(self._writer)
+            except (OSError, RecordingError) as exc:
+                self.get_logger().error(
+                    f'closing {self._writer.path} failed: {exc}; what was flushed before can '
+                    f'be read back with `wave-control recover {self._writer.path}`')
+                return
             self.get_logger().info(f'closed {self._writer.path}: {self._counts}')
 
     def _publish_diagnostics(self) -> None:
@@ -200,6 +206,8 @@ def main(args: list[str] | None = None) -> int:
 
     signal.signal(signal.SIGINT, request_stop)
     signal.signal(signal.SIGTERM, request_stop)
+    if hasattr(signal, 'SIGXFSZ'):  # a file-size limit: a write error, not a dead recorder
+        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
     code = 0
     try:
         node = BagRecorderNode()

@@ -7,7 +7,8 @@ Subscribes ``estimator/joint_states`` and ``observer/joint_states`` (paired by s
 estimator stays in the loop. It never subscribes to ``encoders/…``.
 
 Non-finite estimates or samples → zero torque and an ERROR (counted); a bad reference is
-rejected and the last good one kept. ``mode``, ``target_mass``, gains and shaping change at
+rejected (non-finite, wrong length or outside ``reference_m``'s range) and the last
+good one kept. ``mode``, ``target_mass``, gains and shaping change at
 run time (bumpless: the PID integral and the wave state are kept).
 """
 
@@ -28,6 +29,7 @@ from wave_control.core.controller import (
     Controller,
     ControllerConfig,
 )
+from wave_control.core.errors import ParameterError
 from wave_control.core.pairing import StampPairer
 from wave_control.core.params import ParamSpec
 from wave_control.io.topics import (
@@ -43,11 +45,13 @@ from wave_control.nodes._joint_input import JointInput, stamp_ns
 from wave_control.nodes._params import PAIRING_PARAMS, declare, guard_changes
 from wave_control.nodes._runner import run_node
 
+REFERENCE_SPEC = ParamSpec(
+    name='reference_m', default=0.0, unit='m', low=-100.0, high=100.0, runtime=True,
+    description='the reference [m]; a controller/reference message in this range also sets it')
 NODE_PARAMS: tuple[ParamSpec, ...] = (
     ParamSpec(name='n_masses', default=3, low=1, high=1000,
               description='number of masses in estimator/joint_states'),
-    ParamSpec(name='reference_m', default=0.0, unit='m', low=-100.0, high=100.0, runtime=True,
-              description='the reference [m]; a controller/reference message also sets it'),
+    REFERENCE_SPEC,
     ParamSpec(name='hold_needs_estimate', default=True,
               description='in mode hold also wait for the estimate (keeps the estimator in '
                           'the lockstep loop); false: answer the observer alone'),
@@ -62,6 +66,8 @@ class ControllerNode(Node):
     def __init__(self, **kwargs: Any) -> None:
         super().__init__('controller', **kwargs)
         values = declare(self, CONTROLLER_PARAMS + NODE_PARAMS)
+        self._n_masses = values['n_masses']
+        self._check_target(values['target_mass'])
         self._values = {k: v for k, v in values.items() if k in _CONTROLLER_NAMES}
         self.controller = Controller(ControllerConfig.from_params(self._values))
         self.done = False
@@ -91,7 +97,14 @@ class ControllerNode(Node):
         self.get_logger().info(f"mode {self._values['mode']}, target mass_"
                                f"{self._values['target_mass']}")
 
+    def _check_target(self, target: int) -> None:
+        if target > self._n_masses:
+            raise ParameterError(f"parameter 'target_mass' = {target} is out of range: the chain "
+                                 f'has n_masses = {self._n_masses} (allowed [1, {self._n_masses}])')
+
     def _apply_changes(self, changes: Mapping[str, Any]) -> None:
+        if 'target_mass' in changes:
+            self._check_target(changes['target_mass'])
         values = dict(self._values)
         values.update({k: v for k, v in changes.items() if k in _CONTROLLER_NAMES})
         self.controller.configure(ControllerConfig.from_params(values))
@@ -107,10 +120,11 @@ class ControllerNode(Node):
         self._pairs.clear()
 
     def _on_reference(self, msg: Float64MultiArray) -> None:
-        if len(msg.data) != 1 or not math.isfinite(msg.data[0]):
+        if len(msg.data) != 1 or not REFERENCE_SPEC.low <= msg.data[0] <= REFERENCE_SPEC.high:
             self.counters['rejected_reference'] += 1
-            self.get_logger().warn(f'{REFERENCE}: rejected {list(msg.data)} (want one finite '
-                                   'value in metres)', throttle_duration_sec=1.0)
+            self.get_logger().warn(f'{REFERENCE}: rejected {list(msg.data)} (want one value in '
+                                   f'metres, {REFERENCE_SPEC.range_text()})',
+                                   throttle_duration_sec=1.0)
             return
         self.reference_m = float(msg.data[0])
 

@@ -9,6 +9,12 @@ and advances one sample when the command answering the previous sample arrives (
 ``lockstep_timeout_s``, a missed command that applies zero torque), so a seeded run is
 repeatable bit for bit.
 
+Safety: commands are clipped to the drive's torque and current limits; NaN/Inf give zero
+torque; in realtime a command is held for at most ``command_timeout_periods`` periods, then
+zero torque. Commands naming a sample not yet published, or older than the one applied, are
+rejected. ``/diagnostics`` reports the largest torque asked for and applied, and the longest
+non-zero torque held without a new command (in periods).
+
 A command may name the sample it answers in ``layout.dim[0].label`` as ``stamp=<ns>``; the
 driver then measures the sample-to-command latency and, in lockstep, ignores late answers.
 """
@@ -46,9 +52,9 @@ DRIVER_PARAMS: tuple[ParamSpec, ...] = (
               description='motor backend (sim: the simulated rig)'),
     ParamSpec(name='mode', default='realtime', choices=('realtime', 'lockstep'),
               description='realtime wall-clock loop, or lockstep with /clock'),
-    ParamSpec(name='command_timeout_s', default=0.05, unit='s', low=0.0, low_exclusive=True,
-              high=60.0, runtime=True,
-              description='a command older than this is stale: zero torque and a WARN'),
+    ParamSpec(name='command_timeout_periods', default=3, low=1, high=1_000_000, runtime=True,
+              description='realtime: with no new command for more than this many sample '
+                          'periods the command is stale: zero torque and a WARN'),
     ParamSpec(name='lockstep_timeout_s', default=1.0, unit='s', low=0.0, low_exclusive=True,
               high=3600.0, description='lockstep: wall time to wait for a command'),
     ParamSpec(name='start_min_subscribers', default=0, low=0, high=1000,
@@ -71,6 +77,7 @@ DRIVER_PARAMS: tuple[ParamSpec, ...] = (
 
 _RUNTIME_RIG = {
     'drive.torque_limit_n_m': 'torque_limit_n_m',
+    'drive.position_limit_rad': 'position_limit_rad',
     'chain.load_masses_kg': 'load_masses_kg',
     'sensors.current_noise_a': 'current_noise_a',
 }
@@ -98,7 +105,7 @@ class MotorDriverNode(Node):
         rig_names = {spec.name for spec in RIG_PARAMS}
         self.rig = Rig(RigConfig.from_params({k: v for k, v in values.items() if k in rig_names}))
         self.mode = values['mode']
-        self.command_timeout_s = values['command_timeout_s']
+        self.command_timeout_periods = values['command_timeout_periods']
         self.lockstep_timeout_s = values['lockstep_timeout_s']
         self.pause_at_ns = round(values['pause_at_s'] * 1e9)
         self.paused = False
@@ -113,9 +120,15 @@ class MotorDriverNode(Node):
         self.done = False
         self.counters = dict.fromkeys(
             ('samples', 'commands', 'rejected_nan', 'rejected_inf', 'rejected_length',
-             'stale_command_samples', 'missed_commands', 'late_commands'), 0)
+             'stale_command_samples', 'missed_commands', 'late_commands',
+             'rejected_future_stamp', 'rejected_reordered'), 0)
         self._command = 0.0
-        self._command_time = -math.inf
+        self._periods_since_command: int | None = None  # None: no command yet
+        self._last_answered = -1
+        self.applied_torque_max_n_m = 0.0
+        self.command_max_n_m = 0.0
+        self.held_without_command_max_periods = 0
+        self._window_max = [0.0, 0]  # torque applied, periods held: since the last diagnostics
         self._command_answered: int | None = None
         self._latencies: list[float] = []
         self._tick_times: list[float] = []
@@ -152,8 +165,8 @@ class MotorDriverNode(Node):
         if 'pause_at_s' in changes:
             self.pause_at_ns = round(changes['pause_at_s'] * 1e9)
             self._resume_timer = self._resume_timer or self.create_timer(0.001, self._resume)
-        if 'command_timeout_s' in changes:
-            self.command_timeout_s = changes['command_timeout_s']
+        if 'command_timeout_periods' in changes:
+            self.command_timeout_periods = changes['command_timeout_periods']
         rig_changes = {_RUNTIME_RIG[k]: (tuple(v) if isinstance(v, list) else v)
                        for k, v in changes.items() if k in _RUNTIME_RIG}
         if rig_changes:
@@ -175,6 +188,19 @@ class MotorDriverNode(Node):
         value = float(data[0])
         answered = parse_stamp_label(message)
         if answered is not None:
+            if answered > self._sample_stamp_ns or not self._started:
+                self.counters['rejected_future_stamp'] += 1
+                self.get_logger().warn(
+                    f'{EFFORT_COMMAND}: rejected a command for sample {answered} ns, not yet '
+                    'published', throttle_duration_sec=1.0)
+                return
+            if answered < self._last_answered:
+                self.counters['rejected_reordered'] += 1
+                self.get_logger().warn(
+                    f'{EFFORT_COMMAND}: rejected a command for sample {answered} ns, older than '
+                    'the one applied', throttle_duration_sec=1.0)
+                return
+            self._last_answered = answered
             if answered < self._sample_stamp_ns:
                 self.counters['late_commands'] += 1
                 if self.mode == 'lockstep':
@@ -188,24 +214,42 @@ class MotorDriverNode(Node):
                                    throttle_duration_sec=1.0)
             value = 0.0
         self.counters['commands'] += 1
+        self.command_max_n_m = max(self.command_max_n_m, abs(value))
         self._command = value
-        self._command_time = self._now()
+        self._periods_since_command = 0
         self._stale_reported = False
         if self.mode == 'lockstep' and self._started and self._command_answered is None:
             self._command_answered = self._sample_stamp_ns
             self._lockstep_advance(value)
 
     def _held_command(self) -> float:
-        if self._now() - self._command_time <= self.command_timeout_s:
+        """Realtime: the command for the coming period, zero once it is stale."""
+        if self._periods_since_command is None:
+            return 0.0
+        self._periods_since_command += 1
+        if self._periods_since_command <= self.command_timeout_periods:
             return self._command
-        if self._command_time > -math.inf:
-            self.counters['stale_command_samples'] += 1
-            if not self._stale_reported:
-                self.get_logger().warn(
-                    f'no command for more than command_timeout_s={self.command_timeout_s:g} s: '
-                    'zero torque')
-                self._stale_reported = True
+        self.counters['stale_command_samples'] += 1
+        if not self._stale_reported:
+            self.get_logger().warn(
+                f'no command for more than command_timeout_periods='
+                f'{self.command_timeout_periods} periods: zero torque')
+            self._stale_reported = True
         return 0.0
+
+    def _apply(self, command: float) -> None:
+        """Advance the rig one period under ``command`` and account for what was applied."""
+        self.rig.advance(command)
+        applied = abs(self.rig.applied_torque_n_m)
+        self.applied_torque_max_n_m = max(self.applied_torque_max_n_m, applied)
+        window = self._window_max
+        window[0] = max(window[0], applied)
+        # A held command (the drive's own soft-limit braking is no command)
+        if command != 0.0 and applied > 0.0 and self._periods_since_command is not None:
+            held = self._periods_since_command
+            self.held_without_command_max_periods = max(self.held_without_command_max_periods,
+                                                        held)
+            window[1] = max(window[1], held)
 
     # ----------------------------------------------------------------- sampling
     def _publish_sample(self, stamp_ns: int) -> None:
@@ -247,7 +291,7 @@ class MotorDriverNode(Node):
         now = self._now()
         self._tick_times.append(now)
         if self._started:
-            self.rig.advance(self._held_command())
+            self._apply(self._held_command())
         self._started = True
         self._publish_sample(self.get_clock().now().nanoseconds)
 
@@ -293,7 +337,7 @@ class MotorDriverNode(Node):
     def _lockstep_advance(self, command: float) -> None:
         if self.done:
             return
-        self.rig.advance(command)
+        self._apply(command)
         self._lockstep_publish()
 
     def close(self) -> None:
@@ -311,6 +355,13 @@ class MotorDriverNode(Node):
         values['started'] = self._started
         values['torque_command_n_m'] = self._command
         values['torque_limit_n_m'] = self.rig.config.torque_limit_n_m
+        values['position_limited_samples'] = self.rig.position_limited_samples
+        values['torque_command_max_n_m'] = self.command_max_n_m
+        values['torque_applied_max_n_m'] = self.applied_torque_max_n_m
+        values['held_without_command_max_periods'] = self.held_without_command_max_periods
+        values['torque_applied_recent_max_n_m'], values['held_recent_max_periods'] = \
+            self._window_max
+        self._window_max = [0.0, 0]
         ticks = self._tick_times
         if len(ticks) > 1:
             intervals = [b - a for a, b in itertools.pairwise(ticks)]
@@ -323,12 +374,13 @@ class MotorDriverNode(Node):
             values['latency_p50_s'] = ordered[len(ordered) // 2]
             values['latency_max_s'] = ordered[-1]
             self._latencies.clear()
-        rejected = sum(self.counters[k] for k in
-                       ('rejected_nan', 'rejected_inf', 'rejected_length'))
+        rejected = sum(v for k, v in self.counters.items() if k.startswith('rejected'))
         if self.counters['missed_commands'] or self.counters['stale_command_samples']:
             level, text = WARN, 'commands missing or stale (zero torque applied)'
         elif rejected:
             level, text = WARN, f'{rejected} invalid commands rejected'
+        elif self.rig.position_limited_samples:
+            level, text = WARN, 'motor beyond drive.position_limit_rad: outward torque zeroed'
         else:
             level, text = OK, 'running'
         if self.done:

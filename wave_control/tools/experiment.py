@@ -59,16 +59,28 @@ class Graph:
         self._logs: dict[str, Any] = {}
         (out / 'params').mkdir(parents=True, exist_ok=True)
         (out / 'logs').mkdir(parents=True, exist_ok=True)
+        for old in (out / 'logs').glob('*.log'):
+            old.unlink()
 
     def start(self, node: str, params: dict[str, Any]) -> None:
         """Start ``node`` with its parameter file."""
         path = self.out / 'params' / f'{node}.yaml'
         path.write_text(yaml.safe_dump(ros_parameter_file(node, params), sort_keys=False))
-        log = open(self.out / 'logs' / f'{node}.log', 'wb')  # noqa: SIM115 - closed in stop
+        previous = self._logs.get(node)
+        if previous is not None:
+            previous.close()
+        # A restarted node appends to its log.
+        log = open(self.out / 'logs' / f'{node}.log', 'ab')  # noqa: SIM115 - closed in stop
         self._logs[node] = log
         self.processes[node] = subprocess.Popen(
             [executable(node), '--ros-args', '--params-file', str(path)], env=self.env,
             stdout=log, stderr=subprocess.STDOUT)
+
+    def kill(self, node: str) -> None:
+        """SIGKILL ``node`` (fault injection) and reap it."""
+        process = self.processes[node]
+        process.kill()
+        process.wait(timeout=10)
 
     def check_alive(self) -> None:
         """Raise if any node has exited on its own."""

@@ -1,0 +1,54 @@
+"""The fault-injection campaign on a live graph: every fault survived, the figures on target."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from wave_control.tools.faults import TIMEOUT_PERIODS, format_table, run_faults
+
+CATEGORIES = {'node death': 5, 'rogue input': 44, 'bad configuration': 17, 'recorder': 2}
+
+
+@pytest.fixture(scope='module')
+def campaign(tmp_path_factory):
+    out = tmp_path_factory.mktemp('faults')
+    result = run_faults(out)
+    print('\n' + format_table(result))
+    return out, result
+
+
+def test_every_fault_is_tried_and_survived(campaign):
+    out, result = campaign
+    rows = result['rows']
+    tried = {c: sum(r['category'] == c for r in rows) for c in CATEGORIES}
+    assert tried == CATEGORIES
+    failed = [f"{r['fault']}: {r['detail']}" for r in rows if not r['survived']]
+    assert not failed
+    assert result['faults_survived'] == result['faults_tried'] == sum(CATEGORIES.values())
+    assert json.loads((out / 'faults.json').read_text())['faults_tried'] == len(rows)
+    assert '| node death | SIGKILL controller | yes |' in (out / 'faults.md').read_text()
+
+
+def test_torque_stays_within_the_limit_and_lost_commands_zero_it(campaign):
+    _, result = campaign
+    assert 0.0 < result['torque_applied_max_n_m'] <= result['torque_limit_n_m'] + 1e-12
+    assert result['held_without_command_max_periods'] <= TIMEOUT_PERIODS
+    # Killing any node upstream of the driver stops its commands: the driver zeroes torque.
+    for row in result['rows']:
+        if row['fault'] in ('SIGKILL torque_observer', 'SIGKILL position_estimator',
+                            'SIGKILL controller'):
+            assert 'samples at zero torque' in row['detail']
+            assert 'commands flow again after the restart' in row['detail']
+    huge = next(r for r in result['rows'] if r['fault'] == 'motor/effort_command: 1e6 N m')
+    assert huge['torque_applied_max_n_m'] <= result['torque_limit_n_m'] + 1e-12
+
+
+def test_the_recorder_loses_at_most_its_flush_period(campaign):
+    _, result = campaign
+    killed = next(r for r in result['rows'] if r['fault'] == 'SIGKILL bag_recorder')
+    assert killed['lost_s'] is not None and 0.0 <= killed['lost_s'] <= 0.2
+    assert result['samples_lost_outside_recorder_kill'] == 0
+    full = next(r for r in result['rows'] if r['fault'].startswith('disk full'))
+    assert 'File too large' in full['detail']

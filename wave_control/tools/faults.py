@@ -1,0 +1,671 @@
+"""``python -m wave_control faults --out DIR``: inject faults into a live graph, print a table.
+
+One realtime graph (driver, observer, estimator, controller in ``hold``, recorder), one
+process a node, on a private domain. Then, in turn:
+
+* **node deaths**: SIGKILL each node (driver, observer, estimator, controller, recorder) and
+  restart it; the driver must reach zero torque within ``command_timeout_periods`` of losing
+  commands, the graph must carry commands again after the restart, the killed recorder's bag
+  must be recoverable up to its last flush;
+* **rogue inputs** from an extra publisher on every subscribed topic (NaN, ±Inf, wrong
+  lengths, unknown names, stamps from the future and the past, duplicates, reordering, a 10×
+  flood): rejected and counted on ``/diagnostics``, no node dies, no torque beyond the limit;
+* **bad configuration**: each node started with a bad file refuses to start (exit 2) naming
+  the parameter and its range; bad run-time values are refused with a reason;
+* **recorder targets that fail**: an unwritable output, a file-size limit reached mid-run.
+
+The figures come from the driver (the one place torque is applied: the largest torque asked
+for and applied, the longest non-zero torque held without a new command) and from the bags
+(motor samples lost per fault). Figures, not assertions: the tests check the targets.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import random
+import resource
+import subprocess
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from wave_control.core.errors import WaveControlError
+from wave_control.io.yaml_params import ros_parameter_file
+from wave_control.tools.experiment import Graph, executable
+
+TIMEOUT_PERIODS = 3
+
+
+class FaultCampaignError(WaveControlError):
+    """The campaign's graph could not be brought up."""
+
+NODES = ('torque_observer', 'position_estimator', 'controller', 'bag_recorder')
+
+
+@dataclass
+class FaultRow:
+    """One fault tried: did the graph survive it, and the figures that say how well."""
+
+    category: str
+    fault: str
+    survived: bool
+    detail: str
+    torque_applied_max_n_m: float | None = None
+    held_without_command_periods: int | None = None
+    samples_lost: int | None = None
+    lost_s: float | None = None
+    window_ns: tuple[int, int] | None = None
+
+
+class _Probe:
+    """The campaign's own node: reads /diagnostics and the motor stream, publishes rogues."""
+
+    def __init__(self) -> None:
+        import rclpy
+        from diagnostic_msgs.msg import DiagnosticArray
+        from rclpy.qos import QoSProfile, ReliabilityPolicy
+        from sensor_msgs.msg import JointState
+        from std_msgs.msg import Float64MultiArray
+
+        from wave_control.nodes._runner import make_executor
+
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context)
+        self.node = rclpy.create_node('wave_control_faults', context=self.context)
+        self.executor = make_executor(self.context)
+        self.executor.add_node(self.node)
+        self.qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+        self.diagnostics: dict[str, dict[str, str]] = {}
+        self.levels: dict[str, int] = {}
+        self.seen: dict[str, int] = {}
+        self.window = [0.0, 0]  # driver: torque applied, periods held, since window_reset
+        self.motor_stamps: set[int] = set()
+        self.recent: dict[str, list[Any]] = {}
+        self._types = {'motor/joint_states': JointState, 'observer/joint_states': JointState,
+                       'estimator/joint_states': JointState,
+                       'motor/effort_command': Float64MultiArray,
+                       'controller/reference': Float64MultiArray}
+        self._publishers: dict[str, Any] = {}
+        self.node.create_subscription(DiagnosticArray, '/diagnostics', self._on_diagnostics,
+                                      1000)
+        for topic, kind in self._types.items():
+            self.node.create_subscription(
+                kind, topic, lambda m, t=topic: self._on_message(t, m), self.qos)
+
+    def _on_diagnostics(self, msg) -> None:
+        for status in msg.status:
+            name = status.name.rsplit('/', 1)[-1]
+            self.diagnostics[name] = {kv.key: kv.value for kv in status.values}
+            self.levels[name] = status.level[0] if isinstance(status.level, bytes) \
+                else int(status.level)
+            self.seen[name] = self.seen.get(name, 0) + 1
+            if name == 'motor_driver':
+                values = self.diagnostics[name]
+                self.window[0] = max(self.window[0],
+                                     float(values.get('torque_applied_recent_max_n_m', 0.0)))
+                self.window[1] = max(self.window[1],
+                                     int(values.get('held_recent_max_periods', 0)))
+
+    def window_reset(self) -> int:
+        """Start a fault's window of driver figures; returns its start [ns, wall clock]."""
+        self.window = [0.0, 0]
+        return time.time_ns()
+
+    def _on_message(self, topic: str, msg: Any) -> None:
+        recent = self.recent.setdefault(topic, [])
+        recent.append(msg)
+        del recent[:-20]
+        if topic == 'motor/joint_states' and list(msg.name) == ['motor_joint'] and all(
+                len(a) == 1 and math.isfinite(a[0])
+                for a in (msg.position, msg.velocity, msg.effort)):
+            self.motor_stamps.add(msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec)
+
+    def spin(self, seconds: float) -> None:
+        """Spin for a while."""
+        self.spin_until(lambda: False, seconds)
+
+    def spin_until(self, done: Callable[[], bool], timeout: float) -> bool:
+        """Spin until ``done()`` or the timeout; returns ``done()``."""
+        deadline = time.monotonic() + timeout
+        while not done() and time.monotonic() < deadline:
+            self.executor.spin_once(timeout_sec=0.01)
+        return done()
+
+    def fresh(self, nodes: tuple[str, ...], count: int = 2, timeout: float = 15.0) -> bool:
+        """Wait for ``count`` new /diagnostics from each node (counters after the fault)."""
+        start = {n: self.seen.get(n, 0) for n in nodes}
+        return self.spin_until(
+            lambda: all(self.seen.get(n, 0) >= start[n] + count for n in nodes), timeout)
+
+    def value(self, node: str, key: str) -> float:
+        """A diagnostics value of a node as a number (0 when absent)."""
+        try:
+            return float(self.diagnostics.get(node, {}).get(key, 0.0))
+        except ValueError:
+            return 0.0
+
+    def rejected(self, node: str, prefix: str = '') -> int:
+        """Sum of a node's ``<prefix>rejected…`` counters."""
+        return int(sum(float(v) for k, v in self.diagnostics.get(node, {}).items()
+                       if k.startswith(f'{prefix}rejected')))
+
+    def publish(self, topic: str, msg: Any) -> None:
+        """Publish ``msg`` on ``topic`` from the rogue publisher."""
+        pub = self._publishers.get(topic)
+        if pub is None:
+            pub = self.node.create_publisher(self._types[topic], topic, self.qos)
+            self._publishers[topic] = pub
+            self.spin_until(lambda: pub.get_subscription_count() > 0, 5.0)
+            self.spin(0.2)
+        pub.publish(msg)
+
+    def set_parameter(self, node: str, name: str, value: Any) -> tuple[bool | None, str]:
+        """Set one parameter on a running node; (accepted, reason), None: no answer."""
+        from rcl_interfaces.srv import SetParameters
+        from rclpy.parameter import Parameter
+
+        client = self.node.create_client(SetParameters, f'/{node}/set_parameters')
+        try:
+            if not self.spin_until(client.service_is_ready, 10.0):
+                return None, 'no parameter service'
+            future = client.call_async(SetParameters.Request(
+                parameters=[Parameter(name, value=value).to_parameter_msg()]))
+            if not self.spin_until(future.done, 10.0):
+                return None, 'no answer'
+            result = future.result().results[0]
+            return result.successful, result.reason
+        finally:
+            self.node.destroy_client(client)
+
+    def close(self) -> None:
+        """Shut the probe down."""
+        self.executor.shutdown()
+        self.node.destroy_node()
+        self.context.try_shutdown()
+
+
+def _stamp(msg: Any) -> int:
+    return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+
+
+def _with_stamp(msg: Any, stamp_ns: int) -> Any:
+    from sensor_msgs.msg import JointState
+
+    out = JointState(name=list(msg.name), position=list(msg.position),
+                     velocity=list(msg.velocity), effort=list(msg.effort))
+    out.header.stamp.sec, out.header.stamp.nanosec = divmod(stamp_ns, 1_000_000_000)
+    return out
+
+
+def _command(value: list[float], label: str | None = None) -> Any:
+    from std_msgs.msg import Float64MultiArray, MultiArrayDimension
+
+    msg = Float64MultiArray(data=value)
+    if label is not None:
+        msg.layout.dim = [MultiArrayDimension(label=label, size=len(value), stride=len(value))]
+    return msg
+
+
+class FaultCampaign:
+    """A live graph, the probe, and the faults tried on them."""
+
+    def __init__(self, out: Path, *, rate_hz: float = 1000.0) -> None:
+        self.out = out
+        self.rate_hz = rate_hz
+        self.period_ns = round(1e9 / rate_hz)
+        out.mkdir(parents=True, exist_ok=True)
+        domain = str(random.Random(os.getpid() ^ time.time_ns()).randint(1, 100))
+        # Fast DDS 2.14's shared-memory transport can leave a node restarted after a SIGKILL
+        # deaf (eProsima/Fast-DDS#5053, #5469): this graph talks over localhost UDP only.
+        network = {'ROS_DOMAIN_ID': domain, 'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST',
+                   'FASTDDS_BUILTIN_TRANSPORTS': 'UDPv4'}
+        self.env = {**os.environ, **network}
+        self._saved_env = {key: os.environ.get(key) for key in network}
+        os.environ.update(network)  # the probe's participant too
+        self.graph = Graph(out, self.env)
+        self.probe = _Probe()
+        self.rows: list[FaultRow] = []
+        self.killed_bag: tuple[Path, int] | None = None
+        self.killed_row: FaultRow | None = None
+        self.bags: list[Path] = []
+        self.limit_n_m = 0.3
+        common = {'rate_hz': rate_hz, 'diagnostics_period_s': 0.2}
+        self.params: dict[str, dict[str, Any]] = {
+            'torque_observer': dict(common),
+            'position_estimator': dict(common),
+            # A hold loop soft enough for tens of milliseconds of latency (seven processes
+            # and floods of rogue messages on two cores).
+            'controller': {**common, 'mode': 'hold', 'pulse.amplitude_n_m': 0.02,
+                           'hold.stiffness_n_m_rad': 0.005, 'hold.damping_n_m_s_rad': 1e-4},
+            'motor_driver': {'mode': 'realtime', 'rate_hz': rate_hz,
+                             'diagnostics_period_s': 0.2, 'start_min_subscribers': 4,
+                             'command_timeout_periods': TIMEOUT_PERIODS,
+                             'drive.torque_limit_n_m': self.limit_n_m},
+        }
+
+    # ----------------------------------------------------------------- graph
+    def _recorder_params(self) -> dict[str, Any]:
+        bag = self.out / f'bag_{len(self.bags)}'
+        self.bags.append(bag)
+        return {'output': str(bag), 'rate_hz': self.rate_hz, 'queue_depth': 10000}
+
+    def start(self) -> None:
+        """Start the graph and wait until commands flow."""
+        self.graph.start('bag_recorder', self._recorder_params())
+        for node in NODES[:3]:
+            self.graph.start(node, self.params[node])
+        if not self.probe.spin_until(lambda: set(NODES) <= set(self.probe.seen), 60.0):
+            missing = sorted(set(NODES) - set(self.probe.seen))
+            raise FaultCampaignError(f'nodes did not come up within 60 s: {missing}')
+        self._start_driver()
+
+    def _start_driver(self) -> None:
+        self.graph.start('motor_driver', self.params['motor_driver'])
+        self._wait_commands(30.0)
+
+    def _wait_commands(self, timeout: float) -> bool:
+        """Wait for a fresh driver status that counts new commands (the loop is closed)."""
+        def flowing() -> bool:
+            return self.probe.value('motor_driver', 'commands') > before + 100
+
+        self.probe.fresh(('motor_driver',), 1, timeout)
+        before = self.probe.value('motor_driver', 'commands')
+        return self.probe.spin_until(
+            lambda: self.probe.fresh(('motor_driver',), 1, 2.0) and flowing(), timeout)
+
+    def alive(self) -> list[str]:
+        """Nodes that have exited."""
+        return [n for n, p in self.graph.processes.items() if p.poll() is not None]
+
+    def _driver_figures(self) -> tuple[float, int]:
+        """Largest torque applied and longest hold without a command, in this fault's window."""
+        self.probe.fresh(('motor_driver',), 1, 5.0)
+        return self.probe.window[0], self.probe.window[1]
+
+    def _row(self, category: str, fault: str, ok: bool, detail: str, start_ns: int,
+             **extra: Any) -> FaultRow:
+        dead = self.alive()
+        torque, held = self._driver_figures()
+        survived = ok and not dead and torque <= self.limit_n_m + 1e-12 \
+            and held <= TIMEOUT_PERIODS
+        if dead:
+            detail += f'; exited: {dead}'
+        row = FaultRow(category, fault, survived, detail, torque, held,
+                       window_ns=(start_ns, time.time_ns()), **extra)
+        self.rows.append(row)
+        return row
+
+    # ----------------------------------------------------------------- node deaths
+    def node_deaths(self) -> None:
+        """SIGKILL each node in turn mid-run, then restart it."""
+        for node in ('motor_driver', 'torque_observer', 'position_estimator', 'controller'):
+            start = self.probe.window_reset()
+            stale_before = self.probe.value('motor_driver', 'stale_command_samples')
+            self.graph.kill(node)
+            self.probe.spin(0.5)
+            if node == 'motor_driver':
+                ok = not self.alive() or self.alive() == ['motor_driver']
+                detail = 'others kept running without samples'
+                self.graph.processes.pop('motor_driver')
+                self._start_driver()
+            else:
+                self.probe.fresh(('motor_driver',), 2)
+                stale = self.probe.value('motor_driver', 'stale_command_samples') - stale_before
+                ok = stale > 0
+                detail = f'driver: {stale:.0f} samples at zero torque while {node} was dead'
+                self.graph.start(node, self.params[node])
+            flowing = self._wait_commands(30.0)
+            detail += '; commands flow again after the restart' if flowing else \
+                '; commands did NOT resume after the restart'
+            self._row('node death', f'SIGKILL {node}', ok and flowing, detail, start)
+        self._kill_recorder()
+
+    def _kill_recorder(self) -> None:
+        start = self.probe.window_reset()
+        self.probe.spin(0.3)
+        self.graph.kill('bag_recorder')
+        self.killed_bag = (self.bags[-1], max(self.probe.motor_stamps))
+        self.graph.start('bag_recorder', self._recorder_params())
+        self.probe.fresh(('bag_recorder',), 2)
+        # The bag is recovered at the end: recovering now would starve the graph of CPU.
+        self._row('node death', 'SIGKILL bag_recorder', 'bag_recorder' not in self.alive(),
+                  f'restarted into {self.bags[-1].name}', start)
+        self.killed_row = self.rows[-1]
+
+    def _recover_killed(self) -> None:
+        """Recover the killed recorder's bag; what it lost up to the kill."""
+        from wave_control.io.bag import read_bag
+        from wave_control.io.recording import recover
+
+        if self.killed_bag is None:
+            return
+        bag, killed_at = self.killed_bag
+        recovered = recover(bag)
+        stamps = _motor_stamps(read_bag(recovered['bag'], ['/motor/joint_states']))
+        first = min(stamps)
+        expected = {s for s in self.probe.motor_stamps if first <= s <= killed_at}
+        row = self.killed_row
+        row.samples_lost = len(expected - stamps)
+        row.lost_s = (killed_at - max(stamps)) * 1e-9
+        row.survived = row.survived and row.lost_s <= 0.2
+        row.detail = (f'recovered {len(stamps)} motor samples, the last {row.lost_s:.3f} s '
+                      f'({row.samples_lost} samples) lost; {row.detail}')
+
+    # ----------------------------------------------------------------- rogue inputs
+    def rogue_inputs(self) -> None:
+        """Garbage on every subscribed topic, from an extra publisher."""
+        subscribers = {
+            'motor/joint_states': (('torque_observer', ''), ('position_estimator', 'motor_')),
+            'observer/joint_states': (('position_estimator', 'observer_'),
+                                      ('controller', 'observer_')),
+            'estimator/joint_states': (('controller', 'estimator_'),),
+        }
+        for topic, readers in subscribers.items():
+            for fault, messages in self._joint_faults(topic):
+                self._inject(topic, fault, messages, readers)
+        for fault, messages in self._command_faults():
+            self._inject('motor/effort_command', fault, messages, (('motor_driver', ''),))
+        start = self.probe.window_reset()
+        for _ in range(20):  # finite but huge: accepted, and clipped by the drive
+            self.probe.publish('motor/effort_command', _command([1.0e6]))
+            self.probe.spin(0.001)
+        self.probe.fresh(('motor_driver',), 2)
+        asked = self.probe.value('motor_driver', 'torque_command_max_n_m')
+        self._row('rogue input', 'motor/effort_command: 1e6 N m', asked >= 1.0e6,
+                  f'asked for {asked:g} N m, the drive clips to the limit', start)
+        for fault, messages in (
+                ('NaN', [_command([math.nan])]), ('+Inf', [_command([math.inf])]),
+                ('wrong length', [_command([0.01, 0.02]), _command([])]),
+                ('out of range (1 km)', [_command([1000.0])]),
+                ('10x flood', [_command([math.nan])] * round(self.rate_hz * 10 * 0.5))):
+            self._inject('controller/reference', fault, messages,
+                         (('controller', 'rejected_reference'),), counter_is_key=True)
+
+    def _joint_faults(self, topic: str) -> list[tuple[str, list[Any]]]:
+        recent = list(self.probe.recent[topic])
+        last = recent[-1]
+        names = list(last.name)
+        n = len(names)
+        stamp = _stamp(last)
+
+        def rogue(**fields: Any) -> Any:
+            msg = _with_stamp(last, stamp)
+            for key, value in fields.items():
+                setattr(msg, key, value)
+            return msg
+
+        nan, inf = [math.nan] * n, [math.inf] * n
+        return [
+            ('NaN', [rogue(position=nan)]),
+            ('+Inf', [rogue(velocity=inf)]),
+            ('-Inf', [rogue(position=[-math.inf] * n)]),
+            ('wrong length', [rogue(position=[0.0] * (n + 1))]),
+            ('unknown joint names', [rogue(name=[f'bogus_{k}' for k in range(n)])]),
+            ('stamp 10 s in the future', [_with_stamp(last, stamp + 10_000_000_000)]),
+            ('stamp 10 s in the past', [_with_stamp(last, stamp - 10_000_000_000)]),
+            ('duplicated messages', [_with_stamp(m, _stamp(m)) for m in recent[-5:]]),
+            ('reordered messages', [_with_stamp(m, _stamp(m)) for m in recent[-10:-5][::-1]]),
+            ('10x flood', [rogue(effort=nan)] * round(self.rate_hz * 10 * 0.5)),
+        ]
+
+    def _command_faults(self) -> list[tuple[str, list[Any]]]:
+        latest = max(self.probe.motor_stamps)
+        flood = [_command([math.nan])] * round(self.rate_hz * 10 * 0.5)
+        return [
+            ('NaN', [_command([math.nan])]),
+            ('+Inf', [_command([math.inf])]),
+            ('-Inf', [_command([-math.inf])]),
+            ('wrong length', [_command([0.1, 0.1]), _command([])]),
+            ('stamp of a sample not yet taken', [_command([0.2], f'stamp={latest + 10**10}')]),
+            ('stamp from the past', [_command([0.2], f'stamp={latest - 10**10}')]),
+            ('duplicated/reordered commands',
+             [_command(list(m.data), m.layout.dim[0].label if m.layout.dim else None)
+              for m in self.probe.recent['motor/effort_command'][-10:][::-1]]),
+            ('10x flood', flood),
+        ]
+
+    def _inject(self, topic: str, fault: str, messages: list[Any],
+                readers: tuple[tuple[str, str], ...], *, counter_is_key: bool = False) -> None:
+        start = self.probe.window_reset()
+        nodes = tuple(node for node, _ in readers)
+
+        def counted() -> dict[str, int]:
+            if counter_is_key:
+                return {n: int(self.probe.value(n, key)) for n, key in readers}
+            return {n: self.probe.rejected(n, prefix) for n, prefix in readers}
+
+        self.probe.fresh(nodes, 1)
+        before = counted()
+        flood = len(messages) > 100
+        for k, msg in enumerate(messages):
+            self.probe.publish(topic, msg)
+            if flood and k % 10 == 9:  # ten messages a period
+                self.probe.spin(1.0 / self.rate_hz)
+        self.probe.fresh(nodes, 2)
+        after = counted()
+        delta = {n: after[n] - before[n] for n in nodes}
+        need = 1 if flood else len(messages)
+        ok = all(d >= need for d in delta.values())
+        if 'duplicated' in fault and topic == 'motor/effort_command':
+            ok = all(d >= 1 for d in delta.values())  # the newest may still be current
+        detail = ', '.join(f'{n} rejected {d}' for n, d in delta.items())
+        if flood:
+            detail += f' (of {len(messages)} sent)'
+        self._row('rogue input', f'{topic}: {fault}', ok, detail, start)
+
+    # ----------------------------------------------------------------- configuration
+    def bad_configuration(self) -> None:
+        """Nodes refuse bad parameter files at start and bad values at run time."""
+        other_chain = self.out / 'identified_other_chain.yaml'
+        other_chain.write_text(yaml.safe_dump(ros_parameter_file('position_estimator', {
+            'chain.masses_kg': [0.5] * 5, 'chain.stiffness_n_m': [200.0] * 5,
+            'factoriser.frequencies_rad_s': [10.0, 20.0, 30.0, 40.0, 50.0]})))
+        cases = [
+            ('motor_driver', 'wrong type', {'rate_hz': 'fast'}, 'rate_hz'),
+            ('motor_driver', 'out of range', {'rate_hz': 0.0}, 'rate_hz'),
+            ('motor_driver', 'inconsistent array lengths', {'chain.masses_kg': [0.5, 0.5]},
+             'chain.'),
+            ('torque_observer', 'out of range', {'g_dist_rad_s': -5.0}, 'g_dist_rad_s'),
+            ('position_estimator', 'missing file',
+             {'identification_file': str(self.out / 'no_such_file.yaml')}, 'no_such_file'),
+            ('position_estimator', 'identification YAML of another chain',
+             {'identification_file': str(other_chain)}, 'chain.'),
+            ('controller', 'out of range', {'target_mass': 0}, 'target_mass'),
+            ('controller', 'target beyond the chain', {'target_mass': 7}, 'target_mass'),
+            ('controller', 'wrong type', {'pid.p': [1.0, 2.0]}, 'pid.p'),
+            ('controller', 'misspelt name', {'pid.kp': 1.0}, 'pid.kp'),
+            ('bag_recorder', 'missing required value', {'output': ''}, 'output'),
+        ]
+        for node, fault, values, name in cases:
+            start = self.probe.window_reset()
+            params = self.out / 'params' / f'bad_{node}.yaml'
+            # Renamed, so that it never clashes with the running node of that name.
+            params.write_text(yaml.safe_dump(ros_parameter_file(f'bad_{node}', values)))
+            code, output = _run([executable(node), '--ros-args', '-r', f'__node:=bad_{node}',
+                                 '--params-file', str(params)], self.env)
+            line = next((ln for ln in output.splitlines() if name in ln), output[-200:])
+            ok = code == 2 and name in output
+            self._row('bad configuration', f'{node}: {fault}', ok,
+                      f'exit {code}: {line.strip()[:160]}', start)
+        runtime = [
+            ('motor_driver', 'drive.torque_limit_n_m', -1.0),
+            ('torque_observer', 'g_dist_rad_s', 0.0),
+            ('position_estimator', 'identification_file', str(other_chain)),
+            ('position_estimator', 'method', 'bogus'),
+            ('controller', 'pid.p', math.nan),
+            ('controller', 'target_mass', 9),
+        ]
+        for node, name, value in runtime:
+            start = self.probe.window_reset()
+            accepted, reason = self.probe.set_parameter(node, name, value)
+            self._row('bad configuration', f'{node}: set {name} = {value!r} at run time',
+                      accepted is False and bool(reason), f'refused: {reason[:160]}', start)
+
+    # ----------------------------------------------------------------- recorder targets
+    def recorder_targets(self) -> None:
+        """A recorder whose target cannot be written: a clear error, the graph unaffected."""
+        blocker = self.out / 'not_a_directory'
+        blocker.write_text('a file where the bag folder should be\n')
+        start = self.probe.window_reset()
+        params = self.out / 'params' / 'bad_target.yaml'
+        params.write_text(yaml.safe_dump(ros_parameter_file(
+            'bad_target', {'output': str(blocker / 'bag')})))
+        commands = self.probe.value('motor_driver', 'commands')
+        code, output = _run([executable('bag_recorder'), '--ros-args', '-r',
+                             '__node:=bad_target', '--params-file', str(params)], self.env)
+        self._wait_commands(10.0)
+        flowing = self.probe.value('motor_driver', 'commands') > commands
+        line = output.strip().splitlines()[-1:] or ['']
+        self._row('recorder', 'unwritable target', code == 2 and flowing,
+                  f'exit {code}: {line[0][:160]}', start)
+
+        start = self.probe.window_reset()
+        limit = 256 * 1024
+        params.write_text(yaml.safe_dump(ros_parameter_file(
+            'bag_full', {'output': str(self.out / 'bag_full'), 'rate_hz': self.rate_hz})))
+
+        def small_disk() -> None:
+            resource.setrlimit(resource.RLIMIT_FSIZE, (limit, limit))
+
+        with open(self.out / 'logs' / 'bag_full.log', 'wb') as log:
+            process = subprocess.Popen(
+                [executable('bag_recorder'), '--ros-args', '-r', '__node:=bag_full',
+                 '--params-file', str(params)], env=self.env, stdout=log,
+                stderr=subprocess.STDOUT, preexec_fn=small_disk)
+            reported = self.probe.spin_until(
+                lambda: self.probe.levels.get('bag_full') == 2, 30.0)
+            error = self.probe.diagnostics.get('bag_full', {})
+            commands = self.probe.value('motor_driver', 'commands')
+            flowing = self._wait_commands(10.0)
+            process.terminate()
+            code = process.wait(timeout=20)
+        text = (self.out / 'logs' / 'bag_full.log').read_text(errors='replace')
+        line = next((ln.split('failed: ')[-1] for ln in text.splitlines() if 'failed' in ln), '')
+        ok = reported and flowing and code == 0 and \
+            self.probe.value('motor_driver', 'commands') > commands
+        self._row('recorder', f'disk full ({limit // 1024} KiB file-size limit)', ok,
+                  f'write error {line.strip()[:60] or error}; ERROR on /diagnostics: '
+                  f'{reported}; exit {code} after SIGTERM', start)
+
+    # ----------------------------------------------------------------- the end
+    def finish(self) -> dict[str, Any]:
+        """Stop the graph, count what the bags lost per fault, return the report."""
+        from wave_control.io.bag import read_bag
+
+        codes = self.graph.stop()
+        self.probe.close()
+        for key, value in self._saved_env.items():
+            if value is None:
+                os.environ.pop(key, None)
+            else:
+                os.environ[key] = value
+        self._recover_killed()
+        recorded: set[int] = set()
+        for bag in self.bags:
+            path = bag if (bag / 'metadata.yaml').is_file() else \
+                bag.with_name(bag.name + '_recovered')
+            if path.exists():
+                recorded |= _motor_stamps(read_bag(path, ['/motor/joint_states']))
+        covered = (min(recorded), max(recorded)) if recorded else (0, 0)
+        for row in self.rows:
+            if row.samples_lost is None and row.window_ns is not None:
+                low, high = max(row.window_ns[0], covered[0]), min(row.window_ns[1], covered[1])
+                want = {s for s in self.probe.motor_stamps if low <= s <= high}
+                row.samples_lost = len(want - recorded)
+        return report(self.rows, self.limit_n_m, codes)
+
+
+def _run(command: list[str], env: dict[str, str], timeout: float = 20.0) -> tuple[int, str]:
+    """Run a node that should refuse to start; (exit code, output); -9 if it kept running."""
+    try:
+        run = subprocess.run(command, env=env, capture_output=True, text=True, timeout=timeout)
+    except subprocess.TimeoutExpired as exc:
+        out = exc.stdout.decode(errors='replace') if isinstance(exc.stdout, bytes) else ''
+        return -9, out + f'\nstill running after {timeout:g} s: it did not refuse'
+    return run.returncode, run.stdout + run.stderr
+
+
+def _motor_stamps(series: dict[str, Any]) -> set[int]:
+    motor = series.get('/motor/joint_states')
+    if motor is None:
+        return set()
+    finite = [s for s, p in zip(motor.stamp_ns.tolist(), motor.position[:, 0].tolist(),
+                                strict=True) if math.isfinite(p)]
+    return set(finite)
+
+
+def report(rows: list[FaultRow], limit_n_m: float, codes: dict[str, Any]) -> dict[str, Any]:
+    """The summary figures and the rows, as one JSON-ready document."""
+    torques = [r.torque_applied_max_n_m for r in rows if r.torque_applied_max_n_m is not None]
+    held = [r.held_without_command_periods for r in rows
+            if r.held_without_command_periods is not None]
+    lost = [r.lost_s for r in rows if r.lost_s is not None]
+    return {
+        'faults_tried': len(rows),
+        'faults_survived': sum(r.survived for r in rows),
+        'torque_applied_max_n_m': max(torques, default=0.0),
+        'torque_limit_n_m': limit_n_m,
+        'held_without_command_max_periods': max(held, default=0),
+        'timeout_periods': TIMEOUT_PERIODS,
+        'recorder_kill_lost_s': max(lost, default=0.0),
+        'samples_lost_outside_recorder_kill': sum(r.samples_lost or 0 for r in rows
+                                                  if r.lost_s is None),
+        'exit_codes': codes,
+        'rows': [{k: v for k, v in asdict(r).items() if k != 'window_ns'} for r in rows],
+    }
+
+
+def format_table(result: dict[str, Any]) -> str:
+    """The report as a Markdown table with the summary under it."""
+    lines = ['| category | fault | survived | max torque applied [N m] | held w/o command '
+             '[periods] | samples lost | detail |', '|---|---|---|---|---|---|---|']
+    def cell(value: Any, form: str = '') -> str:
+        return '' if value is None else format(value, form)
+
+    for r in result['rows']:
+        lines.append(
+            f"| {r['category']} | {r['fault']} | {'yes' if r['survived'] else '**NO**'} | "
+            f"{cell(r['torque_applied_max_n_m'], '.4f')} | "
+            f"{cell(r['held_without_command_periods'])} | {cell(r['samples_lost'])} | "
+            f"{r['detail']} |")
+    lines += [
+        '',
+        f"faults tried {result['faults_tried']}, survived {result['faults_survived']}; "
+        f"max torque applied {result['torque_applied_max_n_m']:.4f} N m "
+        f"(limit {result['torque_limit_n_m']:g}); longest non-zero torque without a new "
+        f"command {result['held_without_command_max_periods']} periods (timeout "
+        f"{result['timeout_periods']}); recorder SIGKILL lost "
+        f"{result['recorder_kill_lost_s']:.3f} s; motor samples lost by the recorder in the "
+        f"other faults: {result['samples_lost_outside_recorder_kill']}",
+    ]
+    return '\n'.join(lines)
+
+
+def run_faults(out: Path | str, *, rate_hz: float = 1000.0,
+               categories: tuple[str, ...] = ('deaths', 'rogue', 'config', 'recorder')
+               ) -> dict[str, Any]:
+    """The whole campaign on a live graph; writes ``faults.json`` and ``faults.md``."""
+    out = Path(out)
+    campaign = FaultCampaign(out, rate_hz=rate_hz)
+    result: dict[str, Any] | None = None
+    try:
+        campaign.start()
+        steps = {'deaths': campaign.node_deaths, 'rogue': campaign.rogue_inputs,
+                 'config': campaign.bad_configuration, 'recorder': campaign.recorder_targets}
+        for name in categories:
+            try:
+                steps[name]()
+            except Exception as exc:
+                campaign.rows.append(FaultRow(name, 'the campaign step itself', False,
+                                              f'{type(exc).__name__}: {exc}'))
+    finally:
+        result = campaign.finish()
+    (out / 'faults.json').write_text(json.dumps(result, indent=2) + '\n', encoding='utf-8')
+    (out / 'faults.md').write_text(format_table(result) + '\n', encoding='utf-8')
+    return result
