@@ -61,7 +61,11 @@ setup(
     extras_require={
         # ROS 2 Jazzy from PyPI wheels; on a full ROS install these come from the distribution.
         'pypi-ros': ['ros-jazzy-rclpy[fastrtps]', 'ros-jazzy-common-interfaces'],
+        # The motor_driver's canopen backend (a CiA 402 drive over python-can).
+        'canopen': ['canopen>=2.3', 'python-can>=4.3'],
         'test': [
+            'canopen>=2.3',
+            'python-can>=4.3',
             'pytest',
             'ruff',
             'setuptools<80',

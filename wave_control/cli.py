@@ -121,6 +121,17 @@ def _faults(args: argparse.Namespace) -> int:
     return 0 if result['faults_survived'] == result['faults_tried'] else 1
 
 
+def _canopen_check(args: argparse.Namespace) -> int:
+    from wave_control.tools.canopen_check import check_drive, format_report
+
+    report = check_drive(interface=args.interface, channel=args.channel, bitrate=args.bitrate,
+                         node_id=args.node_id, eds=args.eds)
+    print(format_report(report))
+    good = report['cia402'] and report['cyclic_synchronous_torque'] and \
+        report['heartbeat'] != 'none'
+    return 0 if good else 1
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser with one sub-command per tool."""
     parser = argparse.ArgumentParser(prog='wave-control', description=__doc__)
@@ -175,6 +186,14 @@ def build_parser() -> argparse.ArgumentParser:
     flt.add_argument('--out', default='out/faults', help='folder for faults.json, bags, logs')
     flt.add_argument('--rate-hz', type=float, default=1000.0, help='driver rate [Hz]')
     flt.set_defaults(run=_faults)
+    can_ = commands.add_parser('canopen-check',
+                               help='is the CiA 402 drive wired? (reads only; never enables)')
+    can_.add_argument('--interface', default='socketcan', help='python-can interface')
+    can_.add_argument('--channel', default='can0', help='python-can channel')
+    can_.add_argument('--bitrate', type=int, default=1_000_000, help='bit/s')
+    can_.add_argument('--node-id', type=int, default=1, help="the drive's node id")
+    can_.add_argument('--eds', default='canopen/cia402_drive.eds', help="the drive's EDS")
+    can_.set_defaults(run=_canopen_check)
     rec = commands.add_parser('recover', help='make a bag whose writer was killed readable')
     rec.add_argument('bag', help='the damaged rosbag2 folder')
     rec.add_argument('--out', default=None, help='new bag folder (default BAG_recovered)')

@@ -32,9 +32,11 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
+from std_srvs.srv import Trigger
 
+from wave_control.core.errors import ParameterError
 from wave_control.core.params import ParamSpec
-from wave_control.core.rig import RIG_PARAMS, Rig, RigConfig
+from wave_control.core.rig import RIG_PARAMS, RigConfig
 from wave_control.io.topics import (
     CLOCK,
     EFFORT_COMMAND,
@@ -43,13 +45,15 @@ from wave_control.io.topics import (
     MOTOR_STATES,
     mass_names,
 )
-from wave_control.nodes._diagnostics import OK, WARN, Diagnostics
+from wave_control.nodes._diagnostics import ERROR, OK, WARN, Diagnostics
+from wave_control.nodes._drive_backends import CANOPEN_PARAMS, CanopenBackend, SimBackend
 from wave_control.nodes._params import declare, guard_changes
 from wave_control.nodes._runner import run_node
 
 DRIVER_PARAMS: tuple[ParamSpec, ...] = (
-    ParamSpec(name='backend', default='sim', choices=('sim',),
-              description='motor backend (sim: the simulated rig)'),
+    ParamSpec(name='backend', default='sim', choices=('sim', 'canopen'),
+              description='motor backend: sim (the simulated rig) or canopen (a CiA 402 drive '
+                          'in cyclic synchronous torque mode, see the canopen.* parameters)'),
     ParamSpec(name='mode', default='realtime', choices=('realtime', 'lockstep'),
               description='realtime wall-clock loop, or lockstep with /clock'),
     ParamSpec(name='command_timeout_periods', default=3, low=1, high=1_000_000, runtime=True,
@@ -101,9 +105,15 @@ class MotorDriverNode(Node):
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__('motor_driver', **kwargs)
-        values = declare(self, DRIVER_PARAMS + RIG_PARAMS)
+        values = declare(self, DRIVER_PARAMS + RIG_PARAMS + CANOPEN_PARAMS)
         rig_names = {spec.name for spec in RIG_PARAMS}
-        self.rig = Rig(RigConfig.from_params({k: v for k, v in values.items() if k in rig_names}))
+        rig_config = RigConfig.from_params({k: v for k, v in values.items() if k in rig_names})
+        self.backend = (CanopenBackend(rig_config, values) if values['backend'] == 'canopen'
+                        else SimBackend(rig_config))
+        self._sample_index = 0
+        if (isinstance(self.backend, CanopenBackend) and values['mode'] == 'lockstep'
+                and not values['canopen.sync_timeout_s']):
+            self.backend.sync_timeout_s = 0.1  # no deadline in lockstep: wait for the drive
         self.mode = values['mode']
         self.command_timeout_periods = values['command_timeout_periods']
         self.lockstep_timeout_s = values['lockstep_timeout_s']
@@ -112,8 +122,10 @@ class MotorDriverNode(Node):
         self.start_min_subscribers = values['start_min_subscribers']
         self.start_settle_s = values['start_settle_s']
         self._matched_since: float | None = None
-        self.publish_encoders = values['publish_encoders']
-        config = self.rig.config
+        # A real drive has verification encoders only when an encoder node is configured.
+        self.publish_encoders = values['publish_encoders'] and (
+            values['backend'] == 'sim' or values['canopen.encoder_node_id'] > 0)
+        config = self.backend.config
         self.period_ns = config.period_ns
         self.max_samples = (round(values['duration_s'] * config.rate_hz)
                             if values['duration_s'] > 0 else None)
@@ -138,7 +150,8 @@ class MotorDriverNode(Node):
         self._started = False
         self._resume_timer = None
 
-        qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+        # 100 samples of history: a reader stalled for up to 0.1 s (the recorder) still gets all
+        qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
         self._motor_pub = self.create_publisher(JointState, MOTOR_STATES, qos)
         self._encoder_pub = (self.create_publisher(JointState, ENCODER_STATES, qos)
                              if self.publish_encoders else None)
@@ -148,16 +161,17 @@ class MotorDriverNode(Node):
                                                      self._on_command, qos)
         self._motor_msg = JointState(name=[MOTOR_JOINT])
         self._encoder_msg = JointState(name=mass_names(config.n))
-        self._diagnostics = Diagnostics(self, hardware_id='sim')
-        guard_changes(self, DRIVER_PARAMS + RIG_PARAMS, self._apply_changes)
+        self._diagnostics = Diagnostics(self, hardware_id=self.backend.name)
+        self.create_service(Trigger, '~/reset', self._on_reset)
+        guard_changes(self, DRIVER_PARAMS + RIG_PARAMS + CANOPEN_PARAMS, self._apply_changes)
         self.create_timer(values['diagnostics_period_s'], self._publish_diagnostics)
         if self.mode == 'realtime':
             self._timer = self.create_timer(config.period_s, self._on_tick)
         else:
             self._timer = self.create_timer(0.01, self._lockstep_poll)
         self.get_logger().info(
-            f'sim rig, {config.n} masses, {config.rate_hz:g} Hz, mode {self.mode}, torque limit '
-            f'{config.torque_limit_n_m:g} N m'
+            f'{self.backend.name} backend, {config.n} masses, {config.rate_hz:g} Hz, mode '
+            f'{self.mode}, torque limit {config.torque_limit_n_m:g} N m'
         )
 
     # ----------------------------------------------------------------- parameters
@@ -170,8 +184,22 @@ class MotorDriverNode(Node):
         rig_changes = {_RUNTIME_RIG[k]: (tuple(v) if isinstance(v, list) else v)
                        for k, v in changes.items() if k in _RUNTIME_RIG}
         if rig_changes:
-            self.rig.reconfigure(**rig_changes)
+            self.backend.reconfigure(**rig_changes)
             self.get_logger().info(f'rig changed at run time: {rig_changes}')
+        if changes.get('canopen.emulator_fault', 'none') != 'none':
+            if not isinstance(self.backend, CanopenBackend) or self.backend.emulator is None:
+                raise ParameterError("parameter 'canopen.emulator_fault' needs backend canopen "
+                                     'with canopen.emulate')
+            self.backend.inject(changes['canopen.emulator_fault'])
+            self.get_logger().warn(f"emulated drive: injected {changes['canopen.emulator_fault']}")
+
+    def _on_reset(self, _request: Trigger.Request, response: Trigger.Response
+                  ) -> Trigger.Response:
+        """``~/reset``: clear a latched drive fault and re-enable (never automatic)."""
+        response.success, response.message = self.backend.reset()
+        log = self.get_logger().info if response.success else self.get_logger().error
+        log(f'reset: {response.message}')
+        return response
 
     # ----------------------------------------------------------------- commands
     def _now(self) -> float:
@@ -235,12 +263,15 @@ class MotorDriverNode(Node):
                 f'no command for more than command_timeout_periods='
                 f'{self.command_timeout_periods} periods: zero torque')
             self._stale_reported = True
+            self.backend.latch(f'stale command (none for {self.command_timeout_periods} '
+                               'periods)')
         return 0.0
 
     def _apply(self, command: float) -> None:
         """Advance the rig one period under ``command`` and account for what was applied."""
-        self.rig.advance(command)
-        applied = abs(self.rig.applied_torque_n_m)
+        self.backend.advance(command)
+        self._sample_index += 1
+        applied = abs(self.backend.applied_torque_n_m)
         self.applied_torque_max_n_m = max(self.applied_torque_max_n_m, applied)
         window = self._window_max
         window[0] = max(window[0], applied)
@@ -253,7 +284,10 @@ class MotorDriverNode(Node):
 
     # ----------------------------------------------------------------- sampling
     def _publish_sample(self, stamp_ns: int) -> None:
-        motor, truth = self.rig.sample()
+        measured = self.backend.sample()
+        if measured is None:  # a real drive that did not answer this SYNC in time
+            return
+        motor, truth = measured
         sec, nanosec = divmod(stamp_ns, 1_000_000_000)
         msg = self._motor_msg
         msg.header.stamp.sec = sec
@@ -264,7 +298,7 @@ class MotorDriverNode(Node):
         self._sample_stamp_ns = stamp_ns
         self._last_sample_wall = self._now()
         self._motor_pub.publish(msg)
-        if self._encoder_pub is not None:
+        if self._encoder_pub is not None and truth is not None:
             enc = self._encoder_msg
             enc.header.stamp.sec = sec
             enc.header.stamp.nanosec = nanosec
@@ -308,7 +342,7 @@ class MotorDriverNode(Node):
             self.counters['missed_commands'] += 1
             self.get_logger().warn(
                 f'lockstep: no command within {self.lockstep_timeout_s:g} s for sample '
-                f'{self.rig.sample_index}: zero torque', throttle_duration_sec=1.0)
+                f'{self._sample_index}: zero torque', throttle_duration_sec=1.0)
             self._command_answered = self._sample_stamp_ns
             self._lockstep_advance(0.0)
 
@@ -321,7 +355,7 @@ class MotorDriverNode(Node):
             self._lockstep_publish()
 
     def _lockstep_publish(self) -> None:
-        stamp_ns = self.rig.sample_index * self.period_ns
+        stamp_ns = self._sample_index * self.period_ns
         self.paused = 0 < self.pause_at_ns <= stamp_ns
         if self.paused:
             self._command_answered = stamp_ns  # nothing is waited for while paused
@@ -341,7 +375,8 @@ class MotorDriverNode(Node):
         self._lockstep_publish()
 
     def close(self) -> None:
-        """Say how many samples were published (the recorder's loss is counted against it)."""
+        """Release the motor; say how many samples were published (for the recorder's loss)."""
+        self.backend.close()
         self.get_logger().info(f"published {self.counters['samples']} samples")
 
     # ----------------------------------------------------------------- diagnostics
@@ -354,8 +389,9 @@ class MotorDriverNode(Node):
         values['subscribers'] = self._motor_pub.get_subscription_count()
         values['started'] = self._started
         values['torque_command_n_m'] = self._command
-        values['torque_limit_n_m'] = self.rig.config.torque_limit_n_m
-        values['position_limited_samples'] = self.rig.position_limited_samples
+        values['torque_limit_n_m'] = self.backend.config.torque_limit_n_m
+        backend = self.backend.diagnostics()
+        values.update(backend)
         values['torque_command_max_n_m'] = self.command_max_n_m
         values['torque_applied_max_n_m'] = self.applied_torque_max_n_m
         values['held_without_command_max_periods'] = self.held_without_command_max_periods
@@ -367,7 +403,8 @@ class MotorDriverNode(Node):
             intervals = [b - a for a, b in itertools.pairwise(ticks)]
             mean = sum(intervals) / len(intervals)
             values['rate_hz'] = 1.0 / mean if mean > 0 else 0.0
-            values['jitter_max_s'] = max(abs(i - self.rig.config.period_s) for i in intervals)
+            values['jitter_max_s'] = max(abs(i - self.backend.config.period_s)
+                                         for i in intervals)
             self._tick_times = ticks[-1:]
         if self._latencies:
             ordered = sorted(self._latencies)
@@ -375,11 +412,14 @@ class MotorDriverNode(Node):
             values['latency_max_s'] = ordered[-1]
             self._latencies.clear()
         rejected = sum(v for k, v in self.counters.items() if k.startswith('rejected'))
-        if self.counters['missed_commands'] or self.counters['stale_command_samples']:
+        if self.backend.faulted:
+            level, text = ERROR, f'drive fault latched ({values["fault"]}): zero torque, quick ' \
+                'stop; call ~/reset to re-enable'
+        elif self.counters['missed_commands'] or self.counters['stale_command_samples']:
             level, text = WARN, 'commands missing or stale (zero torque applied)'
         elif rejected:
             level, text = WARN, f'{rejected} invalid commands rejected'
-        elif self.rig.position_limited_samples:
+        elif backend.get('position_limited_samples'):
             level, text = WARN, 'motor beyond drive.position_limit_rad: outward torque zeroed'
         else:
             level, text = OK, 'running'

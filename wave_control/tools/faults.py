@@ -245,6 +245,8 @@ class FaultCampaign:
                            'hold.stiffness_n_m_rad': 0.005, 'hold.damping_n_m_s_rad': 1e-4},
             'motor_driver': {'mode': 'realtime', 'rate_hz': rate_hz,
                              'diagnostics_period_s': 0.2, 'start_min_subscribers': 4,
+                             # a restarted driver: every reader matched before sample 0
+                             'start_settle_s': 1.0,
                              'command_timeout_periods': TIMEOUT_PERIODS,
                              'drive.torque_limit_n_m': self.limit_n_m},
         }

@@ -1,0 +1,239 @@
+"""The motor behind ``motor_driver``: the simulated rig, or a CiA 402 drive over CANopen.
+
+Both backends offer the same few calls the node makes: :meth:`sample` (the measurement at the
+current sample, or None when a real drive did not answer), :meth:`advance` (a torque command
+[N m] over the next period), :attr:`applied_torque_n_m`, :meth:`latch` / :meth:`reset`
+(safety), :meth:`diagnostics` and :meth:`close`.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from wave_control.core.params import ParamSpec
+from wave_control.core.rig import MotorSample, Rig, RigConfig, TruthSample
+
+CANOPEN_PARAMS: tuple[ParamSpec, ...] = (
+    ParamSpec(name='canopen.interface', default='socketcan',
+              description='python-can interface (socketcan, pcan, kvaser, virtual, ...)'),
+    ParamSpec(name='canopen.channel', default='can0', description='python-can channel'),
+    ParamSpec(name='canopen.bitrate', default=1_000_000, unit='bit/s', low=10_000,
+              high=1_000_000, description='CAN bitrate (not used by the virtual interface)'),
+    ParamSpec(name='canopen.node_id', default=1, low=1, high=127,
+              description='CANopen node id of the drive'),
+    ParamSpec(name='canopen.eds', default='canopen/cia402_drive.eds',
+              description="the drive's EDS (a path, or a name in the config folder)"),
+    ParamSpec(name='canopen.counts_per_rev', default=4096, low=1, high=1 << 30,
+              description='encoder increments per motor revolution'),
+    ParamSpec(name='canopen.gear_ratio', default=1.0, low=0.0, low_exclusive=True, high=1e4,
+              description='motor turns per output turn'),
+    ParamSpec(name='canopen.rated_torque_n_m', default=0.3, unit='N m', low=0.0,
+              low_exclusive=True, high=1e4,
+              description='motor rated torque 0x6076: target torque is in per-mille of it'),
+    ParamSpec(name='canopen.rated_current_a', default=3.0, unit='A', low=0.0,
+              low_exclusive=True, high=1e4,
+              description='motor rated current 0x6075: current actual is in per-mille of it'),
+    ParamSpec(name='canopen.torque_constant_n_m_a', default=0.105, unit='N m/A', low=0.0,
+              low_exclusive=True, high=100.0,
+              description='k_t: effort = k_t * current actual (* gear ratio)'),
+    ParamSpec(name='canopen.heartbeat_period_ms', default=10, unit='ms', low=1, high=65535,
+              description="the drive's heartbeat producer time 0x1017 (set at start)"),
+    ParamSpec(name='canopen.heartbeat_timeout_s', default=0.05, unit='s', low=0.001,
+              high=60.0, description='no heartbeat for this long: fault, quick stop'),
+    ParamSpec(name='canopen.sync_timeout_s', default=0.0, unit='s', low=0.0, high=1.0,
+              description="wait this long for the drive's TPDOs after a SYNC (0 = 0.8 "
+                          'period); a late sample is counted and not published'),
+    ParamSpec(name='canopen.encoder_node_id', default=0, low=0, high=127,
+              description='node id of a linear-encoder node (0 = none: encoders/joint_states '
+                          'is not published)'),
+    ParamSpec(name='canopen.encoder_eds', default='canopen/linear_encoders.eds',
+              description="the encoder node's EDS"),
+    ParamSpec(name='canopen.encoder_resolution_m', default=1e-7, unit='m', low=1e-12,
+              high=1.0, description='metres per encoder-node count'),
+    ParamSpec(name='canopen.emulate', default=False,
+              description='start an emulated CiA 402 drive (and encoder node) on the same bus, '
+                          'its shaft the simulated rig of the rig parameters (tests, demos)'),
+    ParamSpec(name='canopen.emulator_fault', default='none', runtime=True,
+              choices=('none', 'emcy', 'heartbeat', 'drop_out', 'fault'),
+              description='emulated drive only: inject this fault now (tests)'),
+)
+"""Parameters of the ``canopen`` backend."""
+
+
+class SimBackend:
+    """The simulated rig (exact, repeatable)."""
+
+    name = 'sim'
+
+    def __init__(self, config: RigConfig) -> None:
+        self.rig = Rig(config)
+        self.config = config
+
+    @property
+    def applied_torque_n_m(self) -> float:
+        """Torque [N m] applied over the last period."""
+        return self.rig.applied_torque_n_m
+
+    def sample(self) -> tuple[MotorSample, TruthSample | None] | None:
+        """The measurement at the current sample."""
+        return self.rig.sample()
+
+    def advance(self, torque_n_m: float) -> None:
+        """Apply a torque command over one period."""
+        self.rig.advance(torque_n_m)
+
+    def reconfigure(self, **changes: Any) -> None:
+        """Run-time rig changes."""
+        self.rig.reconfigure(**changes)
+        self.config = self.rig.config
+
+    def latch(self, reason: str) -> None:
+        """The simulated drive latches nothing: the node's own timeout zeroes the torque."""
+
+    def reset(self) -> tuple[bool, str]:
+        """Nothing to reset."""
+        return True, 'the simulated drive has no fault to reset'
+
+    @property
+    def faulted(self) -> bool:
+        """Never."""
+        return False
+
+    def diagnostics(self) -> dict[str, object]:
+        """Backend figures for /diagnostics."""
+        return {'position_limited_samples': self.rig.position_limited_samples}
+
+    def close(self) -> None:
+        """Nothing to release."""
+
+
+class CanopenBackend:
+    """A CiA 402 drive in cyclic synchronous torque mode (see ``io/canopen_drive.py``)."""
+
+    name = 'canopen'
+
+    def __init__(self, config: RigConfig, values: dict[str, Any]) -> None:
+        from wave_control.config import config_file
+        from wave_control.core.cia402 import DriveUnits
+        from wave_control.io.canopen_drive import CanopenDrive
+
+        self.config = config
+        units = DriveUnits(counts_per_rev=values['canopen.counts_per_rev'],
+                           gear_ratio=values['canopen.gear_ratio'],
+                           rated_torque_n_m=values['canopen.rated_torque_n_m'],
+                           rated_current_a=values['canopen.rated_current_a'],
+                           torque_constant_n_m_a=values['canopen.torque_constant_n_m_a'])
+        eds = config_file(values['canopen.eds'])
+        encoder_id = values['canopen.encoder_node_id']
+        encoder_eds = config_file(values['canopen.encoder_eds']) if encoder_id else None
+        self.emulator = None
+        if values['canopen.emulate']:
+            from dataclasses import replace
+
+            from wave_control.io.canopen_emulator import EmulatedDrive
+
+            # The emulated CiA 402 drive is the drive: no soft limit of the sim rig's own.
+            self.emulator = EmulatedDrive(
+                rig=Rig(replace(config, position_limit_rad=0.0)), units=units,
+                node_id=values['canopen.node_id'], eds=eds,
+                channel=values['canopen.channel'], interface=values['canopen.interface'],
+                encoder_node_id=encoder_id, encoder_eds=encoder_eds,
+                encoder_resolution_m=values['canopen.encoder_resolution_m'])
+        self.drive = CanopenDrive(
+            units=units, node_id=values['canopen.node_id'], eds=eds,
+            channel=values['canopen.channel'], interface=values['canopen.interface'],
+            bitrate=values['canopen.bitrate'], rate_hz=config.rate_hz,
+            heartbeat_period_ms=values['canopen.heartbeat_period_ms'],
+            heartbeat_timeout_s=values['canopen.heartbeat_timeout_s'],
+            encoder_node_id=encoder_id, encoder_eds=encoder_eds, n_masses=config.n,
+            encoder_resolution_m=values['canopen.encoder_resolution_m'])
+        self.sync_timeout_s = values['canopen.sync_timeout_s'] or 0.8 / config.rate_hz
+        self._sample: tuple[MotorSample, TruthSample | None] | None = None
+        self._taken = True
+        self.drive.start()
+
+    @property
+    def applied_torque_n_m(self) -> float:
+        """Torque [N m] sent to the drive for the last period (0 once a fault is latched)."""
+        return self.drive.commanded_torque_n_m
+
+    @property
+    def faulted(self) -> bool:
+        """A fault is latched."""
+        return self.drive.faulted
+
+    def _exchange(self, torque_n_m: float | None) -> None:
+        sample = self.drive.exchange(torque_n_m, self.sync_timeout_s)
+        self._taken = False
+        if sample is None:
+            self._sample = None
+            return
+        motor = MotorSample(sample.position_rad, sample.velocity_rad_s,
+                            sample.effort_n_m / self.drive.units.torque_constant_n_m_a,
+                            sample.effort_n_m)
+        truth = None
+        if sample.mass_positions_m is not None:
+            n = len(sample.mass_positions_m)
+            truth = TruthSample(np.asarray(sample.mass_positions_m), np.zeros(0), 0.0,
+                                sample.position_rad) if n else None
+        self._sample = (motor, truth)
+
+    def sample(self) -> tuple[MotorSample, TruthSample | None] | None:
+        """The drive's sample at the last SYNC (the first call sends the first SYNC)."""
+        if self._taken:
+            self._exchange(None)
+        self._taken = True
+        return self._sample
+
+    def advance(self, torque_n_m: float) -> None:
+        """Send the torque for the next period, SYNC, and read the drive's sample."""
+        limit = self.config.torque_limit_n_m
+        self._exchange(min(max(torque_n_m, -limit), limit))
+
+    def reconfigure(self, **changes: Any) -> None:
+        """Run-time changes: only the torque limit applies to a real drive."""
+        from dataclasses import replace
+
+        from wave_control.core.errors import ParameterError
+
+        other = sorted(set(changes) - {'torque_limit_n_m'})
+        if other:
+            raise ParameterError(f'the canopen backend cannot change {other} at run time')
+        self.config = replace(self.config, **changes)
+
+    def inject(self, fault: str) -> None:
+        """Emulated drive only: inject a fault."""
+        if self.emulator is None or fault == 'none':
+            return
+        self.emulator.inject(fault)
+
+    def latch(self, reason: str) -> None:
+        """Latch a fault (zero torque, quick stop) until :meth:`reset`."""
+        self.drive.latch(reason)
+
+    def reset(self) -> tuple[bool, str]:
+        """Clear the latched fault and re-enable the drive."""
+        return self.drive.reset()
+
+    def diagnostics(self) -> dict[str, object]:
+        """Drive state, fault, heartbeat, bus figures for /diagnostics."""
+        drive = self.drive
+        age = drive.heartbeat_age_s()
+        values: dict[str, object] = {
+            'drive_state': drive.state.value,
+            'fault': drive.fault_text or 'none',
+            'last_emcy': drive.last_emcy or 'none',
+            'heartbeat_age_ms': -1.0 if age is None else age * 1e3,
+            **{f'can_{k}': v for k, v in drive.counters.items()},
+        }
+        if self.emulator is not None:
+            values.update(self.emulator.figures())
+        return values
+
+    def close(self) -> None:
+        """Zero torque, disable the drive, leave the bus."""
+        self.drive.close()
+        if self.emulator is not None:
+            self.emulator.close()
