@@ -4,6 +4,7 @@
   ros__parameters:
     rate_hz: 1000.0
     method: kalman               # rigid (eq 29) | modal_factoriser (eq 30) | kalman
+    all_methods: true            # every method each sample (seamless switch); false: less CPU
     identification_file: ''
     chain:
       masses_kg: [0.5, 0.5, 0.5]     # known masses incl. loads (paper: masses must be known)

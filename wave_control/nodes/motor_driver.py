@@ -150,8 +150,9 @@ class MotorDriverNode(Node):
         self._started = False
         self._resume_timer = None
 
-        # 100 samples of history: a reader stalled for up to 0.1 s (the recorder) still gets all
-        qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+        # 1000 samples of history: a reader stalled for up to a second (the recorder, while
+        # another process starts on a small machine) still gets every sample.
+        qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
         self._motor_pub = self.create_publisher(JointState, MOTOR_STATES, qos)
         self._encoder_pub = (self.create_publisher(JointState, ENCODER_STATES, qos)
                              if self.publish_encoders else None)

@@ -51,7 +51,7 @@ def graph_run(*, composed: bool, rate_hz: float, duration_s: float, out: Path) -
         'motor_driver': {'mode': 'realtime', 'rate_hz': rate_hz, 'duration_s': duration_s,
                          'start_min_subscribers': 3},
         'torque_observer': {'rate_hz': rate_hz},
-        'position_estimator': {'rate_hz': rate_hz},
+        'position_estimator': {'rate_hz': rate_hz, 'all_methods': False},
         'controller': {'rate_hz': rate_hz, 'pid.derivative_on': 'actuator_velocity'},
     }
     out.mkdir(parents=True, exist_ok=True)
@@ -148,14 +148,17 @@ def batch_throughput(seconds: float = 5.0) -> float:
     return scenario.samples / (time.perf_counter() - started)
 
 
-def per_sample_cost_us(samples: int = 5000) -> float:
-    """Mean µs of observer + estimator + controller for one sample (online path)."""
+def per_sample_cost_us(samples: int = 5000, *, all_methods: bool = True) -> float:
+    """Mean µs of observer + estimator + controller for one sample (online path).
+
+    ``all_methods``: the estimator runs all three methods (the default) or only Kalman.
+    """
     from wave_control.core.controller import ControlInput, Controller, ControllerConfig
     from wave_control.core.estimators import EstimatorConfig, PositionEstimator
     from wave_control.core.observer import ObserverConfig, TorqueObserver
 
     observer = TorqueObserver(ObserverConfig.from_params({}))
-    estimator = PositionEstimator(EstimatorConfig.from_params({}))
+    estimator = PositionEstimator(EstimatorConfig.from_params({'all_methods': all_methods}))
     controller = Controller(ControllerConfig.from_params({}))
     rng = np.random.default_rng(0)
     effort, velocity = rng.normal(0, 0.01, samples), rng.normal(0, 1.0, samples)
@@ -177,6 +180,7 @@ def bench(*, duration_s: float, rates: list[float], out: Path) -> dict[str, Any]
                                               duration_s=duration_s, out=folder))
     results['batch_samples_per_s'] = batch_throughput()
     results['per_sample_cost_us'] = per_sample_cost_us()
+    results['per_sample_cost_chosen_method_us'] = per_sample_cost_us(all_methods=False)
     (out / 'bench.json').write_text(json.dumps(results, indent=2) + '\n', encoding='utf-8')
     return results
 
@@ -196,5 +200,7 @@ def table(results: dict[str, Any]) -> str:
                      f"{ms(row['latency_p99_s']):>8} {ms(row['latency_max_s']):>8}  {cpu}")
     lines.append(f"batch closed loop: {results['batch_samples_per_s']:.3g} samples/s; online "
                  'observer + estimator + controller: '
-                 f"{results['per_sample_cost_us']:.1f} µs/sample")
+                 f"{results['per_sample_cost_us']:.1f} µs/sample (every estimator method), "
+                 f"{results['per_sample_cost_chosen_method_us']:.1f} µs/sample (the chosen one, "
+                 'all_methods: false, as in the graph runs)')
     return '\n'.join(lines)

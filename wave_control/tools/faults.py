@@ -333,11 +333,17 @@ class FaultCampaign:
         self.probe.spin(0.3)
         self.graph.kill('bag_recorder')
         self.killed_bag = (self.bags[-1], max(self.probe.motor_stamps))
+        self.probe.diagnostics.pop('bag_recorder', None)
+        restarted = time.monotonic()
         self.graph.start('bag_recorder', self._recorder_params())
-        self.probe.fresh(('bag_recorder',), 2)
+        # Go on once the new bag really receives samples (its subscriptions matched).
+        self.probe.spin_until(
+            lambda: self.probe.value('bag_recorder', 'messages /motor/joint_states') > 100, 30.0)
+        self.recorder_restart_s = time.monotonic() - restarted
         # The bag is recovered at the end: recovering now would starve the graph of CPU.
         self._row('node death', 'SIGKILL bag_recorder', 'bag_recorder' not in self.alive(),
-                  f'restarted into {self.bags[-1].name}', start)
+                  f'restarted into {self.bags[-1].name}, recording again after '
+                  f'{self.recorder_restart_s:.1f} s', start)
         self.killed_row = self.rows[-1]
 
     def _recover_killed(self) -> None:

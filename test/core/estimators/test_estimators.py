@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 
@@ -129,12 +131,14 @@ def test_online_equals_batch_for_every_method():
                                record.reflected_torque_estimate_n_m[k])
     np.testing.assert_allclose(p, batch.positions_m[-1], atol=1e-9, rtol=0)
     np.testing.assert_allclose(c, batch.components_n_m[-1], atol=1e-12, rtol=0)
-    for method in ('rigid', 'modal_factoriser'):
-        single = PositionEstimator(EstimatorConfig.from_params({'method': method}))
+    for method, every in itertools.product(('rigid', 'modal_factoriser', 'kalman'),
+                                           (True, False)):
+        single = PositionEstimator(EstimatorConfig.from_params({
+            'kalman.use_reflected_torque': True, 'method': method, 'all_methods': every}))
         series = np.array([single.update(e, t, q)[0] for e, t, q in zip(
             record.motor_effort_n_m, record.motor_position_rad,
             record.reflected_torque_estimate_n_m, strict=True)])
-        assert np.max(np.abs(series - batch.by_method[method][0])) <= 1e-9
+        assert np.max(np.abs(series - batch.by_method[method][0])) <= 1e-9, (method, every)
 
 
 def test_switching_masses_changes_the_model_within_one_sample():

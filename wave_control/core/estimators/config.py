@@ -20,6 +20,10 @@ ESTIMATOR_PARAMS: tuple[ParamSpec, ...] = (
               description='sample rate of the motor samples'),
     ParamSpec(name='method', default='kalman', choices=METHODS, runtime=True,
               description='which estimate is published on estimator/joint_states'),
+    ParamSpec(name='all_methods', default=True, runtime=True,
+              description='run every method on every sample, so that a change of method at '
+                          'run time is seamless; false: only the chosen one (less CPU per '
+                          'sample; a method chosen later starts from zero)'),
     ParamSpec(name='chain.masses_kg', default=[0.5, 0.5, 0.5], unit='kg', low=0.0,
               low_exclusive=True, high=1.0e4, runtime=True,
               description='known masses m_i including loads (change them when the load changes)'),
@@ -92,6 +96,7 @@ class EstimatorConfig(SampledChain):
 
     rate_hz: float
     method: str
+    all_methods: bool
     masses_kg: tuple[float, ...]
     stiffness_n_m: tuple[float, ...]
     damping_n_s_m: tuple[float, ...]
@@ -129,6 +134,7 @@ class EstimatorConfig(SampledChain):
         return cls(
             rate_hz=p['rate_hz'],
             method=p['method'],
+            all_methods=p['all_methods'],
             masses_kg=tuple(p['chain.masses_kg']),
             stiffness_n_m=tuple(p['chain.stiffness_n_m']),
             damping_n_s_m=tuple(p['chain.damping_n_s_m']),

@@ -32,7 +32,8 @@ class PositionEstimator:
     """All three estimators on the same samples; ``config.method`` picks the published one.
 
     Running them side by side makes a run-time change of ``method`` seamless: the new method
-    has its own history and does not restart from zero.
+    has its own history and does not restart from zero. With ``all_methods`` false only the
+    chosen one runs per sample (the batch :meth:`run` always runs all three).
     """
 
     def __init__(self, config: EstimatorConfig) -> None:
@@ -64,11 +65,15 @@ class PositionEstimator:
                ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
         """One sample → (positions, velocities of the chosen method, band components)."""
         components = self.bank.update(tau_hat_n_m)
-        rigid = self.rigid.update(tau_hat_n_m)
-        factorised = self.factoriser.update(components)
-        kalman = self.kalman.update(effort_n_m, position_rad, tau_hat_n_m)
-        chosen = {'rigid': rigid, 'modal_factoriser': factorised, 'kalman': kalman}
-        positions, velocities = chosen[self.config.method]
+        method = self.config.method
+        chosen = {}
+        if self.config.all_methods or method == 'rigid':
+            chosen['rigid'] = self.rigid.update(tau_hat_n_m)
+        if self.config.all_methods or method == 'modal_factoriser':
+            chosen['modal_factoriser'] = self.factoriser.update(components)
+        if self.config.all_methods or method == 'kalman':
+            chosen['kalman'] = self.kalman.update(effort_n_m, position_rad, tau_hat_n_m)
+        positions, velocities = chosen[method]
         return positions, velocities, components
 
     def run(self, effort_n_m: NDArray[np.float64], position_rad: NDArray[np.float64],

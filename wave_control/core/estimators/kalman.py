@@ -81,6 +81,13 @@ class KalmanEstimator:
         p = scipy.linalg.solve_discrete_are(self.a_d.T, c.T, q, r)
         self.gain = p @ c.T @ np.linalg.inv(c @ p @ c.T + r)
         self.c = c
+        # The predict and correct steps folded into one affine map of (x, u, y):
+        # x+ = (I - K C)(A x + b u) + K y.
+        correct = np.eye(self.a_d.shape[0]) - self.gain @ c
+        self._first = np.hstack([correct, self.gain])  # x+ = (I - K C) x + K y
+        self._step = np.hstack([correct @ self.a_d, (correct @ self.b_torque)[:, None],
+                                self.gain])
+        self._work = np.zeros(self._step.shape[1])
         size = self.a_d.shape[0]
         if self.state is None:
             self.state = np.zeros(size)
@@ -93,14 +100,18 @@ class KalmanEstimator:
     def update(self, effort_n_m: float, position_rad: float,
                tau_hat_n_m: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """One sample → (positions [m], velocities [m/s]) of the masses."""
+        size = self.state.size
+        work = self._work  # [x, u, θ, τ̂]: one preallocated vector, one product
+        work[:size] = self.state
+        work[size] = effort_n_m
+        work[size + 1] = position_rad
+        if self.c.shape[0] == 2:
+            work[size + 2] = tau_hat_n_m
         if self._started:
-            self.state = self.a_d @ self.state + self.b_torque * effort_n_m
-        self._started = True
-        if self.c.shape[0] == 1:
-            innovation = np.array([position_rad - self.state[0]])
+            self.state = self._step @ work
         else:
-            innovation = np.array([position_rad, tau_hat_n_m]) - self.c @ self.state
-        self.state = self.state + self.gain @ innovation
+            self.state = self._first @ np.delete(work, size)
+        self._started = True
         n = self.config.n
         return self.state[1:n + 1].copy(), self.state[n + 2:2 * n + 2].copy()
 
