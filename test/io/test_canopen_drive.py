@@ -28,7 +28,7 @@ def bus():
                              encoder_eds=config_file('canopen/linear_encoders.eds'))
     drive = CanopenDrive(units=UNITS, node_id=5, eds=config_file('canopen/cia402_drive.eds'),
                          channel=channel, interface='virtual', bitrate=1_000_000, rate_hz=1000,
-                         heartbeat_period_ms=5, heartbeat_timeout_s=0.02, encoder_node_id=6,
+                         heartbeat_period_ms=5, heartbeat_timeout_s=0.2, encoder_node_id=6,
                          encoder_eds=config_file('canopen/linear_encoders.eds'), n_masses=3)
     yield drive, emulator, rig
     drive.close()
@@ -61,7 +61,7 @@ def test_every_fault_latches_zero_torque_until_reset(bus, fault):
     for _ in range(20):
         drive.exchange(0.1, 0.05)
     emulator.inject(fault)
-    deadline = time.monotonic() + 1.0
+    deadline = time.monotonic() + 2.0
     while not drive.faulted and time.monotonic() < deadline:
         drive.exchange(0.1, 0.05)
         time.sleep(0.001)

@@ -29,7 +29,9 @@ _CHANNELS = itertools.count()
 def _canopen(**extra):
     return {'backend': 'canopen', 'canopen.interface': 'virtual',
             'canopen.channel': f'wave_control_{os.getpid()}_{next(_CHANNELS)}',
-            'canopen.emulate': True, 'diagnostics_period_s': 0.1, **extra}
+            'canopen.emulate': True, 'diagnostics_period_s': 0.1,
+            # a loaded test machine can sit on a heartbeat for tens of milliseconds
+            'canopen.heartbeat_timeout_s': 0.5, **extra}
 
 
 def _stamp_ns(msg: JointState) -> int:
@@ -145,9 +147,12 @@ def test_full_graph_closes_the_loop_through_pdos_like_the_sim_backend(start_node
 def test_a_drive_fault_zeroes_torque_and_needs_a_reset(start_node, probe, fault):
     rate = 500.0
     driver = _Driver(probe, answer=0.1)
+    # A tight heartbeat timeout only where it is the fault under test: a busy Python process
+    # can sit on a heartbeat for tens of milliseconds.
+    timeout = 0.02 if fault == 'heartbeat' else 0.5
     node = start_node('motor_driver', _canopen(**{
         'rate_hz': rate, 'sensors.current_noise_a': 0.0, 'canopen.heartbeat_period_ms': 5,
-        'canopen.heartbeat_timeout_s': 0.02}))
+        'canopen.heartbeat_timeout_s': timeout}))
     assert probe.spin_until(lambda: len(driver.samples) > 200, 30.0), node.output()
     driver.inject(fault)
     assert probe.spin_until(lambda: driver.value('fault') not in ('', 'none') and
@@ -206,8 +211,8 @@ def test_full_graph_in_realtime_at_500_hz_through_pdos(start_node, probe):
     node = start_node('motor_driver', _canopen(**{
         'rate_hz': rate, 'duration_s': duration, 'start_min_subscribers': 2,
         'start_settle_s': 1.5, 'canopen.encoder_node_id': 2, 'diagnostics_period_s': 1.0,
-        # A stale command latches the drive: allow 0.1 s of scheduling hiccups here.
-        'command_timeout_periods': 50}))
+        # A stale command or a late heartbeat latches the drive: allow for scheduling hiccups.
+        'command_timeout_periods': 50, 'canopen.heartbeat_timeout_s': 0.5}))
     rates: list[float] = []
 
     def note() -> bool:

@@ -40,8 +40,9 @@ CANOPEN_PARAMS: tuple[ParamSpec, ...] = (
               description='k_t: effort = k_t * current actual (* gear ratio)'),
     ParamSpec(name='canopen.heartbeat_period_ms', default=10, unit='ms', low=1, high=65535,
               description="the drive's heartbeat producer time 0x1017 (set at start)"),
-    ParamSpec(name='canopen.heartbeat_timeout_s', default=0.05, unit='s', low=0.001,
-              high=60.0, description='no heartbeat for this long: fault, quick stop'),
+    ParamSpec(name='canopen.heartbeat_timeout_s', default=0.1, unit='s', low=0.001,
+              high=60.0, description='no heartbeat for this long: fault, quick stop (leave '
+                                     'margin: a busy process sees heartbeats late)'),
     ParamSpec(name='canopen.sync_timeout_s', default=0.0, unit='s', low=0.0, high=1.0,
               description="wait this long for the drive's TPDOs after a SYNC (0 = 0.8 "
                           'period); a late sample is counted and not published'),
