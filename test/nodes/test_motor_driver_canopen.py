@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import itertools
 import os
+import time
 
 import numpy as np
 import pytest
@@ -113,9 +114,11 @@ def test_full_graph_closes_the_loop_through_pdos_like_the_sim_backend(start_node
         'mode': 'lockstep', 'duration_s': duration, 'start_min_subscribers': 2,
         'start_settle_s': 1.5, 'canopen.encoder_node_id': 2,  # encoders matched too
         'chain.load_masses_kg': loads}))
+    started = time.monotonic()
     samples = scenario.samples
     # The driver exits after its last sample; the last few may not reach us.
     assert probe.spin_until(lambda: node.process.poll() is not None, 120.0), node.output()
+    wall_s = time.monotonic() - started  # includes start-up and start_settle_s
     probe.spin_for(0.5)
     assert node.wait(1.0) == 0, node.output()
     assert len(positions) >= samples - 50, f'{len(positions)} of {samples} samples seen'
@@ -127,7 +130,8 @@ def test_full_graph_closes_the_loop_through_pdos_like_the_sim_backend(start_node
     print(f"\n+{load_kg:g} kg, canopen: overshoot {got['overshoot_percent']:.2f} %, settling "
           f"{got['settling_time_s']:.3f} s; sim: {expected['overshoot_percent']:.2f} %, "
           f"{expected['settling_time_s']:.3f} s; {driver.value('can_syncs')} SYNCs, "
-          f"{driver.value('can_missed_samples')} late")
+          f"{driver.value('can_missed_samples')} late; {samples / wall_s:.0f} samples per "
+          'wall-clock second, start-up included')
     assert got['overshoot_percent'] == pytest.approx(expected['overshoot_percent'], rel=0.05,
                                                      abs=0.05)
     assert got['settling_time_s'] == pytest.approx(expected['settling_time_s'], rel=0.05)

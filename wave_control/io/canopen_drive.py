@@ -29,17 +29,35 @@ from wave_control.core.cia402 import (
     towards_operation,
 )
 from wave_control.core.errors import WaveControlError
-from wave_control.io.canopen_pdo import mapping_entry, pack, unpack
+from wave_control.io.canopen_pdo import (
+    ENCODER_CHANNELS,
+    SYNC_COB_ID,
+    mapping_entry,
+    pack,
+    unpack,
+)
 
-SYNC_COB_ID = 0x80
 RPDO1 = ((0x6040, 0, 16), (0x6071, 0, 16))
 TPDO1 = ((0x6041, 0, 16), (0x6077, 0, 16), (0x6078, 0, 16))
 TPDO2 = ((0x6064, 0, 32), (0x606C, 0, 32))
-ENCODER_CHANNELS = 0x2000
 
 
 class DriveError(WaveControlError):
     """The drive could not be configured or enabled."""
+
+
+def connect_network(*, interface: str, channel: str, bitrate: int) -> canopen.Network:
+    """A canopen network on a python-can bus (the bitrate is not given to ``virtual``)."""
+    network = canopen.Network()
+    kwargs: dict[str, object] = {'interface': interface, 'channel': channel}
+    if interface != 'virtual':
+        kwargs['bitrate'] = bitrate
+    try:
+        network.connect(**kwargs)
+    except (can.CanError, OSError, ValueError, ImportError) as exc:
+        raise DriveError(f"cannot open CAN interface '{interface}' channel '{channel}': "
+                         f'{exc}') from exc
+    return network
 
 
 @dataclass
@@ -49,7 +67,6 @@ class DriveSample:
     position_rad: float
     velocity_rad_s: float
     effort_n_m: float
-    torque_actual_n_m: float
     state: State
     mass_positions_m: list[float] | None = None
 
@@ -71,6 +88,7 @@ class CanopenDrive:
         self.counters = dict.fromkeys(('syncs', 'samples', 'missed_samples', 'emcy',
                                        'bus_errors', 'heartbeats'), 0)
         self.last_emcy = ''
+        self.commanded_torque_n_m = 0.0  # sent for the last period (0 once latched)
         self._last_heartbeat: float | None = None
         self._received: dict[int, bytes] = {}
         self._arrived = threading.Condition()
@@ -78,15 +96,7 @@ class CanopenDrive:
         self._encoder_resolution_m = encoder_resolution_m
         self._cob = {'rpdo1': 0x200 + node_id, 'tpdo1': 0x180 + node_id,
                      'tpdo2': 0x280 + node_id}
-        self.network = canopen.Network()
-        kwargs = {'interface': interface, 'channel': channel}
-        if interface not in ('virtual',):
-            kwargs['bitrate'] = bitrate
-        try:
-            self.network.connect(**kwargs)
-        except (can.CanError, OSError, ValueError, ImportError) as exc:
-            raise DriveError(f"cannot open CAN interface '{interface}' channel '{channel}': "
-                             f'{exc}') from exc
+        self.network = connect_network(interface=interface, channel=channel, bitrate=bitrate)
         self.node = canopen.RemoteNode(node_id, str(eds))
         self.node.sdo.RESPONSE_TIMEOUT = sdo_timeout_s
         self.network.add_node(self.node)
@@ -239,10 +249,7 @@ class CanopenDrive:
         units = self.units
         return DriveSample(units.angle_rad(motion[(0x6064, 0)]),
                            units.velocity_rad_s(motion[(0x606C, 0)]),
-                           units.effort_n_m(status[(0x6078, 0)]),
-                           units.torque_n_m(status[(0x6077, 0)]), self.state, masses)
-
-    commanded_torque_n_m = 0.0
+                           units.effort_n_m(status[(0x6078, 0)]), self.state, masses)
 
     # ----------------------------------------------------------------- reset, stop
     def reset(self) -> tuple[bool, str]:

@@ -27,10 +27,13 @@ from wave_control.core.cia402 import (
     statusword_of,
 )
 from wave_control.core.rig import Rig
-from wave_control.io.canopen_pdo import decode_entries, pack, unpack
-
-SYNC_COB_ID = 0x80
-ENCODER_CHANNELS = 0x2000
+from wave_control.io.canopen_pdo import (
+    ENCODER_CHANNELS,
+    SYNC_COB_ID,
+    decode_entries,
+    pack,
+    unpack,
+)
 
 
 class EmulatedDrive:

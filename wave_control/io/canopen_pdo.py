@@ -10,6 +10,10 @@ from collections.abc import Iterable, Sequence
 
 from canopen.objectdictionary import ObjectDictionary, ODVariable, datatypes
 
+SYNC_COB_ID = 0x80
+ENCODER_CHANNELS = 0x2000
+"""Index of the linear-encoder node's position array (``linear_encoders.eds``)."""
+
 _SIGNED = {datatypes.INTEGER8, datatypes.INTEGER16, datatypes.INTEGER32, datatypes.INTEGER64}
 
 

@@ -11,12 +11,12 @@ from __future__ import annotations
 import time
 from typing import Any
 
-import can
 import canopen
 
 from wave_control.config import config_file
 from wave_control.core.cia402 import CYCLIC_SYNCHRONOUS_TORQUE, state_of
 from wave_control.core.errors import WaveControlError
+from wave_control.io.canopen_drive import connect_network
 
 
 class CheckError(WaveControlError):
@@ -26,16 +26,9 @@ class CheckError(WaveControlError):
 def check_drive(*, interface: str, channel: str, bitrate: int, node_id: int,
                 eds: str = 'canopen/cia402_drive.eds', heartbeat_ms: int = 100,
                 timeout_s: float = 1.0) -> dict[str, Any]:
-    """What the drive reports; raises :class:`CheckError` when it does not answer."""
-    network = canopen.Network()
-    kwargs: dict[str, Any] = {'interface': interface, 'channel': channel}
-    if interface != 'virtual':
-        kwargs['bitrate'] = bitrate
-    try:
-        network.connect(**kwargs)
-    except (can.CanError, OSError, ValueError, ImportError) as exc:
-        raise CheckError(f"cannot open CAN interface '{interface}' channel '{channel}': "
-                         f'{exc}') from exc
+    """What the drive reports; raises :class:`CheckError` when it does not answer (and
+    :class:`~wave_control.io.canopen_drive.DriveError` when the interface cannot be opened)."""
+    network = connect_network(interface=interface, channel=channel, bitrate=bitrate)
     node = canopen.RemoteNode(node_id, str(config_file(eds)))
     node.sdo.RESPONSE_TIMEOUT = timeout_s
     network.add_node(node)

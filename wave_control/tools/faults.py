@@ -37,6 +37,7 @@ import yaml
 
 from wave_control.core.errors import WaveControlError
 from wave_control.io.yaml_params import ros_parameter_file
+from wave_control.nodes._joint_input import stamp_ns
 from wave_control.tools.experiment import Graph, executable
 
 TIMEOUT_PERIODS = 3
@@ -124,7 +125,7 @@ class _Probe:
         if topic == 'motor/joint_states' and list(msg.name) == ['motor_joint'] and all(
                 len(a) == 1 and math.isfinite(a[0])
                 for a in (msg.position, msg.velocity, msg.effort)):
-            self.motor_stamps.add(msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec)
+            self.motor_stamps.add(stamp_ns(msg))
 
     def spin(self, seconds: float) -> None:
         """Spin for a while."""
@@ -190,16 +191,13 @@ class _Probe:
         self.context.try_shutdown()
 
 
-def _stamp(msg: Any) -> int:
-    return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
-
-
-def _with_stamp(msg: Any, stamp_ns: int) -> Any:
+def _with_stamp(msg: Any, stamp: int) -> Any:
+    """A copy of a JointState with another stamp [ns]."""
     from sensor_msgs.msg import JointState
 
     out = JointState(name=list(msg.name), position=list(msg.position),
                      velocity=list(msg.velocity), effort=list(msg.effort))
-    out.header.stamp.sec, out.header.stamp.nanosec = divmod(stamp_ns, 1_000_000_000)
+    out.header.stamp.sec, out.header.stamp.nanosec = divmod(stamp, 1_000_000_000)
     return out
 
 
@@ -400,7 +398,7 @@ class FaultCampaign:
         last = recent[-1]
         names = list(last.name)
         n = len(names)
-        stamp = _stamp(last)
+        stamp = stamp_ns(last)
 
         def rogue(**fields: Any) -> Any:
             msg = _with_stamp(last, stamp)
@@ -417,8 +415,8 @@ class FaultCampaign:
             ('unknown joint names', [rogue(name=[f'bogus_{k}' for k in range(n)])]),
             ('stamp 10 s in the future', [_with_stamp(last, stamp + 10_000_000_000)]),
             ('stamp 10 s in the past', [_with_stamp(last, stamp - 10_000_000_000)]),
-            ('duplicated messages', [_with_stamp(m, _stamp(m)) for m in recent[-5:]]),
-            ('reordered messages', [_with_stamp(m, _stamp(m)) for m in recent[-10:-5][::-1]]),
+            ('duplicated messages', [_with_stamp(m, stamp_ns(m)) for m in recent[-5:]]),
+            ('reordered messages', [_with_stamp(m, stamp_ns(m)) for m in recent[-10:-5][::-1]]),
             ('10x flood', [rogue(effort=nan)] * round(self.rate_hz * 10 * 0.5)),
         ]
 
