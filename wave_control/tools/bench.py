@@ -22,6 +22,7 @@ import numpy as np
 import yaml
 
 from wave_control.io.yaml_params import ros_parameter_file
+from wave_control.tools._ros import ToolNode
 from wave_control.tools.experiment import executable
 
 NODES = ('torque_observer', 'position_estimator', 'controller', 'motor_driver')
@@ -37,12 +38,10 @@ def _cpu_seconds(pid: int) -> float | None:
 
 def graph_run(*, composed: bool, rate_hz: float, duration_s: float, out: Path) -> dict[str, Any]:
     """One run of the live graph; returns its loop figures."""
-    import rclpy
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Float64MultiArray
 
-    from wave_control.nodes._runner import make_executor
 
     domain = str(random.Random(os.getpid() ^ time.time_ns()).randint(1, 100))
     env = {**os.environ, 'ROS_DOMAIN_ID': domain, 'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST'}
@@ -60,11 +59,8 @@ def graph_run(*, composed: bool, rate_hz: float, duration_s: float, out: Path) -
         document.update(ros_parameter_file(node, values))
     params_file = out / 'bench_params.yaml'
     params_file.write_text(yaml.safe_dump(document))
-    context = rclpy.Context()
-    rclpy.init(context=context)
-    node = rclpy.create_node('wave_control_bench', context=context)
-    spinner = make_executor(context)
-    spinner.add_node(node)
+    tool = ToolNode('wave_control_bench')
+    node, spinner = tool.node, tool.executor
     stamps: list[int] = []
     latencies: list[float] = []
     qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
@@ -113,9 +109,7 @@ def graph_run(*, composed: bool, rate_hz: float, duration_s: float, out: Path) -
                     process.wait(timeout=10)
                 except subprocess.TimeoutExpired:
                     process.kill()
-        spinner.shutdown()
-        node.destroy_node()
-        context.try_shutdown()
+        tool.close()
     period_ns = 1e9 / rate_hz
     s = np.sort(np.asarray(stamps, dtype=np.int64))
     steps = np.diff(s).astype(float)

@@ -32,6 +32,7 @@ import yaml
 from wave_control.core.errors import WaveControlError
 from wave_control.io.experiment_config import Event, ExperimentConfig, load_experiment
 from wave_control.io.yaml_params import ros_parameter_file
+from wave_control.tools._ros import ToolNode
 
 STOP_ORDER = ('motor_driver', 'controller', 'position_estimator', 'torque_observer',
               'bag_recorder')
@@ -108,22 +109,15 @@ class Graph:
         return codes
 
 
-class Conductor:
+class Conductor(ToolNode):
     """The experiment's own ROS node: watches the samples, sets parameters at events."""
 
     def __init__(self, period_ns: int) -> None:
-        import rclpy
         from rclpy.qos import QoSProfile, ReliabilityPolicy
         from sensor_msgs.msg import JointState
         from std_msgs.msg import Float64MultiArray
 
-        from wave_control.nodes._runner import make_executor
-
-        self.context = rclpy.Context()
-        rclpy.init(context=self.context)
-        self.node = rclpy.create_node('wave_control_experiment', context=self.context)
-        self.executor = make_executor(self.context)
-        self.executor.add_node(self.node)
+        super().__init__('wave_control_experiment')
         self.period_ns = period_ns
         self.tau_hat: list[tuple[int, float]] = []
         self.origin_ns: int | None = None  # stamp of the first sample (0 in lockstep)
@@ -181,15 +175,9 @@ class Conductor:
         return np.array([value for _, value in rows])
 
     def spin_until(self, done, timeout: float, graph: Graph | None = None) -> bool:
-        """Spin until ``done()`` (True) or the timeout (False)."""
-        deadline = time.monotonic() + timeout
-        while not done():
-            if time.monotonic() > deadline:
-                return False
-            self.executor.spin_once(timeout_sec=0.01)
-            if graph is not None:
-                graph.check_alive()
-        return True
+        """Spin until ``done()`` (True) or the timeout (False), checking ``graph`` is alive."""
+        return super().spin_until(done, timeout,
+                                  each=graph.check_alive if graph is not None else None)
 
     def connect(self, node: str) -> Any:
         """The parameter client of ``node``, its service found (call before the run)."""
@@ -217,12 +205,6 @@ class Conductor:
         for name, result in zip(values, future.result().results, strict=True):
             if not result.successful:
                 raise ExperimentError(f'{node} refused {name}: {result.reason}')
-
-    def close(self) -> None:
-        """Shut the node down."""
-        self.executor.shutdown()
-        self.node.destroy_node()
-        self.context.try_shutdown()
 
 
 CONTRACT_EDGES = (  # topic, publishers, subscriptions (the recorder included)

@@ -28,7 +28,6 @@ import random
 import resource
 import subprocess
 import time
-from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
@@ -38,6 +37,7 @@ import yaml
 from wave_control.core.errors import WaveControlError
 from wave_control.io.yaml_params import ros_parameter_file
 from wave_control.nodes._joint_input import stamp_ns
+from wave_control.tools._ros import ToolNode
 from wave_control.tools.experiment import Graph, executable
 
 TIMEOUT_PERIODS = 3
@@ -64,23 +64,16 @@ class FaultRow:
     window_ns: tuple[int, int] | None = None
 
 
-class _Probe:
+class _Probe(ToolNode):
     """The campaign's own node: reads /diagnostics and the motor stream, publishes rogues."""
 
     def __init__(self) -> None:
-        import rclpy
         from diagnostic_msgs.msg import DiagnosticArray
         from rclpy.qos import QoSProfile, ReliabilityPolicy
         from sensor_msgs.msg import JointState
         from std_msgs.msg import Float64MultiArray
 
-        from wave_control.nodes._runner import make_executor
-
-        self.context = rclpy.Context()
-        rclpy.init(context=self.context)
-        self.node = rclpy.create_node('wave_control_faults', context=self.context)
-        self.executor = make_executor(self.context)
-        self.executor.add_node(self.node)
+        super().__init__('wave_control_faults')
         self.qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
         self.diagnostics: dict[str, dict[str, str]] = {}
         self.levels: dict[str, int] = {}
@@ -126,17 +119,6 @@ class _Probe:
                 len(a) == 1 and math.isfinite(a[0])
                 for a in (msg.position, msg.velocity, msg.effort)):
             self.motor_stamps.add(stamp_ns(msg))
-
-    def spin(self, seconds: float) -> None:
-        """Spin for a while."""
-        self.spin_until(lambda: False, seconds)
-
-    def spin_until(self, done: Callable[[], bool], timeout: float) -> bool:
-        """Spin until ``done()`` or the timeout; returns ``done()``."""
-        deadline = time.monotonic() + timeout
-        while not done() and time.monotonic() < deadline:
-            self.executor.spin_once(timeout_sec=0.01)
-        return done()
 
     def fresh(self, nodes: tuple[str, ...], count: int = 2, timeout: float = 15.0) -> bool:
         """Wait for ``count`` new /diagnostics from each node (counters after the fault)."""
@@ -184,11 +166,6 @@ class _Probe:
         finally:
             self.node.destroy_client(client)
 
-    def close(self) -> None:
-        """Shut the probe down."""
-        self.executor.shutdown()
-        self.node.destroy_node()
-        self.context.try_shutdown()
 
 
 def _with_stamp(msg: Any, stamp: int) -> Any:
