@@ -128,25 +128,6 @@ class Probe:
         finally:
             self.node.destroy_subscription(sub)
 
-    def call(self, service_type: Any, name: str, request: Any, timeout: float = 20.0) -> Any:
-        """Call a service and wait for its answer (asserting that it comes)."""
-        client = self.node.create_client(service_type, name)
-        try:
-            assert client.wait_for_service(timeout_sec=timeout), f'no service {name}'
-            future = client.call_async(request)
-            assert self.spin_until(future.done, 10.0), f'{name} did not answer'
-            return future.result()
-        finally:
-            self.node.destroy_client(client)
-
-    def set_parameter(self, node: str, name: str, value: Any) -> Any:
-        """``set_parameters`` of one ``ParameterValue`` on ``/node``; its SetParametersResult."""
-        from rcl_interfaces.msg import Parameter
-        from rcl_interfaces.srv import SetParameters
-
-        request = SetParameters.Request(parameters=[Parameter(name=name, value=value)])
-        return self.call(SetParameters, f'/{node}/set_parameters', request).results[0]
-
     def close(self) -> None:
         """Destroy the node and shut its context down."""
         self.executor.shutdown()

@@ -114,12 +114,18 @@ def test_missing_estimates_are_an_error_and_no_command(start_node, probe):
 
 
 def test_mode_gains_and_shaping_change_at_run_time(start_node, probe):
-    from rcl_interfaces.msg import ParameterType, ParameterValue
+    from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+    from rcl_interfaces.srv import SetParameters
 
     node = start_node('controller', {})
+    client = probe.node.create_client(SetParameters, '/controller/set_parameters')
+    assert client.wait_for_service(timeout_sec=20.0), node.output()
 
     def set_one(name: str, value: ParameterValue):
-        return probe.set_parameter('controller', name, value)
+        future = client.call_async(SetParameters.Request(
+            parameters=[Parameter(name=name, value=value)]))
+        assert probe.spin_until(future.done, 10.0)
+        return future.result().results[0]
 
     text = ParameterType.PARAMETER_STRING
     number = ParameterType.PARAMETER_DOUBLE

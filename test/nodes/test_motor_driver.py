@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray
-from rcl_interfaces.msg import ParameterType, ParameterValue
+from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+from rcl_interfaces.srv import SetParameters
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
@@ -132,22 +133,31 @@ def test_lost_commands_give_zero_torque_within_the_timeout(start_node, probe):
     assert all(e == 0.0 for e in after[held:]) and len(after) > 100
 
 
+def _set_parameter(probe, name: str, value: ParameterValue):
+    client = probe.node.create_client(SetParameters, '/motor_driver/set_parameters')
+    assert client.wait_for_service(timeout_sec=10.0)
+    future = client.call_async(SetParameters.Request(
+        parameters=[Parameter(name=name, value=value)]))
+    assert probe.spin_until(future.done, 10.0)
+    return future.result().results[0]
+
+
 def test_runtime_parameter_changes_are_checked(start_node, probe):
     driver = start_node('motor_driver', {})
     bad_loads = ParameterValue(type=ParameterType.PARAMETER_DOUBLE_ARRAY,
                                double_array_value=[1.0, 1.0])
-    result = probe.set_parameter('motor_driver', 'chain.load_masses_kg', bad_loads)
+    result = _set_parameter(probe, 'chain.load_masses_kg', bad_loads)
     assert not result.successful
     assert "'chain.load_masses_kg' has 2 entries" in result.reason
     negative = ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=-1.0)
-    result = probe.set_parameter('motor_driver', 'drive.torque_limit_n_m', negative)
+    result = _set_parameter(probe, 'drive.torque_limit_n_m', negative)
     assert not result.successful
     assert 'drive.torque_limit_n_m' in result.reason
     read_only = ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=500.0)
-    assert not probe.set_parameter('motor_driver', 'rate_hz', read_only).successful
+    assert not _set_parameter(probe, 'rate_hz', read_only).successful
     good = ParameterValue(type=ParameterType.PARAMETER_DOUBLE_ARRAY,
                           double_array_value=[0.0, 1.0, 1.0])
-    assert probe.set_parameter('motor_driver', 'chain.load_masses_kg', good).successful
+    assert _set_parameter(probe, 'chain.load_masses_kg', good).successful
     assert driver.process.poll() is None
 
 

@@ -14,7 +14,8 @@ import time
 import numpy as np
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray
-from rcl_interfaces.msg import ParameterType, ParameterValue
+from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+from rcl_interfaces.srv import SetParameters
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 from std_srvs.srv import Trigger
@@ -73,10 +74,19 @@ class _Driver:
     def value(self, key: str) -> str:
         return _values(self.status).get(key, '') if self.status is not None else ''
 
+    def call(self, service_type, name: str, request):
+        client = self.probe.node.create_client(service_type, name)
+        assert client.wait_for_service(timeout_sec=10.0)
+        future = client.call_async(request)
+        assert self.probe.spin_until(future.done, 10.0)
+        return future.result()
+
     def inject(self, fault: str) -> None:
         value = ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=fault)
-        result = self.probe.set_parameter('motor_driver', 'canopen.emulator_fault', value)
-        assert result.successful, result.reason
+        result = self.call(SetParameters, '/motor_driver/set_parameters',
+                           SetParameters.Request(parameters=[
+                               Parameter(name='canopen.emulator_fault', value=value)]))
+        assert result.results[0].successful, result.results[0].reason
 
 
 def _step(time_s, positions_m) -> dict:
@@ -160,7 +170,7 @@ def test_a_drive_fault_zeroes_torque_and_needs_a_reset(start_node, probe, fault)
     assert driver.status.level == b'\x02'  # ERROR
     probe.spin_for(0.3)  # commands keep coming: no re-enable without a reset
     assert float(driver.value('emulator_torque_n_m')) == 0.0
-    answer = probe.call(Trigger, '/motor_driver/reset', Trigger.Request())
+    answer = driver.call(Trigger, '/motor_driver/reset', Trigger.Request())
     if fault == 'heartbeat':
         assert not answer.success and 'no heartbeat' in answer.message
         return

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import yaml
-from rcl_interfaces.msg import ParameterType, ParameterValue
+from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+from rcl_interfaces.srv import SetParameters
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
@@ -17,6 +18,15 @@ CHIRP = {'kind': 'chirp', 'amplitude_a': 0.05, 'f0_hz': 0.5, 'f1_hz': 8.0, 'swee
 
 def _stamp_ns(msg) -> int:
     return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+
+
+def _set(probe, node: str, name: str, value: ParameterValue):
+    client = probe.node.create_client(SetParameters, f'/{node}/set_parameters')
+    assert client.wait_for_service(timeout_sec=10.0)
+    future = client.call_async(SetParameters.Request(parameters=[Parameter(name=name,
+                                                                           value=value)]))
+    assert probe.spin_until(future.done, 10.0)
+    return future.result().results[0]
 
 
 def test_pipeline_online_equals_batch_and_never_reads_encoders(start_node, probe, tmp_path):
@@ -75,19 +85,19 @@ def test_pipeline_online_equals_batch_and_never_reads_encoders(start_node, probe
 def test_method_and_masses_change_at_run_time(start_node, probe):
     node = start_node('position_estimator', {})
     method = ParameterValue(type=ParameterType.PARAMETER_STRING, string_value='rigid')
-    assert probe.set_parameter('position_estimator', 'method', method).successful
+    assert _set(probe, 'position_estimator', 'method', method).successful
     bad = ParameterValue(type=ParameterType.PARAMETER_STRING, string_value='magic')
-    result = probe.set_parameter('position_estimator', 'method', bad)
+    result = _set(probe, 'position_estimator', 'method', bad)
     assert not result.successful and "parameter 'method'" in result.reason
     masses = ParameterValue(type=ParameterType.PARAMETER_DOUBLE_ARRAY,
                             double_array_value=[0.5, 1.5, 1.5])
-    assert probe.set_parameter('position_estimator', 'chain.masses_kg', masses).successful
+    assert _set(probe, 'position_estimator', 'chain.masses_kg', masses).successful
     two = ParameterValue(type=ParameterType.PARAMETER_DOUBLE_ARRAY,
                          double_array_value=[0.5, 1.5])
-    result = probe.set_parameter('position_estimator', 'chain.masses_kg', two)
+    result = _set(probe, 'position_estimator', 'chain.masses_kg', two)
     assert not result.successful and 'chain.masses_kg' in result.reason
     missing = ParameterValue(type=ParameterType.PARAMETER_STRING, string_value='/nope.yaml')
-    result = probe.set_parameter('position_estimator', 'identification_file', missing)
+    result = _set(probe, 'position_estimator', 'identification_file', missing)
     assert not result.successful and 'nope.yaml' in result.reason
     assert node.process.poll() is None
     assert 'estimator changed at run time' in node.output()

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
-from rcl_interfaces.msg import ParameterType, ParameterValue
+from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+from rcl_interfaces.srv import SetParameters
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
@@ -94,9 +95,15 @@ def test_bad_motor_samples_are_rejected_and_counted(start_node, probe):
     assert values['resets'] == '0'
     assert node.process.poll() is None
 
+    client = probe.node.create_client(SetParameters, '/torque_observer/set_parameters')
+    assert client.wait_for_service(timeout_sec=10.0)
+
     def set_g(value: float):
-        return probe.set_parameter('torque_observer', 'g_dist_rad_s', ParameterValue(
-            type=ParameterType.PARAMETER_DOUBLE, double_value=value))
+        future = client.call_async(SetParameters.Request(parameters=[Parameter(
+            name='g_dist_rad_s',
+            value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=value))]))
+        assert probe.spin_until(future.done, 10.0)
+        return future.result().results[0]
 
     refused = set_g(-5.0)
     assert not refused.successful and 'g_dist_rad_s' in refused.reason
