@@ -19,7 +19,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 from wave_control.core.errors import ParameterError
 from wave_control.core.hold import HOLD_PARAMS, HoldConfig, HoldLoop
@@ -133,9 +133,12 @@ class ControllerConfig:
                         derivative_filter_s=v['pid.derivative_filter_s'])
 
 
-@dataclass(frozen=True)
-class ControlInput:
-    """One sample for the controller (SI): time, motor, τ̂_ref, estimates, reference."""
+class ControlInput(NamedTuple):
+    """One sample for the controller (SI): time, motor, τ̂_ref, estimates, reference.
+
+    A named tuple: immutable like a frozen dataclass, built in a third of the time (it is
+    built once a sample).
+    """
 
     time_s: float
     motor_position_rad: float
@@ -160,6 +163,14 @@ class Controller:
         """New parameters from the next sample (PID integral and wave state kept)."""
         previous = getattr(self, 'config', None)
         self.config = config
+        # What every sample reads, looked up once (the per-sample path is plain attributes).
+        self._mode = config['mode']
+        self._period_s = 1.0 / config['rate_hz']
+        self._radius_m = config['crank.radius_m']
+        self._torque_limit = config['torque_limit_n_m']
+        self._torque_constant = config['torque_constant_n_m_a']
+        self._target_index = config['target_mass'] - 1
+        self._derivative_on = config['pid.derivative_on']
         self.pid.set_gains(config.pid_gains())
         reference = getattr(getattr(self, 'hold', None), 'reference_rad', None)
         self.hold = HoldLoop(HoldConfig.from_params(
@@ -187,7 +198,7 @@ class Controller:
         c = self.config
         if self.start_time_s is None:
             self.start_time_s = time_s
-        if c['mode'] == 'hold':
+        if self._mode == 'hold':
             return 'hold'
         if not c['startup.impulse']:
             return 'closed_loop'
@@ -202,23 +213,23 @@ class Controller:
         return 'closed_loop'
 
     def _limit(self, torque: float) -> float:
-        limit = self.config['torque_limit_n_m']
+        limit = self._torque_limit
         return min(max(torque, -limit), limit)
 
     def update(self, sample: ControlInput) -> float:
         """Torque command [N m] for one sample (0 for non-finite inputs)."""
         c = self.config
-        values = (sample.motor_position_rad, sample.motor_velocity_rad_s,
-                  sample.reflected_torque_n_m, sample.reference_m)
-        if not all(math.isfinite(v) for v in values):
+        isfinite = math.isfinite
+        if not (isfinite(sample.motor_position_rad) and isfinite(sample.motor_velocity_rad_s)
+                and isfinite(sample.reflected_torque_n_m) and isfinite(sample.reference_m)):
             return 0.0
         dt = (sample.time_s - self._last_time) if self._last_time is not None else (
-            1.0 / c['rate_hz'])
+            self._period_s)
         self._last_time = sample.time_s
         self.phase = self._phase(sample.time_s)
         self._last_reference = sample.reference_m
         reference = self.shaper.update(sample.reference_m)
-        r = c['crank.radius_m']
+        r = self._radius_m
         if self.phase in ('hold', 'impulse'):
             if self.hold.reference_rad is None:
                 self.hold.reference_rad = sample.motor_position_rad
@@ -229,9 +240,9 @@ class Controller:
             if self.phase == 'impulse':
                 torque += c['pulse.amplitude_n_m']
             return self._limit(torque)
-        mode = c['mode']
+        mode = self._mode
         if mode == 'pid':
-            return self._limit(c['torque_constant_n_m_a'] * self._pid(sample, reference, dt))
+            return self._limit(self._torque_constant * self._pid(sample, reference, dt))
         actuator = r * sample.motor_position_rad
         if mode == 'wave':
             if not self._wave_started:
@@ -250,8 +261,7 @@ class Controller:
         return self._limit(torque)
 
     def _pid(self, sample: ControlInput, reference: float, dt: float) -> float:
-        c = self.config
-        index = c['target_mass'] - 1
+        index = self._target_index
         if index >= len(sample.positions_m):
             raise ParameterError(f"parameter 'target_mass' = {index + 1}: the chain has "
                                  f'{len(sample.positions_m)} masses')
@@ -259,11 +269,10 @@ class Controller:
         if not math.isfinite(position):
             return 0.0
         error = reference - position
-        where = c['pid.derivative_on']
+        where = self._derivative_on
         if where == 'error':
             return self.pid.compute(error, dt)
         if where == 'measurement':
             velocity = sample.velocities_m_s[index]
             return self.pid.compute(error, dt, error_dot=-velocity)
-        return self.pid.compute(error, dt,
-                                error_dot=-c['crank.radius_m'] * sample.motor_velocity_rad_s)
+        return self.pid.compute(error, dt, error_dot=-self._radius_m * sample.motor_velocity_rad_s)

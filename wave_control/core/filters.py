@@ -100,16 +100,16 @@ class SosBank:
 
     def update(self, x: float) -> NDArray[np.float64]:
         """One sample → one output per filter."""
-        out = np.empty(len(self._coefficients))
-        for i, (sos, state) in enumerate(zip(self._coefficients, self._state, strict=True)):
+        outputs = []
+        for sos, state in zip(self._coefficients, self._state, strict=False):  # equal lengths
             y = x
-            for (b0, b1, b2, _a0, a1, a2), z in zip(sos, state, strict=True):
+            for (b0, b1, b2, _a0, a1, a2), z in zip(sos, state, strict=False):
                 value = y
                 y = b0 * value + z[0]
                 z[0] = b1 * value - a1 * y + z[1]
                 z[1] = b2 * value - a2 * y
-            out[i] = y
-        return out
+            outputs.append(y)
+        return np.array(outputs)
 
     def run(self, x: NDArray[np.float64]) -> NDArray[np.float64]:
         """A whole record → array (samples × filters)."""

@@ -50,10 +50,13 @@ class ReferenceShaper:
     def __init__(self, taps: NDArray[np.float64], initial: float = 0.0) -> None:
         self.taps = np.asarray(taps, dtype=float)
         self._history: deque[float] = deque([initial] * len(self.taps), maxlen=len(self.taps))
+        self._gain = float(self.taps[0]) if len(self.taps) == 1 else None  # no shaper: a gain
 
     def update(self, reference: float) -> float:
         """Shaped reference for this sample."""
         self._history.appendleft(reference)
+        if self._gain is not None:
+            return self._gain * reference
         return float(np.dot(self.taps, np.fromiter(self._history, float, len(self.taps))))
 
     def run(self, reference: NDArray[np.float64]) -> NDArray[np.float64]:
