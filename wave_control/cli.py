@@ -107,7 +107,8 @@ def _bench(args: argparse.Namespace) -> int:
     from wave_control.tools.bench import bench, table
 
     rates = [float(r) for r in args.rates.split(',')]
-    print(table(bench(duration_s=args.duration, rates=rates, out=Path(args.out))))
+    print(table(bench(duration_s=args.duration, rates=rates, out=Path(args.out),
+                      realtime_priority=args.realtime_priority)))
     print(f'wrote {args.out}/bench.json')
     return 0
 
@@ -181,6 +182,9 @@ def build_parser() -> argparse.ArgumentParser:
     ben.add_argument('--duration', type=float, default=60.0, help='seconds per graph run')
     ben.add_argument('--rates', default='1000,2000', help='comma-separated rates [Hz]')
     ben.add_argument('--out', default='out/bench', help='folder for bench.json and logs')
+    ben.add_argument('--realtime-priority', type=int, default=0, choices=range(0, 98),
+                     metavar='0-97', help='SCHED_FIFO priority of the nodes (the driver one '
+                     'above); 0 = the normal scheduler')
     ben.set_defaults(run=_bench)
     flt = commands.add_parser('faults', help='inject faults into a live graph, print a table')
     flt.add_argument('--out', default='out/faults', help='folder for faults.json, bags, logs')

@@ -8,6 +8,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.node import Node
 
 from wave_control.io.topics import DIAGNOSTICS
+from wave_control.nodes._realtime import scheduler_text
 
 OK = DiagnosticStatus.OK
 WARN = DiagnosticStatus.WARN
@@ -36,7 +37,8 @@ class Diagnostics:
             name=self._name,
             message=message,
             hardware_id=self._hardware_id,
-            values=[KeyValue(key=key, value=_text(value)) for key, value in values.items()],
+            values=[KeyValue(key=key, value=_text(value)) for key, value in values.items()]
+            + [KeyValue(key='scheduler', value=scheduler_text())],
         )
         array = DiagnosticArray(status=[status])
         array.header.stamp = self._node.get_clock().now().to_msg()

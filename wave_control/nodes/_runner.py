@@ -11,6 +11,7 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
 from wave_control.core.errors import WaveControlError
+from wave_control.nodes._realtime import make_realtime
 
 SPIN_TIMEOUT_S = 0.1
 
@@ -24,6 +25,23 @@ def make_executor(context=None):
     return EventsExecutor(context=context)
 
 
+def apply_realtime(nodes: Sequence[Node]) -> None:
+    """Give the process the highest ``realtime_priority`` its nodes ask for; log the outcome."""
+    asked = [(node.get_parameter('realtime_priority').value, node) for node in nodes
+             if node.has_parameter('realtime_priority')]
+    if not asked:
+        return
+    priority, node = max(asked, key=lambda pair: pair[0])
+    if priority <= 0:
+        return
+    refused = make_realtime(priority)
+    if refused is None:
+        node.get_logger().info(f'realtime_priority={priority}: every thread on SCHED_FIFO')
+    else:
+        node.get_logger().warn(f'realtime_priority={priority} refused by the OS ({refused}); '
+                               'running on the normal scheduler')
+
+
 def _interrupt(_signum: int, _frame: object) -> None:
     raise KeyboardInterrupt
 
@@ -35,16 +53,29 @@ def run_node(factory: Callable[[], Node], args: Sequence[str] | None = None) -> 
     (:class:`~wave_control.core.errors.WaveControlError`) is logged and exits with code 2.
     SIGTERM is treated like Ctrl-C.
     """
+    return run_nodes(lambda nodes: nodes.append(factory()), args)
+
+
+def run_nodes(create: Callable[[list[Node]], None], args: Sequence[str] | None = None, *,
+              finish: Callable[[], None] | None = None) -> int:
+    """:func:`run_node` for several nodes on one executor; ``create`` appends them to a list.
+
+    The run ends when any node sets ``done``; ``finish`` then runs before the nodes close.
+    """
     rclpy.init(args=args)
     signal.signal(signal.SIGTERM, _interrupt)
-    node: Node | None = None
+    nodes: list[Node] = []
     code = 0
     try:
-        node = factory()
+        create(nodes)
+        apply_realtime(nodes)
         executor = make_executor()
-        executor.add_node(node)
-        while rclpy.ok() and not getattr(node, 'done', False):
+        for node in nodes:
+            executor.add_node(node)
+        while rclpy.ok() and not any(getattr(node, 'done', False) for node in nodes):
             executor.spin_once(timeout_sec=SPIN_TIMEOUT_S)
+        if finish is not None:
+            finish()
     except WaveControlError as exc:
         print(f'[FATAL] {exc}', file=sys.stderr, flush=True)
         code = 2
@@ -56,7 +87,7 @@ def run_node(factory: Callable[[], Node], args: Sequence[str] | None = None) -> 
         if rclpy.ok():
             raise
     finally:
-        if node is not None:
+        for node in nodes:
             close = getattr(node, 'close', None)
             if close is not None:
                 close()

@@ -2,16 +2,21 @@
 
 For small computers and for the benchmark: the same nodes and parameters as the separate
 executables (``--ros-args --params-file`` applies to each by its node name), one EventsExecutor.
+The control path (:data:`CONTROL_PATH`) goes from node to node in the process
+(:mod:`~wave_control.nodes._local_bus`) and is published on DDS as well, for recorders and
+tools; messages other processes publish on those topics are not read.
 """
 
 from __future__ import annotations
 
-import sys
+from rclpy.node import Node
 
-import rclpy
+from wave_control.io.topics import EFFORT_COMMAND, ESTIMATOR_STATES, MOTOR_STATES, OBSERVER_STATES
+from wave_control.nodes._local_bus import LocalBus
+from wave_control.nodes._runner import run_nodes
 
-from wave_control.core.errors import WaveControlError
-from wave_control.nodes._runner import make_executor
+CONTROL_PATH = (MOTOR_STATES, OBSERVER_STATES, ESTIMATOR_STATES, EFFORT_COMMAND)
+"""Topics delivered in-process between the composed nodes (still published on DDS)."""
 
 
 def main(args: list[str] | None = None) -> int:
@@ -21,36 +26,16 @@ def main(args: list[str] | None = None) -> int:
     from wave_control.nodes.position_estimator import PositionEstimatorNode
     from wave_control.nodes.torque_observer import TorqueObserverNode
 
-    rclpy.init(args=args)
-    nodes = []
-    code = 0
-    try:
+    bus = LocalBus(CONTROL_PATH)
+
+    def create(nodes: list[Node]) -> None:
         # Consumers first, so the driver finds its subscribers at its first sample.
         for factory in (TorqueObserverNode, PositionEstimatorNode, ControllerNode,
                         MotorDriverNode):
-            nodes.append(factory())
-        executor = make_executor()
-        for node in nodes:
-            executor.add_node(node)
-        driver = nodes[-1]
-        while rclpy.ok() and not driver.done:
-            executor.spin_once(timeout_sec=0.1)
-    except WaveControlError as exc:
-        print(f'[FATAL] {exc}', file=sys.stderr, flush=True)
-        code = 2
-    except KeyboardInterrupt:
-        pass
-    except RuntimeError:
-        if rclpy.ok():
-            raise
-    finally:
-        for node in nodes:
-            close = getattr(node, 'close', None)
-            if close is not None:
-                close()
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return code
+            nodes.append(factory(bus=bus))
+        bus.bind(nodes[0])
+
+    return run_nodes(create, args, finish=bus.flush)
 
 
 if __name__ == '__main__':

@@ -18,7 +18,6 @@ import math
 from collections.abc import Mapping
 from typing import Any
 
-from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
@@ -42,7 +41,9 @@ from wave_control.io.topics import (
 )
 from wave_control.nodes._diagnostics import ERROR, OK, WARN, Diagnostics
 from wave_control.nodes._joint_input import JointInput, stamp_ns
+from wave_control.nodes._local_bus import BusNode
 from wave_control.nodes._params import PAIRING_PARAMS, declare, guard_changes
+from wave_control.nodes._realtime import REALTIME_PARAMS
 from wave_control.nodes._runner import run_node
 
 REFERENCE_SPEC = ParamSpec(
@@ -60,12 +61,12 @@ NODE_PARAMS: tuple[ParamSpec, ...] = (
 _CONTROLLER_NAMES = {spec.name for spec in CONTROLLER_PARAMS}
 
 
-class ControllerNode(Node):
+class ControllerNode(BusNode):
     """Thin shell over :class:`~wave_control.core.controller.Controller`."""
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__('controller', **kwargs)
-        values = declare(self, CONTROLLER_PARAMS + NODE_PARAMS)
+        values = declare(self, CONTROLLER_PARAMS + NODE_PARAMS + REALTIME_PARAMS)
         self._n_masses = values['n_masses']
         self._check_target(values['target_mass'])
         self._values = {k: v for k, v in values.items() if k in _CONTROLLER_NAMES}
@@ -92,7 +93,7 @@ class ControllerNode(Node):
         self._diagnostics = Diagnostics(self)
         self._error_text = ''
         self._seen = (0, 0)  # (observer samples, commands) at the last diagnostics
-        guard_changes(self, CONTROLLER_PARAMS + NODE_PARAMS, self._apply_changes)
+        guard_changes(self, CONTROLLER_PARAMS + NODE_PARAMS + REALTIME_PARAMS, self._apply_changes)
         self.create_timer(values['diagnostics_period_s'], self._publish_diagnostics)
         self.get_logger().info(f"mode {self._values['mode']}, target mass_"
                                f"{self._values['target_mass']}")

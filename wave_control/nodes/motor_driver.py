@@ -27,7 +27,6 @@ import time
 from collections.abc import Mapping
 from typing import Any
 
-from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
@@ -47,7 +46,9 @@ from wave_control.io.topics import (
 )
 from wave_control.nodes._diagnostics import ERROR, OK, WARN, Diagnostics
 from wave_control.nodes._drive_backends import CANOPEN_PARAMS, CanopenBackend, SimBackend
+from wave_control.nodes._local_bus import BusNode
 from wave_control.nodes._params import declare, guard_changes
+from wave_control.nodes._realtime import REALTIME_PARAMS
 from wave_control.nodes._runner import run_node
 
 DRIVER_PARAMS: tuple[ParamSpec, ...] = (
@@ -100,12 +101,13 @@ def parse_stamp_label(message: Float64MultiArray) -> int | None:
         return None
 
 
-class MotorDriverNode(Node):
+class MotorDriverNode(BusNode):
     """The simulated motor driver."""
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__('motor_driver', **kwargs)
-        values = declare(self, DRIVER_PARAMS + RIG_PARAMS + CANOPEN_PARAMS)
+        specs = DRIVER_PARAMS + RIG_PARAMS + CANOPEN_PARAMS + REALTIME_PARAMS
+        values = declare(self, specs)
         rig_names = {spec.name for spec in RIG_PARAMS}
         rig_config = RigConfig.from_params({k: v for k, v in values.items() if k in rig_names})
         self.backend = (CanopenBackend(rig_config, values) if values['backend'] == 'canopen'
@@ -164,7 +166,7 @@ class MotorDriverNode(Node):
         self._encoder_msg = JointState(name=mass_names(config.n))
         self._diagnostics = Diagnostics(self, hardware_id=self.backend.name)
         self.create_service(Trigger, '~/reset', self._on_reset)
-        guard_changes(self, DRIVER_PARAMS + RIG_PARAMS + CANOPEN_PARAMS, self._apply_changes)
+        guard_changes(self, specs, self._apply_changes)
         self.create_timer(values['diagnostics_period_s'], self._publish_diagnostics)
         if self.mode == 'realtime':
             self._timer = self.create_timer(config.period_s, self._on_tick)

@@ -16,7 +16,6 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
-from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
@@ -36,7 +35,9 @@ from wave_control.io.topics import (
 from wave_control.io.yaml_params import identification_values
 from wave_control.nodes._diagnostics import OK, WARN, Diagnostics
 from wave_control.nodes._joint_input import JointInput, stamp_ns
+from wave_control.nodes._local_bus import BusNode
 from wave_control.nodes._params import PAIRING_PARAMS, declare, guard_changes
+from wave_control.nodes._realtime import REALTIME_PARAMS
 from wave_control.nodes._runner import run_node
 
 NODE_PARAMS: tuple[ParamSpec, ...] = (
@@ -47,12 +48,12 @@ NODE_PARAMS: tuple[ParamSpec, ...] = (
 _ESTIMATOR_NAMES = {spec.name for spec in ESTIMATOR_PARAMS}
 
 
-class PositionEstimatorNode(Node):
+class PositionEstimatorNode(BusNode):
     """Thin shell over :class:`~wave_control.core.estimators.PositionEstimator`."""
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__('position_estimator', **kwargs)
-        values = declare(self, ESTIMATOR_PARAMS + NODE_PARAMS)
+        values = declare(self, ESTIMATOR_PARAMS + NODE_PARAMS + REALTIME_PARAMS)
         self._values = {k: v for k, v in values.items() if k in _ESTIMATOR_NAMES}
         if values['identification_file']:
             self._values.update(identification_values(values['identification_file']))
@@ -77,7 +78,7 @@ class PositionEstimatorNode(Node):
         self._modal.layout.dim = [MultiArrayDimension(
             label=','.join(self.estimator.labels), size=bands, stride=bands)]
         self._diagnostics = Diagnostics(self)
-        guard_changes(self, ESTIMATOR_PARAMS + NODE_PARAMS, self._apply_changes)
+        guard_changes(self, ESTIMATOR_PARAMS + NODE_PARAMS + REALTIME_PARAMS, self._apply_changes)
         self.create_timer(values['diagnostics_period_s'], self._publish_diagnostics)
         self.get_logger().info(
             f'method {config.method}, masses {list(config.masses_kg)} kg, modes '

@@ -14,7 +14,6 @@ from collections.abc import Mapping
 from dataclasses import replace
 from typing import Any
 
-from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 
@@ -23,7 +22,9 @@ from wave_control.core.params import ParamSpec
 from wave_control.io.topics import MOTOR_JOINT, MOTOR_STATES, OBSERVER_STATES
 from wave_control.nodes._diagnostics import OK, WARN, Diagnostics
 from wave_control.nodes._joint_input import JointInput
+from wave_control.nodes._local_bus import BusNode
 from wave_control.nodes._params import declare, guard_changes
+from wave_control.nodes._realtime import REALTIME_PARAMS
 from wave_control.nodes._runner import run_node
 
 NODE_PARAMS: tuple[ParamSpec, ...] = (
@@ -42,12 +43,12 @@ _FIELDS = {
 }
 
 
-class TorqueObserverNode(Node):
+class TorqueObserverNode(BusNode):
     """The reflected-torque observer."""
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__('torque_observer', **kwargs)
-        values = declare(self, OBSERVER_PARAMS + NODE_PARAMS)
+        values = declare(self, OBSERVER_PARAMS + NODE_PARAMS + REALTIME_PARAMS)
         self.observer = TorqueObserver(ObserverConfig.from_params(
             {k: v for k, v in values.items() if k in _FIELDS}))
         self.done = False
@@ -58,7 +59,7 @@ class TorqueObserverNode(Node):
         self.create_subscription(JointState, MOTOR_STATES, self._on_motor, qos)
         self._out = JointState(name=[MOTOR_JOINT])
         self._diagnostics = Diagnostics(self)
-        guard_changes(self, OBSERVER_PARAMS + NODE_PARAMS, self._apply_changes)
+        guard_changes(self, OBSERVER_PARAMS + NODE_PARAMS + REALTIME_PARAMS, self._apply_changes)
         self.create_timer(values['diagnostics_period_s'], self._publish_diagnostics)
 
     def _apply_changes(self, changes: Mapping[str, Any]) -> None:

@@ -22,6 +22,7 @@ import numpy as np
 import yaml
 
 from wave_control.io.yaml_params import ros_parameter_file
+from wave_control.nodes._realtime import make_realtime
 from wave_control.tools._ros import ToolNode
 from wave_control.tools.experiment import executable
 
@@ -36,8 +37,13 @@ def _cpu_seconds(pid: int) -> float | None:
     return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
 
 
-def graph_run(*, composed: bool, rate_hz: float, duration_s: float, out: Path) -> dict[str, Any]:
-    """One run of the live graph; returns its loop figures."""
+def graph_run(*, composed: bool, rate_hz: float, duration_s: float, out: Path,
+              realtime_priority: int = 0) -> dict[str, Any]:
+    """One run of the live graph; returns its loop figures.
+
+    ``realtime_priority`` > 0: every node (and the bench's own listener) on SCHED_FIFO at
+    that priority, the driver one above it so its clock preempts the pipeline.
+    """
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Float64MultiArray
@@ -46,12 +52,15 @@ def graph_run(*, composed: bool, rate_hz: float, duration_s: float, out: Path) -
     domain = str(random.Random(os.getpid() ^ time.time_ns()).randint(1, 100))
     env = {**os.environ, 'ROS_DOMAIN_ID': domain, 'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST'}
     os.environ.update({'ROS_DOMAIN_ID': domain, 'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST'})
+    pipeline_priority = {'realtime_priority': realtime_priority}
     params = {
         'motor_driver': {'mode': 'realtime', 'rate_hz': rate_hz, 'duration_s': duration_s,
-                         'start_min_subscribers': 3},
-        'torque_observer': {'rate_hz': rate_hz},
-        'position_estimator': {'rate_hz': rate_hz, 'all_methods': False},
-        'controller': {'rate_hz': rate_hz, 'pid.derivative_on': 'actuator_velocity'},
+                         'start_min_subscribers': 3,
+                         'realtime_priority': realtime_priority + 1 if realtime_priority else 0},
+        'torque_observer': {'rate_hz': rate_hz, **pipeline_priority},
+        'position_estimator': {'rate_hz': rate_hz, 'all_methods': False, **pipeline_priority},
+        'controller': {'rate_hz': rate_hz, 'pid.derivative_on': 'actuator_velocity',
+                       **pipeline_priority},
     }
     out.mkdir(parents=True, exist_ok=True)
     document: dict[str, Any] = {}
@@ -61,6 +70,9 @@ def graph_run(*, composed: bool, rate_hz: float, duration_s: float, out: Path) -
     params_file.write_text(yaml.safe_dump(document))
     tool = ToolNode('wave_control_bench')
     node, spinner = tool.node, tool.executor
+    refused = make_realtime(realtime_priority)
+    if refused:
+        print(f'realtime_priority={realtime_priority} refused: {refused}', flush=True)
     stamps: list[int] = []
     latencies: list[float] = []
     qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
@@ -119,6 +131,8 @@ def graph_run(*, composed: bool, rate_hz: float, duration_s: float, out: Path) -
     return {
         'mode': 'composed' if composed else f'{len(NODES)} processes',
         'requested_hz': rate_hz,
+        'scheduler': f'SCHED_FIFO {realtime_priority}' if realtime_priority and not refused
+        else 'SCHED_OTHER',
         'samples': len(s),
         'rate_hz': (len(s) - 1) / span if len(s) > 1 else None,
         'on_time_fraction': float(np.mean(~late)) if len(steps) else None,
@@ -164,14 +178,16 @@ def per_sample_cost_us(samples: int = 5000, *, all_methods: bool = True) -> floa
     return (time.perf_counter() - started) / samples * 1e6
 
 
-def bench(*, duration_s: float, rates: list[float], out: Path) -> dict[str, Any]:
+def bench(*, duration_s: float, rates: list[float], out: Path,
+          realtime_priority: int = 0) -> dict[str, Any]:
     """All the figures; also written to ``out/bench.json``."""
     results: dict[str, Any] = {'graph': []}
     for composed in (False, True):
         for rate in rates:
             folder = out / f"{'composed' if composed else 'processes'}_{rate:g}"
             results['graph'].append(graph_run(composed=composed, rate_hz=rate,
-                                              duration_s=duration_s, out=folder))
+                                              duration_s=duration_s, out=folder,
+                                              realtime_priority=realtime_priority))
     results['batch_samples_per_s'] = batch_throughput()
     results['per_sample_cost_us'] = per_sample_cost_us()
     results['per_sample_cost_chosen_method_us'] = per_sample_cost_us(all_methods=False)
@@ -184,12 +200,12 @@ def table(results: dict[str, Any]) -> str:
     def ms(value: float | None) -> str:
         return '—' if value is None else f'{value * 1e3:.3f}'
 
-    lines = [f"{'mode':<12} {'Hz asked':>8} {'Hz got':>8} {'on time':>8} {'missed':>7} "
-             f"{'p50 ms':>8} {'p99 ms':>8} {'max ms':>8}  cpu"]
+    lines = [f"{'mode':<12} {'scheduler':<13} {'Hz asked':>8} {'Hz got':>8} {'on time':>8} "
+             f"{'missed':>7} {'p50 ms':>8} {'p99 ms':>8} {'max ms':>8}  cpu"]
     for row in results['graph']:
         cpu = ', '.join(f'{k} {v:.0%}' for k, v in row['cpu_fraction'].items())
-        lines.append(f"{row['mode']:<12} {row['requested_hz']:>8.0f} "
-                     f"{(row['rate_hz'] or 0):>8.1f} {(row['on_time_fraction'] or 0):>8.2%} "
+        lines.append(f"{row['mode']:<12} {row['scheduler']:<13} {row['requested_hz']:>8.0f} "
+                     f"{(row['rate_hz'] or 0):>8.1f} {(row['on_time_fraction'] or 0):>8.3%} "
                      f"{row['missed_cycles']:>7} {ms(row['latency_p50_s']):>8} "
                      f"{ms(row['latency_p99_s']):>8} {ms(row['latency_max_s']):>8}  {cpu}")
     lines.append(f"batch closed loop: {results['batch_samples_per_s']:.3g} samples/s; online "

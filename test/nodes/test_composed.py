@@ -1,0 +1,94 @@
+"""``composed``: the four nodes on one executor, the control path delivered in-process."""
+
+from __future__ import annotations
+
+import sys
+
+import numpy as np
+import yaml
+from diagnostic_msgs.msg import DiagnosticArray
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+
+from wave_control.core.controller import Controller, ControllerConfig
+from wave_control.core.estimators import EstimatorConfig, PositionEstimator
+from wave_control.core.observer import ObserverConfig, TorqueObserver
+from wave_control.core.pipeline import run_closed_loop
+from wave_control.core.rig import Rig, RigConfig
+
+COMPOSED = [sys.executable, '-m', 'wave_control.nodes.composed']
+REFERENCE_M = 0.05
+
+
+def _params(tmp_path, driver: dict, controller: dict | None = None):
+    document = {
+        '/**/motor_driver': {'ros__parameters': {'start_min_subscribers': 3, **driver}},
+        '/**/controller': {'ros__parameters': {'reference_m': REFERENCE_M, **(controller or {})}},
+    }
+    path = tmp_path / 'composed.yaml'
+    path.write_text(yaml.safe_dump(document))
+    return str(path)
+
+
+def _stamp_ns(msg: JointState) -> int:
+    return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+
+
+def test_composed_lockstep_equals_the_batch_loop(start_node, probe, tmp_path):
+    samples = 1500
+    estimates: dict[int, list[float]] = {}
+    encoders: dict[int, list[float]] = {}
+    probe.node.create_subscription(JointState, 'motor/joint_states', lambda m: None, 1000)
+    probe.node.create_subscription(
+        JointState, 'estimator/joint_states',
+        lambda m: estimates.__setitem__(_stamp_ns(m) // 1_000_000, list(m.position)), 5000)
+    probe.node.create_subscription(
+        JointState, 'encoders/joint_states',
+        lambda m: encoders.__setitem__(_stamp_ns(m) // 1_000_000, list(m.position)), 5000)
+    composed = start_node('composed', None, '--params-file', _params(
+        tmp_path, {'mode': 'lockstep', 'duration_s': samples / 1000.0}), executable=COMPOSED)
+    probe.spin_until(lambda: composed.process.poll() is not None, 120.0)
+    assert composed.wait(10.0) == 0, composed.output()
+    probe.spin_until(lambda: len(estimates) >= samples and len(encoders) >= samples, 10.0)
+
+    expected = run_closed_loop(
+        Rig(RigConfig.from_params({})), samples,
+        observer=TorqueObserver(ObserverConfig.from_params({})),
+        estimator=PositionEstimator(EstimatorConfig.from_params({})),
+        controller=Controller(ControllerConfig.from_params({})),
+        reference=lambda _t: REFERENCE_M)
+    assert sorted(estimates) == list(range(samples)), composed.output()
+    got = np.array([estimates[k] for k in range(samples)])
+    truth = np.array([encoders[k] for k in range(samples)])
+    assert np.max(np.abs(expected.run.mass_positions_m[:, 2])) > 1e-3  # the loop moved mass 3
+    assert np.max(np.abs(got - expected.estimate_positions_m)) <= 1e-9
+    assert np.max(np.abs(truth - expected.run.mass_positions_m)) <= 1e-9
+
+
+def test_composed_answers_every_sample_before_the_next(start_node, probe, tmp_path):
+    """In-process delivery: the command for a sample is in before the driver's tick returns."""
+    statuses: list[dict[str, str]] = []
+    commands: list[str] = []
+
+    def on_diagnostics(msg: DiagnosticArray) -> None:
+        for status in msg.status:
+            if status.name.endswith('motor_driver'):
+                statuses.append({kv.key: kv.value for kv in status.values})
+
+    probe.node.create_subscription(DiagnosticArray, '/diagnostics', on_diagnostics, 100)
+    probe.node.create_subscription(JointState, 'motor/joint_states', lambda m: None, 1000)
+    probe.node.create_subscription(Float64MultiArray, 'motor/effort_command',
+                                   lambda m: commands.append(m.layout.dim[0].label), 1000)
+    composed = start_node('composed', None, '--params-file', _params(
+        tmp_path, {'mode': 'realtime', 'duration_s': 1.5, 'diagnostics_period_s': 0.1}),
+        executable=COMPOSED)
+    probe.spin_until(lambda: composed.process.poll() is not None, 60.0)
+    assert composed.wait(10.0) == 0, composed.output()
+    probe.spin_for(0.5)
+    running = [s for s in statuses if int(s['samples']) > 0]
+    assert running, composed.output()
+    last = running[-1]
+    assert int(last['samples']) > 100
+    assert int(last['late_commands']) == 0
+    assert int(last['commands']) >= int(last['samples']) - 1  # every sample answered
+    assert commands and all(label.startswith('stamp=') for label in commands)

@@ -1,0 +1,164 @@
+"""In-process delivery of the control path for ``composed`` (what rclcpp calls intra-process).
+
+In one process, rclpy still hands every message to DDS and takes it back: a copy into C, a
+write, a wake-up of the executor and a fresh Python message per subscriber, which costs more
+than the whole algorithm. With a :class:`LocalBus` the nodes of one process exchange the
+control-path topics directly: a publish on a bus topic calls the subscribers in this process
+with the message object itself, one after another in publishing order (a callback that
+publishes queues its message behind the ones being delivered, so no callback runs inside
+another), and the message still goes out on DDS for recorders and tools. A driver sample
+therefore travels observer → estimator → controller → driver before the driver's tick returns.
+A topic published a second time while its first message is being answered (the next lockstep
+sample, published from the command callback) is delivered on the executor's next turn, from a
+zero-period timer, so a lockstep run goes sample by sample through the executor and never
+recurses. The nodes do not subscribe to bus topics on DDS: the composed graph reads its
+control path only from itself.
+
+Subscribers must not keep or change a delivered message (every node here reads the values it
+needs in its callback); publishers may reuse their message object for the next sample.
+"""
+
+from __future__ import annotations
+
+from collections import defaultdict, deque
+from collections.abc import Callable, Iterable
+from typing import Any
+
+from rclpy.node import Node
+
+
+class LocalPublisher:
+    """A publisher whose messages reach this process's subscribers directly, then DDS."""
+
+    def __init__(self, bus: LocalBus, topic: str, publisher: Any) -> None:
+        self._bus = bus
+        self._topic = topic
+        self._publisher = publisher
+
+    def publish(self, msg: Any) -> None:
+        """Queue ``msg`` for the local subscribers, then publish it on DDS."""
+        self._bus.deliver(self._topic, msg)
+        self._publisher.publish(msg)
+
+    def get_subscription_count(self) -> int:
+        """Subscribers in this process plus those DDS has matched."""
+        return self._bus.subscriber_count(self._topic) + self._publisher.get_subscription_count()
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._publisher, name)
+
+
+class LocalSubscription:
+    """The handle a node keeps for a bus subscription."""
+
+    def __init__(self, bus: LocalBus, topic: str) -> None:
+        self._bus = bus
+        self.topic_name = topic
+
+    def get_publisher_count(self) -> int:
+        """Publishers of the topic in this process."""
+        return self._bus.publisher_count(self.topic_name)
+
+
+class LocalBus:
+    """Direct delivery of ``topics`` between the nodes of one process.
+
+    ``topics`` are the names as the nodes use them (``motor/joint_states``); messages are
+    matched by the name each node resolves them to, so namespaces and remappings hold.
+    """
+
+    def __init__(self, topics: Iterable[str]) -> None:
+        self.topics = frozenset(topics)
+        self._subscribers: dict[str, list[Callable[[Any], None]]] = defaultdict(list)
+        self._publishers: dict[str, int] = defaultdict(int)
+        self._queue: deque[tuple[Callable[[Any], None], Any]] = deque()
+        self._draining = False
+        self._delivered_topics: set[str] = set()
+        self._deferred: list[tuple[str, Any]] = []
+        self._wake: Any = None
+        self.delivered = 0
+
+    def carries(self, topic: str) -> bool:
+        """True if ``topic`` (as a node names it) goes over this bus."""
+        return topic in self.topics
+
+    def bind(self, node: Node) -> None:
+        """Let ``node``'s executor run the deferred deliveries (once, before spinning)."""
+        self._wake = node.create_timer(0.0, self._deliver_deferred)
+        self._wake.cancel()
+
+    def add_publisher(self, topic: str, publisher: Any) -> LocalPublisher:
+        """Wrap a DDS publisher of a bus topic."""
+        self._publishers[topic] += 1
+        return LocalPublisher(self, topic, publisher)
+
+    def add_subscriber(self, topic: str, callback: Callable[[Any], None]) -> LocalSubscription:
+        """Call ``callback(msg)`` for every message published on ``topic`` in this process."""
+        self._subscribers[topic].append(callback)
+        return LocalSubscription(self, topic)
+
+    def subscriber_count(self, topic: str) -> int:
+        """Subscribers of ``topic`` in this process."""
+        return len(self._subscribers.get(topic, ()))
+
+    def publisher_count(self, topic: str) -> int:
+        """Publishers of ``topic`` in this process."""
+        return self._publishers.get(topic, 0)
+
+    def deliver(self, topic: str, msg: Any) -> None:
+        """Hand ``msg`` to every subscriber of ``topic`` in this process (see the module)."""
+        callbacks = self._subscribers.get(topic)
+        if not callbacks:
+            return
+        if topic in self._delivered_topics:  # the next sample of a topic still being answered
+            self._deferred.append((topic, msg))
+            self._wake.reset()
+            return
+        self._queue.extend((callback, msg) for callback in callbacks)
+        if self._draining:
+            self._delivered_topics.add(topic)
+            return
+        self._draining = True
+        self._delivered_topics.add(topic)
+        try:
+            queue = self._queue
+            while queue:
+                callback, message = queue.popleft()
+                callback(message)
+                self.delivered += 1
+        finally:
+            self._queue.clear()
+            self._delivered_topics.clear()
+            self._draining = False
+
+    def _deliver_deferred(self) -> None:
+        self._wake.cancel()
+        deferred, self._deferred = self._deferred, []
+        for topic, msg in deferred:
+            self.deliver(topic, msg)
+
+    def flush(self, rounds: int = 100) -> None:
+        """Deliver what is still deferred (the last lockstep sample when the run ends)."""
+        for _ in range(rounds):
+            if not self._deferred:
+                return
+            self._deliver_deferred()
+
+
+class BusNode(Node):
+    """A node that sends and receives its bus topics over a :class:`LocalBus` when given one."""
+
+    def __init__(self, node_name: str, *, bus: LocalBus | None = None, **kwargs: Any) -> None:
+        self._bus = bus
+        super().__init__(node_name, **kwargs)
+
+    def create_publisher(self, msg_type, topic, qos_profile, **kwargs):
+        publisher = super().create_publisher(msg_type, topic, qos_profile, **kwargs)
+        if self._bus is not None and self._bus.carries(topic):
+            return self._bus.add_publisher(self.resolve_topic_name(topic), publisher)
+        return publisher
+
+    def create_subscription(self, msg_type, topic, callback, qos_profile, **kwargs):
+        if self._bus is not None and self._bus.carries(topic):
+            return self._bus.add_subscriber(self.resolve_topic_name(topic), callback)
+        return super().create_subscription(msg_type, topic, callback, qos_profile, **kwargs)
