@@ -104,6 +104,19 @@ class Probe:
             self.executor.spin_once(timeout_sec=0.02)
         return done()
 
+    def call(self, client: Any, request: Any, *, timeout: float = 5.0, attempts: int = 3) -> Any:
+        """Call a service and spin until the answer; resend if none comes within ``timeout``.
+
+        The first answer to a new client can be lost while DDS is still matching the client's
+        response reader (seen in CI): only for requests that may be repeated (set_parameters).
+        """
+        for _ in range(attempts):
+            future = client.call_async(request)
+            if self.spin_until(future.done, timeout):
+                return future.result()
+            client.remove_pending_request(future)
+        raise AssertionError(f'no answer from {client.srv_name} in {attempts} x {timeout} s')
+
     def spin_for(self, seconds: float) -> None:
         """Spin for a while."""
         self.spin_until(lambda: False, seconds)

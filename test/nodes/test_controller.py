@@ -122,10 +122,8 @@ def test_mode_gains_and_shaping_change_at_run_time(start_node, probe):
     assert client.wait_for_service(timeout_sec=20.0), node.output()
 
     def set_one(name: str, value: ParameterValue):
-        future = client.call_async(SetParameters.Request(
-            parameters=[Parameter(name=name, value=value)]))
-        assert probe.spin_until(future.done, 10.0)
-        return future.result().results[0]
+        return probe.call(client, SetParameters.Request(
+            parameters=[Parameter(name=name, value=value)])).results[0]
 
     text = ParameterType.PARAMETER_STRING
     number = ParameterType.PARAMETER_DOUBLE

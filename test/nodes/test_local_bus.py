@@ -24,14 +24,15 @@ class _Node:
 
 
 class _Publisher:
-    def __init__(self) -> None:
+    def __init__(self, readers: int = 1) -> None:
         self.sent: list[object] = []
+        self.readers = readers
 
     def publish(self, msg: object) -> None:
         self.sent.append(msg)
 
     def get_subscription_count(self) -> int:
-        return 1
+        return self.readers
 
 
 def test_a_chain_runs_in_order_without_nesting_and_still_reaches_dds():
@@ -85,3 +86,16 @@ def test_flush_delivers_what_is_still_deferred():
     pub.publish(0)
     bus.flush()
     assert seen == [0, 1, 2] and not node.timer.armed
+
+
+def test_dds_is_skipped_while_no_reader_is_matched_there():
+    bus, node = LocalBus(['a']), _Node()
+    bus.bind(node)
+    dds = _Publisher(readers=0)
+    pub = bus.add_publisher('/a', dds)
+    seen: list[str] = []
+    bus.add_subscriber('/a', seen.append)
+    pub.publish('x')
+    dds.readers = 1
+    pub.publish('y')
+    assert seen == ['x', 'y'] and dds.sent == ['y']

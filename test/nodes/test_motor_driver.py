@@ -136,10 +136,8 @@ def test_lost_commands_give_zero_torque_within_the_timeout(start_node, probe):
 def _set_parameter(probe, name: str, value: ParameterValue):
     client = probe.node.create_client(SetParameters, '/motor_driver/set_parameters')
     assert client.wait_for_service(timeout_sec=10.0)
-    future = client.call_async(SetParameters.Request(
-        parameters=[Parameter(name=name, value=value)]))
-    assert probe.spin_until(future.done, 10.0)
-    return future.result().results[0]
+    return probe.call(client, SetParameters.Request(
+        parameters=[Parameter(name=name, value=value)])).results[0]
 
 
 def test_runtime_parameter_changes_are_checked(start_node, probe):

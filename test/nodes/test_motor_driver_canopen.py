@@ -77,9 +77,7 @@ class _Driver:
     def call(self, service_type, name: str, request):
         client = self.probe.node.create_client(service_type, name)
         assert client.wait_for_service(timeout_sec=10.0)
-        future = client.call_async(request)
-        assert self.probe.spin_until(future.done, 10.0)
-        return future.result()
+        return self.probe.call(client, request)
 
     def inject(self, fault: str) -> None:
         value = ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=fault)

@@ -23,10 +23,8 @@ def _stamp_ns(msg) -> int:
 def _set(probe, node: str, name: str, value: ParameterValue):
     client = probe.node.create_client(SetParameters, f'/{node}/set_parameters')
     assert client.wait_for_service(timeout_sec=10.0)
-    future = client.call_async(SetParameters.Request(parameters=[Parameter(name=name,
-                                                                           value=value)]))
-    assert probe.spin_until(future.done, 10.0)
-    return future.result().results[0]
+    return probe.call(client, SetParameters.Request(
+        parameters=[Parameter(name=name, value=value)])).results[0]
 
 
 def test_pipeline_online_equals_batch_and_never_reads_encoders(start_node, probe, tmp_path):

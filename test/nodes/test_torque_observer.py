@@ -99,11 +99,10 @@ def test_bad_motor_samples_are_rejected_and_counted(start_node, probe):
     assert client.wait_for_service(timeout_sec=10.0)
 
     def set_g(value: float):
-        future = client.call_async(SetParameters.Request(parameters=[Parameter(
+        return probe.call(client, SetParameters.Request(parameters=[Parameter(
             name='g_dist_rad_s',
-            value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=value))]))
-        assert probe.spin_until(future.done, 10.0)
-        return future.result().results[0]
+            value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=value))]
+        )).results[0]
 
     refused = set_g(-5.0)
     assert not refused.successful and 'g_dist_rad_s' in refused.reason

@@ -16,7 +16,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, replace
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 import scipy.linalg
@@ -204,9 +204,11 @@ def discretise_zoh(
     return phi[:size, :size], phi[:size, size:]
 
 
-@dataclass(frozen=True)
-class MotorSample:
-    """What the drive measures at one sample: θ [rad], ω [rad/s], i [A], τ_m = k_tn i [N m]."""
+class MotorSample(NamedTuple):
+    """What the drive measures at one sample: θ [rad], ω [rad/s], i [A], τ_m = k_tn i [N m].
+
+    Named tuples (immutable, built once a sample in a third of a frozen dataclass's time).
+    """
 
     position_rad: float
     velocity_rad_s: float
@@ -214,8 +216,7 @@ class MotorSample:
     effort_n_m: float
 
 
-@dataclass(frozen=True)
-class TruthSample:
+class TruthSample(NamedTuple):
     """Verification-only truth: mass positions [m], velocities [m/s], reflected torque [N m]."""
 
     positions_m: NDArray[np.float64]
@@ -289,7 +290,7 @@ class Rig:
         c = self.config
         n = c.n
         z = self.state
-        angle = float(np.round(z[0] / self._angle_step) * self._angle_step)
+        angle = round(float(z[0]) / self._angle_step) * self._angle_step  # half to even
         if self.sample_index == 0:
             self._previous_angle_rad = angle
         velocity = (angle - self._previous_angle_rad) * c.rate_hz
