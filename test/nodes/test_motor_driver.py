@@ -105,10 +105,16 @@ def test_realtime_limits_torque_and_rejects_bad_commands(start_node, probe):
 
 
 def test_lost_commands_give_zero_torque_within_the_timeout(start_node, probe):
-    """Answer every sample with 0.1 N m, stop: at most 3 more samples show it, then zero."""
+    """Answer every sample with 0.1 N m, stop: the driver holds it at most 3 periods, then zero.
+
+    Counted by the driver in its own ticks (``held_without_command_max_periods``) and seen from
+    outside in the samples stamped after the last command was sent: at most one more, for a
+    command sent just before a tick that arrives after it.
+    """
     import time
 
     samples: list[tuple[int, float]] = []
+    held_periods: list[int] = []
     state = {'answering': True, 'last_sent_ns': 0}
     pub = probe.node.create_publisher(Float64MultiArray, 'motor/effort_command', 10)
 
@@ -118,18 +124,28 @@ def test_lost_commands_give_zero_torque_within_the_timeout(start_node, probe):
             pub.publish(_command(0.1, _stamp_ns(msg)))
             state['last_sent_ns'] = time.time_ns()
 
+    def on_diagnostics(msg: DiagnosticArray) -> None:
+        for status in msg.status:
+            if status.name.endswith('motor_driver'):
+                values = {kv.key: kv.value for kv in status.values}
+                held_periods.append(int(values['held_without_command_max_periods']))
+
     probe.node.create_subscription(JointState, 'motor/joint_states', answer, 10)
+    probe.node.create_subscription(DiagnosticArray, '/diagnostics', on_diagnostics, 100)
     driver = start_node('motor_driver', {'sensors.current_noise_a': 0.0,
-                                         'command_timeout_periods': 3})
+                                         'command_timeout_periods': 3,
+                                         'diagnostics_period_s': 0.1})
     assert probe.spin_until(lambda: sum(e == pytest.approx(0.1) for _, e in samples) > 200,
                             30.0), driver.output()
     state['answering'] = False
     stopped = len(samples)
-    probe.spin_for(0.2)
+    probe.spin_for(0.2)  # longer, and the coasting motor reaches drive.position_limit_rad
     after = [e for stamp, e in samples[stopped:] if stamp > state['last_sent_ns']]
     held = next(k for k, e in enumerate(after) if e == 0.0)
-    print(f'\nsamples still at 0.1 N m after the last command: {held}')
-    assert held <= 3
+    print(f'\nsamples still at 0.1 N m after the last command was sent: {held}; held by the '
+          f'driver: {max(held_periods)} periods')
+    assert held_periods and max(held_periods) <= 3
+    assert held <= 3 + 1
     assert all(e == 0.0 for e in after[held:]) and len(after) > 100
 
 

@@ -18,6 +18,7 @@ def test_bench_runs_and_reports(tmp_path):
     assert modes == {'4 processes', 'composed'}
     for row in figures['graph']:
         assert row['samples'] > 500 and row['latency_p50_s'] is not None
+        assert row['driver_latency_p50_s'] is not None  # the driver's own summary was read
         assert set(row['cpu_fraction'])
     assert figures['batch_samples_per_s'] > 0 and figures['per_sample_cost_us'] > 0
-    assert 'µs/sample' in result.stdout
+    assert 'µs/sample' in result.stdout and 'at the driver' in result.stdout

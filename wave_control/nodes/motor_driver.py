@@ -24,9 +24,11 @@ from __future__ import annotations
 import itertools
 import math
 import time
+from array import array
 from collections.abc import Mapping
 from typing import Any
 
+import numpy as np
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
@@ -145,6 +147,7 @@ class MotorDriverNode(BusNode):
         self._window_max = [0.0, 0]  # torque applied, periods held: since the last diagnostics
         self._command_answered: int | None = None
         self._latencies: list[float] = []
+        self._run_latencies = array('d')  # the whole run's, summarised at close [s]
         self._tick_times: list[float] = []
         self._last_sample_wall = 0.0
         self._sample_stamp_ns = 0
@@ -237,7 +240,9 @@ class MotorDriverNode(BusNode):
                 if self.mode == 'lockstep':
                     return
             else:
-                self._latencies.append(self._now() - self._last_sample_wall)
+                latency = self._now() - self._last_sample_wall
+                self._latencies.append(latency)
+                self._run_latencies.append(latency)
         if not math.isfinite(value):
             key = 'rejected_nan' if math.isnan(value) else 'rejected_inf'
             self.counters[key] += 1
@@ -381,6 +386,12 @@ class MotorDriverNode(BusNode):
         """Release the motor; say how many samples were published (for the recorder's loss)."""
         self.backend.close()
         self.get_logger().info(f"published {self.counters['samples']} samples")
+        if self._run_latencies:
+            p50, p99, peak = np.percentile(np.asarray(self._run_latencies), [50, 99, 100])
+            self.get_logger().info(
+                f'sample-to-command latency at the driver: p50 {p50 * 1e3:.3f} ms, p99 '
+                f'{p99 * 1e3:.3f} ms, max {peak * 1e3:.3f} ms over {len(self._run_latencies)} '
+                'commands')
 
     # ----------------------------------------------------------------- diagnostics
     def _publish_diagnostics(self) -> None:

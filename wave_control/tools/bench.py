@@ -3,9 +3,12 @@
 Runs the graph (driver in ``realtime``, observer, estimator, PID controller) as separate
 processes and composed in one process, at the requested rates, and measures from the stamps
 the contract carries: achieved rate, share of cycles on time, missed cycles, sample-to-command
-latency (command arrival at the bench's own node minus the stamp of the sample it answers)
-and CPU per process; then the batch closed-loop throughput and the per-sample cost of
-observer + estimator + controller. Prints a table and writes JSON. Figures, not assertions.
+latency twice — at the bench's own node (command arrival minus the stamp of the sample it
+answers, so it includes one more DDS hop into the bench) and at the driver, where the command
+is used (from publishing a sample to the command naming it; the driver logs the run's
+figures at exit) — and CPU per process; then the batch closed-loop throughput and the
+per-sample cost of observer + estimator + controller. Prints a table and writes JSON. Figures,
+not assertions.
 """
 
 from __future__ import annotations
@@ -13,6 +16,7 @@ from __future__ import annotations
 import json
 import os
 import random
+import re
 import subprocess
 import time
 from pathlib import Path
@@ -27,6 +31,9 @@ from wave_control.tools._ros import ToolNode
 from wave_control.tools.experiment import executable
 
 NODES = ('torque_observer', 'position_estimator', 'controller', 'motor_driver')
+DRIVER_LATENCY = re.compile(r'latency at the driver: p50 (?P<p50>[\d.]+) ms, '
+                            r'p99 (?P<p99>[\d.]+) ms, max (?P<max>[\d.]+) ms')
+"""The driver's own summary line at exit (motor_driver's close)."""
 
 
 def _cpu_seconds(pid: int) -> float | None:
@@ -122,6 +129,9 @@ def graph_run(*, composed: bool, rate_hz: float, duration_s: float, out: Path,
                 except subprocess.TimeoutExpired:
                     process.kill()
         tool.close()
+    driver_log = (out / f"{'composed' if composed else 'motor_driver'}.log").read_text(
+        errors='replace')
+    at_driver = DRIVER_LATENCY.search(driver_log)
     period_ns = 1e9 / rate_hz
     s = np.sort(np.asarray(stamps, dtype=np.int64))
     steps = np.diff(s).astype(float)
@@ -140,6 +150,10 @@ def graph_run(*, composed: bool, rate_hz: float, duration_s: float, out: Path,
         'latency_p50_s': float(np.percentile(lat, 50)) if len(lat) else None,
         'latency_p99_s': float(np.percentile(lat, 99)) if len(lat) else None,
         'latency_max_s': float(np.max(lat)) if len(lat) else None,
+        # where the command is used: the driver, from publishing a sample to its command
+        'driver_latency_p50_s': float(at_driver['p50']) * 1e-3 if at_driver else None,
+        'driver_latency_p99_s': float(at_driver['p99']) * 1e-3 if at_driver else None,
+        'driver_latency_max_s': float(at_driver['max']) * 1e-3 if at_driver else None,
         'cpu_fraction': {k: v / duration_s for k, v in cpu.items()},
     }
 
@@ -200,14 +214,19 @@ def table(results: dict[str, Any]) -> str:
     def ms(value: float | None) -> str:
         return '—' if value is None else f'{value * 1e3:.3f}'
 
-    lines = [f"{'mode':<12} {'scheduler':<13} {'Hz asked':>8} {'Hz got':>8} {'on time':>8} "
-             f"{'missed':>7} {'p50 ms':>8} {'p99 ms':>8} {'max ms':>8}  cpu"]
+    lines = [f"{'':<12} {'':<13} {'':>8} {'':>8} {'':>8} {'':>7} "
+             f"{'at the bench':^26} {'at the driver':^26}",
+             f"{'mode':<12} {'scheduler':<13} {'Hz asked':>8} {'Hz got':>8} {'on time':>8} "
+             f"{'missed':>7} {'p50 ms':>8} {'p99 ms':>8} {'max ms':>8} "
+             f"{'p50 ms':>8} {'p99 ms':>8} {'max ms':>8}  cpu"]
     for row in results['graph']:
         cpu = ', '.join(f'{k} {v:.0%}' for k, v in row['cpu_fraction'].items())
         lines.append(f"{row['mode']:<12} {row['scheduler']:<13} {row['requested_hz']:>8.0f} "
                      f"{(row['rate_hz'] or 0):>8.1f} {(row['on_time_fraction'] or 0):>8.3%} "
                      f"{row['missed_cycles']:>7} {ms(row['latency_p50_s']):>8} "
-                     f"{ms(row['latency_p99_s']):>8} {ms(row['latency_max_s']):>8}  {cpu}")
+                     f"{ms(row['latency_p99_s']):>8} {ms(row['latency_max_s']):>8} "
+                     f"{ms(row['driver_latency_p50_s']):>8} {ms(row['driver_latency_p99_s']):>8} "
+                     f"{ms(row['driver_latency_max_s']):>8}  {cpu}")
     lines.append(f"batch closed loop: {results['batch_samples_per_s']:.3g} samples/s; online "
                  'observer + estimator + controller: '
                  f"{results['per_sample_cost_us']:.1f} µs/sample (every estimator method), "
