@@ -25,6 +25,7 @@ import itertools
 import math
 import time
 from array import array
+from collections import deque
 from collections.abc import Mapping
 from typing import Any
 
@@ -103,6 +104,10 @@ def parse_stamp_label(message: Float64MultiArray) -> int | None:
         return None
 
 
+LATENCY_MEMORY = 1000
+"""Samples whose publication time is kept, to measure the latency of late commands too."""
+
+
 class MotorDriverNode(BusNode):
     """The simulated motor driver."""
 
@@ -148,6 +153,8 @@ class MotorDriverNode(BusNode):
         self._command_answered: int | None = None
         self._latencies: list[float] = []
         self._run_latencies = array('d')  # the whole run's, summarised at close [s]
+        self._published_wall: dict[int, float] = {}  # stamp → when it was published
+        self._published_order: deque[int] = deque()
         self._tick_times: list[float] = []
         self._last_sample_wall = 0.0
         self._sample_stamp_ns = 0
@@ -235,14 +242,15 @@ class MotorDriverNode(BusNode):
                     'the one applied', throttle_duration_sec=1.0)
                 return
             self._last_answered = answered
+            published = self._published_wall.get(answered)
+            if published is not None:  # late answers too: the figure is not cut at a period
+                latency = self._now() - published
+                self._latencies.append(latency)
+                self._run_latencies.append(latency)
             if answered < self._sample_stamp_ns:
                 self.counters['late_commands'] += 1
                 if self.mode == 'lockstep':
                     return
-            else:
-                latency = self._now() - self._last_sample_wall
-                self._latencies.append(latency)
-                self._run_latencies.append(latency)
         if not math.isfinite(value):
             key = 'rejected_nan' if math.isnan(value) else 'rejected_inf'
             self.counters[key] += 1
@@ -305,6 +313,10 @@ class MotorDriverNode(BusNode):
         msg.effort = [motor.effort_n_m]
         self._sample_stamp_ns = stamp_ns
         self._last_sample_wall = self._now()
+        self._published_wall[stamp_ns] = self._last_sample_wall
+        self._published_order.append(stamp_ns)
+        if len(self._published_order) > LATENCY_MEMORY:
+            del self._published_wall[self._published_order.popleft()]
         self._motor_pub.publish(msg)
         if self._encoder_pub is not None and truth is not None:
             enc = self._encoder_msg
