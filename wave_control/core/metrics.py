@@ -1,10 +1,12 @@
-"""Figures of merit (SI): estimation errors against the encoders, step-response metrics.
+"""Figures of merit (SI): estimation errors against the encoders, step-response metrics,
+run-long latency percentiles.
 
 Step metrics come from python-control's ``step_info`` (2 % settling band).
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from typing import Any
 
@@ -58,3 +60,46 @@ def step_metrics(time_s: NDArray[np.float64], position_m: NDArray[np.float64], *
         'steady_state_error_m': float(np.mean(yy[-tail:]) - height),
         'stable': bool(np.max(np.abs(yy)) < 10.0 * abs(height)),
     }
+
+
+class LatencyHistogram:
+    """Percentiles of a run's latencies [s] in bounded memory (a node may run for days).
+
+    Log-spaced bins ``relative_width`` wide from ``low_s`` to ``high_s``; a percentile (the
+    sample of that rank) is the upper edge of its bin, within ``relative_width`` above it; the
+    maximum is exact.
+    Adding a sample allocates nothing.
+    """
+
+    def __init__(self, *, low_s: float = 1e-6, high_s: float = 100.0,
+                 relative_width: float = 0.01) -> None:
+        self._low_s = low_s
+        self._log_low = math.log(low_s)
+        self._growth = 1.0 + relative_width
+        self._per_log = 1.0 / math.log1p(relative_width)
+        self._counts = [0] * (int(math.log(high_s / low_s) * self._per_log) + 2)
+        self.count = 0
+        self.max_s = 0.0
+
+    def add(self, latency_s: float) -> None:
+        """Count one latency [s]."""
+        if latency_s > self._low_s:
+            index = min(int((math.log(latency_s) - self._log_low) * self._per_log) + 1,
+                        len(self._counts) - 1)
+        else:
+            index = 0
+        self._counts[index] += 1
+        self.count += 1
+        self.max_s = max(self.max_s, latency_s)
+
+    def percentile(self, percent: float) -> float:
+        """The ``percent`` (0-100) percentile [s]; NaN without samples."""
+        if not self.count:
+            return float('nan')
+        wanted = percent / 100.0 * self.count
+        seen = 0
+        for index, count in enumerate(self._counts):
+            seen += count
+            if count and seen >= wanted:
+                return min(self._low_s * self._growth ** index, self.max_s)
+        return self.max_s

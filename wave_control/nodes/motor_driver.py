@@ -24,12 +24,10 @@ from __future__ import annotations
 import itertools
 import math
 import time
-from array import array
-from collections import deque
+from collections import OrderedDict
 from collections.abc import Mapping
 from typing import Any
 
-import numpy as np
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
@@ -37,6 +35,7 @@ from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
 from wave_control.core.errors import ParameterError
+from wave_control.core.metrics import LatencyHistogram
 from wave_control.core.params import ParamSpec
 from wave_control.core.rig import RIG_PARAMS, RigConfig
 from wave_control.io.topics import (
@@ -152,9 +151,8 @@ class MotorDriverNode(BusNode):
         self._window_max = [0.0, 0]  # torque applied, periods held: since the last diagnostics
         self._command_answered: int | None = None
         self._latencies: list[float] = []
-        self._run_latencies = array('d')  # the whole run's, summarised at close [s]
-        self._published_wall: dict[int, float] = {}  # stamp → when it was published
-        self._published_order: deque[int] = deque()
+        self._run_latencies = LatencyHistogram()  # the whole run's, summarised at close
+        self._published_wall: OrderedDict[int, float] = OrderedDict()  # stamp → published at
         self._tick_times: list[float] = []
         self._last_sample_wall = 0.0
         self._sample_stamp_ns = 0
@@ -246,7 +244,7 @@ class MotorDriverNode(BusNode):
             if published is not None:  # late answers too: the figure is not cut at a period
                 latency = self._now() - published
                 self._latencies.append(latency)
-                self._run_latencies.append(latency)
+                self._run_latencies.add(latency)
             if answered < self._sample_stamp_ns:
                 self.counters['late_commands'] += 1
                 if self.mode == 'lockstep':
@@ -314,9 +312,8 @@ class MotorDriverNode(BusNode):
         self._sample_stamp_ns = stamp_ns
         self._last_sample_wall = self._now()
         self._published_wall[stamp_ns] = self._last_sample_wall
-        self._published_order.append(stamp_ns)
-        if len(self._published_order) > LATENCY_MEMORY:
-            del self._published_wall[self._published_order.popleft()]
+        if len(self._published_wall) > LATENCY_MEMORY:
+            self._published_wall.popitem(last=False)
         self._motor_pub.publish(msg)
         if self._encoder_pub is not None and truth is not None:
             enc = self._encoder_msg
@@ -398,12 +395,12 @@ class MotorDriverNode(BusNode):
         """Release the motor; say how many samples were published (for the recorder's loss)."""
         self.backend.close()
         self.get_logger().info(f"published {self.counters['samples']} samples")
-        if self._run_latencies:
-            p50, p99, peak = np.percentile(np.asarray(self._run_latencies), [50, 99, 100])
+        run = self._run_latencies
+        if run.count:
             self.get_logger().info(
-                f'sample-to-command latency at the driver: p50 {p50 * 1e3:.3f} ms, p99 '
-                f'{p99 * 1e3:.3f} ms, max {peak * 1e3:.3f} ms over {len(self._run_latencies)} '
-                'commands')
+                f'sample-to-command latency at the driver: p50 {run.percentile(50) * 1e3:.3f} '
+                f'ms, p99 {run.percentile(99) * 1e3:.3f} ms, max {run.max_s * 1e3:.3f} ms over '
+                f'{run.count} commands')
 
     # ----------------------------------------------------------------- diagnostics
     def _publish_diagnostics(self) -> None:
