@@ -120,11 +120,10 @@ class LocalBus:
             self._wake.reset()
             return
         self._queue.extend((callback, msg) for callback in callbacks)
+        self._delivered_topics.add(topic)
         if self._draining:
-            self._delivered_topics.add(topic)
             return
         self._draining = True
-        self._delivered_topics.add(topic)
         try:
             queue = self._queue
             while queue:
