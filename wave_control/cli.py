@@ -108,7 +108,7 @@ def _bench(args: argparse.Namespace) -> int:
 
     rates = [float(r) for r in args.rates.split(',')]
     print(table(bench(duration_s=args.duration, rates=rates, out=Path(args.out),
-                      realtime_priority=args.realtime_priority)))
+                      realtime_priority=args.realtime_priority, runs=args.runs)))
     print(f'wrote {args.out}/bench.json')
     return 0
 
@@ -182,6 +182,8 @@ def build_parser() -> argparse.ArgumentParser:
     ben.add_argument('--duration', type=float, default=60.0, help='seconds per graph run')
     ben.add_argument('--rates', default='1000,2000', help='comma-separated rates [Hz]')
     ben.add_argument('--out', default='out/bench', help='folder for bench.json and logs')
+    ben.add_argument('--runs', type=int, default=1, choices=range(1, 100), metavar='1-99',
+                     help='runs of every configuration; the table gives medians and ranges')
     ben.add_argument('--realtime-priority', type=int, default=0, choices=range(0, 98),
                      metavar='0-97', help='SCHED_FIFO priority of the nodes (the driver one '
                      'above); 0 = the normal scheduler')

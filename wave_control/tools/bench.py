@@ -192,21 +192,72 @@ def per_sample_cost_us(samples: int = 5000, *, all_methods: bool = True) -> floa
     return (time.perf_counter() - started) / samples * 1e6
 
 
-def bench(*, duration_s: float, rates: list[float], out: Path,
-          realtime_priority: int = 0) -> dict[str, Any]:
-    """All the figures; also written to ``out/bench.json``."""
-    results: dict[str, Any] = {'graph': []}
-    for composed in (False, True):
-        for rate in rates:
-            folder = out / f"{'composed' if composed else 'processes'}_{rate:g}"
-            results['graph'].append(graph_run(composed=composed, rate_hz=rate,
-                                              duration_s=duration_s, out=folder,
-                                              realtime_priority=realtime_priority))
-    results['batch_samples_per_s'] = batch_throughput()
-    results['per_sample_cost_us'] = per_sample_cost_us()
-    results['per_sample_cost_chosen_method_us'] = per_sample_cost_us(all_methods=False)
-    (out / 'bench.json').write_text(json.dumps(results, indent=2) + '\n', encoding='utf-8')
-    return results
+def wakeup_cpu_us(count: int = 2000) -> float:
+    """CPU [µs] one sleep and wake-up of a thread costs on this machine (a 1 ms sleep).
+
+    Every message between processes costs a few of these; it bounds what Python nodes reach.
+    """
+    started = time.process_time()
+    for _ in range(count):
+        time.sleep(0.001)
+    return (time.process_time() - started) / count * 1e6
+
+
+SPREAD = ('on_time_fraction', 'latency_p99_s', 'driver_latency_p99_s')
+"""Row figures whose range over the runs is reported beside the median."""
+
+
+def _median(values: list[Any]) -> Any:
+    return None if any(v is None for v in values) else float(np.median(values))
+
+
+def median_row(rows: list[dict[str, Any]]) -> dict[str, Any]:
+    """One graph configuration over several runs: the median of every figure, some ranges."""
+    first = rows[0]
+    row: dict[str, Any] = {}
+    for key, value in first.items():
+        values = [r[key] for r in rows]
+        if key == 'cpu_fraction':
+            row[key] = {name: _median([r[key].get(name) for r in rows]) for name in value}
+        elif isinstance(value, (int, float)) and not isinstance(value, bool):
+            row[key] = _median(values)
+        else:
+            row[key] = value
+    row['range'] = {key: [min(r[key] for r in rows), max(r[key] for r in rows)]
+                    for key in SPREAD if all(r[key] is not None for r in rows)}
+    return row
+
+
+def bench(*, duration_s: float, rates: list[float], out: Path, realtime_priority: int = 0,
+          runs: int = 1) -> dict[str, Any]:
+    """All the figures, medians over ``runs`` runs; also written to ``out/bench.json``.
+
+    The JSON keeps every run under ``runs``; ``graph`` and the scalar figures are medians.
+    """
+    every: list[dict[str, Any]] = []
+    for run in range(runs):
+        results: dict[str, Any] = {'graph': []}
+        for composed in (False, True):
+            for rate in rates:
+                folder = out / (f'run{run + 1}' if runs > 1 else '') / (
+                    f"{'composed' if composed else 'processes'}_{rate:g}")
+                results['graph'].append(graph_run(composed=composed, rate_hz=rate,
+                                                  duration_s=duration_s, out=folder,
+                                                  realtime_priority=realtime_priority))
+        results['batch_samples_per_s'] = batch_throughput()
+        results['per_sample_cost_us'] = per_sample_cost_us()
+        results['per_sample_cost_chosen_method_us'] = per_sample_cost_us(all_methods=False)
+        every.append(results)
+    summary: dict[str, Any] = {
+        'runs': every,
+        'graph': [median_row(list(rows)) for rows in zip(*(r['graph'] for r in every),
+                                                          strict=True)],
+        'wakeup_cpu_us': wakeup_cpu_us(),
+    }
+    for key in ('batch_samples_per_s', 'per_sample_cost_us', 'per_sample_cost_chosen_method_us'):
+        summary[key] = _median([r[key] for r in every])
+    (out / 'bench.json').write_text(json.dumps(summary, indent=2) + '\n', encoding='utf-8')
+    return summary
 
 
 def table(results: dict[str, Any]) -> str:
@@ -219,17 +270,32 @@ def table(results: dict[str, Any]) -> str:
              f"{'mode':<12} {'scheduler':<13} {'Hz asked':>8} {'Hz got':>8} {'on time':>8} "
              f"{'missed':>7} {'p50 ms':>8} {'p99 ms':>8} {'max ms':>8} "
              f"{'p50 ms':>8} {'p99 ms':>8} {'max ms':>8}  cpu"]
+    runs = len(results.get('runs', ())) or 1
     for row in results['graph']:
-        cpu = ', '.join(f'{k} {v:.0%}' for k, v in row['cpu_fraction'].items())
+        cpu = ', '.join(f'{k} {v or 0:.0%}' for k, v in row['cpu_fraction'].items())
         lines.append(f"{row['mode']:<12} {row['scheduler']:<13} {row['requested_hz']:>8.0f} "
                      f"{(row['rate_hz'] or 0):>8.1f} {(row['on_time_fraction'] or 0):>8.3%} "
-                     f"{row['missed_cycles']:>7} {ms(row['latency_p50_s']):>8} "
+                     f"{row['missed_cycles']:>7.0f} {ms(row['latency_p50_s']):>8} "
                      f"{ms(row['latency_p99_s']):>8} {ms(row['latency_max_s']):>8} "
                      f"{ms(row['driver_latency_p50_s']):>8} {ms(row['driver_latency_p99_s']):>8} "
                      f"{ms(row['driver_latency_max_s']):>8}  {cpu}")
+        spread = row.get('range', {})
+        if runs > 1 and spread:
+            parts = [f"on time {spread['on_time_fraction'][0]:.3%}-"
+                     f"{spread['on_time_fraction'][1]:.3%}"] if 'on_time_fraction' in spread else []
+            parts += [f"p99 {where} {ms(spread[key][0])}-{ms(spread[key][1])} ms"
+                      for key, where in (('latency_p99_s', 'at the bench'),
+                                         ('driver_latency_p99_s', 'at the driver'))
+                      if key in spread]
+            lines.append(f"{'':<12} range over {runs} runs: {', '.join(parts)}")
+    if runs > 1:
+        lines.append(f'medians of {runs} runs')
     lines.append(f"batch closed loop: {results['batch_samples_per_s']:.3g} samples/s; online "
                  'observer + estimator + controller: '
                  f"{results['per_sample_cost_us']:.1f} µs/sample (every estimator method), "
                  f"{results['per_sample_cost_chosen_method_us']:.1f} µs/sample (the chosen one, "
                  'all_methods: false, as in the graph runs)')
+    if 'wakeup_cpu_us' in results:
+        lines.append(f"one sleep and wake-up of a thread costs {results['wakeup_cpu_us']:.1f} µs "
+                     'of CPU here')
     return '\n'.join(lines)
