@@ -11,6 +11,8 @@
   <maintainer email="wave_control@example.org">wave_control maintainers</maintainer>
   <license>Apache-2.0</license>
 
+  <!-- Every key below is a rosdep key: ROS packages from ros/rosdistro jazzy/distribution.yaml,
+       the others from rosdep/python.yaml (test/test_package_xml.py names the line of each). -->
   <exec_depend>rclpy</exec_depend>
   <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
@@ -20,13 +22,25 @@
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
+  <exec_depend>launch</exec_depend>
+  <exec_depend>launch_ros</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-scipy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
-  <exec_depend>python3-rosbags</exec_depend>
-  <exec_depend>python3-control</exec_depend>
+  <!-- pip keys: rosdep installs them with pip (Ubuntu 24.04: PIP_BREAK_SYSTEM_PACKAGES=1). -->
+  <exec_depend>python3-rosbags-pip</exec_depend>
+  <exec_depend>python-control-pip</exec_depend>
+  <!-- There is no rosdep key for the Python `mcap` reader that `recover` uses; this key's pip
+       package (mcap-ros2-support) depends on it, so it brings it. -->
+  <exec_depend>mcap-ros2-support</exec_depend>
+  <!-- The canopen backend of motor_driver (pip extra `canopen`). -->
+  <exec_depend>canopen-pip</exec_depend>
+  <exec_depend>python3-can</exec_depend>
 
+  <test_depend>ament_copyright</test_depend>
+  <test_depend>ament_flake8</test_depend>
+  <test_depend>ament_pep257</test_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>
