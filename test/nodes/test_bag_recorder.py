@@ -7,10 +7,17 @@ import signal
 import time
 
 import numpy as np
+import yaml
 from sensor_msgs.msg import JointState
 
 from wave_control.io.bag import read_bag, read_custom_data
 from wave_control.io.recording import recover
+
+
+def _offered_qos(bag) -> dict[str, list]:
+    info = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    return {t['topic_metadata']['name']: t['topic_metadata']['offered_qos_profiles']
+            for t in info['topics_with_message_count']}
 
 
 def _published(driver) -> int:
@@ -83,6 +90,10 @@ def test_sigterm_twice_still_closes_the_bag(start_node, probe, tmp_path):
     assert recorder.process.wait(20.0) == 0, recorder.output()
     topics = read_bag(bag)
     assert len(topics['/motor/joint_states'].stamp_ns) == _published(driver)
+    assert sorted(p.name for p in bag.iterdir()) == ['bag_0.db3', 'metadata.yaml']  # rosbag2's
+    offered = _offered_qos(bag)
+    assert offered['/motor/joint_states'][0]['reliability'] in ('reliable', 'best_effort')
+    assert offered['/motor/effort_command'] == []  # listed at close; nobody published it
 
 
 def test_unwritable_target_is_a_clear_error(start_node, tmp_path):
@@ -96,7 +107,7 @@ def test_unwritable_target_is_a_clear_error(start_node, tmp_path):
 
 
 def test_zstd_split_and_topic_regex(start_node, probe, tmp_path):
-    """Compressed mcap, split by size into ``<output>_NNN`` bags, topics chosen by regex."""
+    """Compressed mcap split by size into files of one bag, topics chosen by regex."""
     output = tmp_path / 'bag'
     recorder = start_node('bag_recorder', {
         'output': str(output), 'compression': 'zstd', 'split_size_mb': 0.2,
@@ -108,15 +119,21 @@ def test_zstd_split_and_topic_regex(start_node, probe, tmp_path):
     assert driver.wait(30.0) == 0
     probe.spin_for(0.5)
     assert recorder.stop() == 0
-    parts = sorted(tmp_path.glob('bag_[0-9]*'))
-    assert len(parts) >= 2, recorder.output()
-    motor = np.concatenate([read_bag(p)['/motor/joint_states'].stamp_ns for p in parts])
-    assert len(np.unique(motor)) == _published(driver)
-    assert any('/encoders/joint_states' in read_bag(p) for p in parts)
+    info = yaml.safe_load((output / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    names = info['relative_file_paths']
+    assert len(names) >= 2, recorder.output()
+    assert names == [f'bag_{n}.mcap' for n in range(len(names))]  # as rosbag2 names a split
+    assert sorted(p.name for p in output.iterdir()) == sorted([*names, 'metadata.yaml'])
+    assert sum(f['message_count'] for f in info['files']) == info['message_count']
+    topics = read_bag(output)
+    assert len(np.unique(topics['/motor/joint_states'].stamp_ns)) == _published(driver)
+    assert '/encoders/joint_states' in topics
+    assert _offered_qos(output)['/encoders/joint_states']
+    parts = [output / names[0]]
     from mcap.records import Chunk
     from mcap.stream_reader import StreamReader
 
-    with open(next(parts[0].glob('*.mcap')), 'rb') as stream:
+    with open(parts[0], 'rb') as stream:
         chunks = [r for r in StreamReader(stream, emit_chunks=True).records
                   if isinstance(r, Chunk)]
     assert chunks and all(chunk.compression == 'zstd' for chunk in chunks)

@@ -13,9 +13,10 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from rosbags.rosbag2 import Reader, StoragePlugin, Writer
+from rosbags.rosbag2 import Reader, StoragePlugin
 from rosbags.typesys import Stores, get_typestore
 
+from wave_control.io.rosbag2_files import Rosbag2Writer
 from wave_control.io.topics import FLOAT64_ARRAY, JOINT_STATE
 
 TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
@@ -55,11 +56,10 @@ def float_array(values: Iterable[float], label: str | None = None) -> Any:
 
 
 class BagWriter:
-    """A rosbag2 writer for the contract topics (context manager)."""
+    """A rosbag2 writer for the contract topics (context manager); files ``<bag>_0.<ext>``."""
 
     def __init__(self, path: Path | str, *, storage: str = 'mcap') -> None:
-        self._writer = Writer(Path(path), version=Writer.VERSION_LATEST,
-                              storage_plugin=STORAGE[storage])
+        self._writer = Rosbag2Writer(Path(path), storage_plugin=STORAGE[storage])
         self._connections: dict[str, Any] = {}
 
     def __enter__(self) -> BagWriter:

@@ -5,8 +5,11 @@ The standard rosbags writer commits sqlite3 only at close and writes an mcap chu
 ``flush_period_s``: for mcap it closes the pending chunk (a complete, self-contained record in
 the file), for sqlite3 it commits the transaction; both are followed by an ``fsync``. A SIGKILL
 therefore loses at most the last flush period. :func:`recover` turns such a bag back into a
-readable one: it reads the complete chunks of the mcap file (or the committed rows of the
-sqlite3 database) and writes a new bag with a ``metadata.yaml``.
+readable one: it reads the complete chunks of the mcap files (or the committed rows of the
+sqlite3 databases) and writes a new bag with a ``metadata.yaml``. Files are named as rosbag2
+names them (``<bag>_0.mcap``; a split starts ``<bag>_1.mcap`` of the same bag), see
+:mod:`wave_control.io.rosbag2_files`; ``recover`` also reads bags of the older ``<bag>.mcap``
+layout.
 """
 
 from __future__ import annotations
@@ -20,10 +23,13 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
-from rosbags.rosbag2 import CompressionFormat, CompressionMode, Writer
+from rosbags.interfaces import Qos
+from rosbags.rosbag2 import CompressionFormat, CompressionMode
+from rosbags.rosbag2.metadata import parse_qos
 
 from wave_control.core.errors import WaveControlError
 from wave_control.io.bag import STORAGE, TYPESTORE
+from wave_control.io.rosbag2_files import Rosbag2Writer, storage_files
 
 
 class RecordingError(WaveControlError):
@@ -49,8 +55,7 @@ class SafeBagWriter:
         if not os.access(self.path.parent, os.W_OK):
             raise RecordingError(f"'{self.path.parent}' is not writable")
         self.storage = storage
-        self._writer = Writer(self.path, version=Writer.VERSION_LATEST,
-                              storage_plugin=STORAGE[storage])
+        self._writer = Rosbag2Writer(self.path, storage_plugin=STORAGE[storage])
         if compression == 'zstd':
             mode = CompressionMode.STORAGE if storage == 'mcap' else CompressionMode.MESSAGE
             self._writer.set_compression(mode, CompressionFormat.ZSTD)
@@ -58,19 +63,35 @@ class SafeBagWriter:
         self.flush_period_s = flush_period_s
         self._last_flush = time.monotonic()
         self.counts: dict[str, int] = {}
-        self.bytes_written = 0
+        self.bytes_written = 0  # in the current file
         self.closed = False
         try:
             self._writer.open()
         except OSError as exc:
             raise RecordingError(f"cannot open '{self.path}': {exc.strerror}") from exc
 
-    def add_topic(self, topic: str, msgtype: str) -> None:
-        """Declare a topic (``pkg/msg/Type``) before writing to it."""
+    @property
+    def file_path(self) -> Path:
+        """The storage file being written (``<bag>_<n>.mcap`` or ``.db3``)."""
+        return self._writer.file_path
+
+    def has_topic(self, topic: str) -> bool:
+        """Whether ``topic`` was declared."""
+        return topic in self._connections
+
+    def add_topic(self, topic: str, msgtype: str, qos: list[Qos] | tuple[Qos, ...] = ()) -> None:
+        """Declare a topic (``pkg/msg/Type``, the publishers' QoS) before writing to it."""
         if topic not in self._connections:
-            self._connections[topic] = self._writer.add_connection(topic, msgtype,
-                                                                   typestore=TYPESTORE)
+            self._connections[topic] = self._writer.add_connection(
+                topic, msgtype, typestore=TYPESTORE, offered_qos_profiles=tuple(qos))
             self.counts[topic] = 0
+
+    def split(self) -> Path:
+        """Close the current file and continue the bag in the next one; returns its path."""
+        path = self._writer.split()
+        self.bytes_written = 0
+        self._last_flush = time.monotonic()
+        return path
 
     def write(self, topic: str, raw: bytes, timestamp_ns: int) -> None:
         """Write one serialised message; flushes when the flush period has passed."""
@@ -106,7 +127,7 @@ class SafeBagWriter:
 
 
 def _mcap_messages(path: Path) -> Iterator[tuple[str, str, str, int, bytes]]:
-    """(topic, type, msgdef, log time, data) of every complete message in an mcap file."""
+    """(topic, type, offered QoS, log time, data) of every complete message in an mcap file."""
     from mcap.records import Channel, Message, Schema
     from mcap.stream_reader import StreamReader
 
@@ -123,7 +144,8 @@ def _mcap_messages(path: Path) -> Iterator[tuple[str, str, str, int, bytes]]:
                 elif isinstance(record, Message):
                     channel = channels[record.channel_id]
                     schema = schemas[channel.schema_id]
-                    yield (channel.topic, schema.name, schema.data.decode(), record.log_time,
+                    yield (channel.topic, schema.name,
+                           channel.metadata.get('offered_qos_profiles', ''), record.log_time,
                            bytes(record.data))
         except Exception:
             return
@@ -132,35 +154,45 @@ def _mcap_messages(path: Path) -> Iterator[tuple[str, str, str, int, bytes]]:
 def _sqlite_messages(path: Path) -> Iterator[tuple[str, str, str, int, bytes]]:
     db = sqlite3.connect(f'file:{path}?mode=ro', uri=True)
     try:
-        topics = {row[0]: (row[1], row[2]) for row in
-                  db.execute('SELECT id, name, type FROM topics')}
+        topics = {row[0]: (row[1], row[2], row[3]) for row in
+                  db.execute('SELECT id, name, type, offered_qos_profiles FROM topics')}
         for topic_id, timestamp, data in db.execute(
                 'SELECT topic_id, timestamp, data FROM messages ORDER BY timestamp'):
-            name, msgtype = topics[topic_id]
-            yield name, msgtype, '', timestamp, bytes(data)
+            name, msgtype, qos = topics[topic_id]
+            yield name, msgtype, qos, timestamp, bytes(data)
     finally:
         db.close()
+
+
+def _parse_qos(text: str) -> list[Qos]:
+    try:
+        return parse_qos(text)
+    except Exception:  # a damaged or foreign QoS text: the messages matter more
+        return []
 
 
 def recover(bag: Path | str, out: Path | str | None = None) -> dict[str, Any]:
     """Rewrite a bag whose writer died into a readable one; returns counts and time span.
 
-    ``out`` defaults to ``<bag>_recovered``. The original is left as it was.
+    ``out`` defaults to ``<bag>_recovered``. The original is left as it was. The files of a split
+    bag are read in order (``_0``, ``_1``, ...); the publishers' QoS are carried over.
     """
     source = Path(bag)
-    files = sorted(source.glob('*.mcap')) or sorted(source.glob('*.db3'))
+    files = storage_files(source) if source.is_dir() else []
     if not files:
         raise RecordingError(f"'{source}' holds no .mcap or .db3 file to recover")
     target = Path(out) if out is not None else source.with_name(source.name + '_recovered')
     if target.exists():
         shutil.rmtree(target)
     storage = 'mcap' if files[0].suffix == '.mcap' else 'sqlite3'
+    files = [f for f in files if f.suffix == files[0].suffix]
     reader = _mcap_messages if storage == 'mcap' else _sqlite_messages
     writer = SafeBagWriter(target, storage=storage, flush_period_s=3600.0)
     first, last = None, None
     for path in files:
-        for topic, msgtype, _msgdef, timestamp, data in reader(path):
-            writer.add_topic(topic, msgtype)
+        for topic, msgtype, qos, timestamp, data in reader(path):
+            if not writer.has_topic(topic):
+                writer.add_topic(topic, msgtype, _parse_qos(qos))
             writer.write(topic, data, timestamp)
             first = timestamp if first is None else min(first, timestamp)
             last = timestamp if last is None else max(last, timestamp)

@@ -5,7 +5,11 @@ flushes every ``flush_period_s`` (see :mod:`wave_control.io.recording`): a SIGKI
 most that much, and ``python -m wave_control recover BAG`` makes such a bag readable.
 SIGINT/SIGTERM close the bag cleanly; further signals during the close are ignored. Per-topic
 message counts and stamp gaps go into the bag's custom metadata (``wave_control.messages``,
-``wave_control.gaps``). A bag can be split by size or duration into ``<output>_NNN`` bags.
+``wave_control.gaps``). Files are named as rosbag2 names them: ``<output>/<output>_0.mcap``;
+a split by size or duration continues the same bag in ``<output>_1.mcap``, ... (one
+``metadata.yaml`` lists them all). A topic enters the bag with its first message, with the
+QoS its publishers offer (``offered_qos_profiles``); a topic that never sent one is listed at
+close with the QoS of the publishers seen by then.
 """
 
 from __future__ import annotations
@@ -19,8 +23,17 @@ import sys
 from typing import Any
 
 import rclpy
+from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rosbags.interfaces import (
+    Qos,
+    QosDurability,
+    QosHistory,
+    QosLiveliness,
+    QosReliability,
+    QosTime,
+)
 
 from wave_control.core.errors import WaveControlError
 from wave_control.core.params import ParamSpec
@@ -39,6 +52,7 @@ CONTRACT_TOPICS = {
     'controller/reference': 'std_msgs/msg/Float64MultiArray',
     '/diagnostics': 'diagnostic_msgs/msg/DiagnosticArray',
 }
+_INFINITE = (2_147_483_647, 4_294_967_295)  # rmw's infinite duration, as rosbag2 writes it
 _STAMPED = {'sensor_msgs/msg/JointState', 'diagnostic_msgs/msg/DiagnosticArray'}
 
 RECORDER_PARAMS: tuple[ParamSpec, ...] = (
@@ -69,6 +83,21 @@ def message_class(msgtype: str) -> type:
     return getattr(importlib.import_module(f'{package}.msg'), name)
 
 
+def rosbag2_qos(profile: QoSProfile) -> Qos:
+    """An rclpy QoS profile as rosbags writes it into ``offered_qos_profiles``."""
+    def time(duration: Duration) -> QosTime:
+        sec, nsec = divmod(duration.nanoseconds, 1_000_000_000)
+        return QosTime(*_INFINITE) if sec >= _INFINITE[0] else QosTime(sec, nsec)
+
+    return Qos(history=QosHistory[profile.history.name], depth=profile.depth,
+               reliability=QosReliability[profile.reliability.name],
+               durability=QosDurability[profile.durability.name],
+               deadline=time(profile.deadline), lifespan=time(profile.lifespan),
+               liveliness=QosLiveliness[profile.liveliness.name],
+               liveliness_lease_duration=time(profile.liveliness_lease_duration),
+               avoid_ros_namespace_conventions=profile.avoid_ros_namespace_conventions)
+
+
 def header_stamp_ns(raw: bytes) -> int:
     """``header.stamp`` of a CDR message whose first field is a std_msgs/Header."""
     sec, nanosec = struct.unpack_from('<iI', raw, 4)
@@ -84,8 +113,10 @@ class BagRecorderNode(Node):
         if not self.values['output']:
             raise RecordingError("parameter 'output' is required: the bag folder to create")
         self.done = False
-        self._part = 0
-        self._writer = self._open_writer()
+        self._writer = SafeBagWriter(self.values['output'], storage=self.values['storage'],
+                                     compression=self.values['compression'],
+                                     flush_period_s=self.values['flush_period_s'])
+        self._opened_ns = self.get_clock().now().nanoseconds
         self._counts: dict[str, int] = {}
         self._gaps: dict[str, int] = {}
         self._last_stamp: dict[str, int] = {}
@@ -109,19 +140,10 @@ class BagRecorderNode(Node):
         self.create_timer(1.0, self._publish_diagnostics)
         self.get_logger().info(f"recording {sorted(self._types)} to {self._writer.path}")
 
-    def _bag_path(self) -> str:
-        output = self.values['output']
-        split = self.values['split_size_mb'] > 0 or self.values['split_duration_s'] > 0
-        return f'{output}_{self._part:03d}' if split else output
-
-    def _open_writer(self) -> SafeBagWriter:
-        writer = SafeBagWriter(self._bag_path(), storage=self.values['storage'],
-                               compression=self.values['compression'],
-                               flush_period_s=self.values['flush_period_s'])
-        self._opened_ns = self.get_clock().now().nanoseconds
-        for topic, msgtype in getattr(self, '_types', {}).items():
-            writer.add_topic(topic, msgtype)
-        return writer
+    def _add_to_bag(self, topic: str) -> None:
+        qos = [rosbag2_qos(info.qos_profile)
+               for info in self.get_publishers_info_by_topic(topic)]
+        self._writer.add_topic(topic, self._types[topic], qos)
 
     def _subscribe(self, topic: str, msgtype: str) -> None:
         resolved = self.resolve_topic_name(topic)
@@ -130,7 +152,6 @@ class BagRecorderNode(Node):
         self._types[resolved] = msgtype
         self._counts[resolved] = 0
         self._gaps[resolved] = 0
-        self._writer.add_topic(resolved, msgtype)
         self.create_subscription(message_class(msgtype), topic,
                                  lambda raw, t=resolved: self._on_message(t, raw), self._qos,
                                  raw=True)
@@ -152,6 +173,8 @@ class BagRecorderNode(Node):
                 self._gaps[topic] += 1
             self._last_stamp[topic] = stamp
         try:
+            if not self._writer.has_topic(topic):
+                self._add_to_bag(topic)
             self._writer.write(topic, raw, now)
             self._maybe_split(now)
         except (OSError, RecordingError) as exc:
@@ -163,11 +186,13 @@ class BagRecorderNode(Node):
         duration = self.values['split_duration_s'] * 1e9
         if (size and self._writer.bytes_written >= size) or (
                 duration and now_ns - self._opened_ns >= duration):
-            self._finish(self._writer)
-            self._part += 1
-            self._writer = self._open_writer()
+            self._writer.split()
+            self._opened_ns = now_ns
 
     def _finish(self, writer: SafeBagWriter) -> None:
+        for topic in self._types:
+            if not writer.has_topic(topic):
+                self._add_to_bag(topic)
         writer.set_custom_data('wave_control.messages', json.dumps(writer.counts))
         writer.set_custom_data('wave_control.gaps', json.dumps(self._gaps))
         writer.close()

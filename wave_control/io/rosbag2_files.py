@@ -1,0 +1,184 @@
+"""A rosbags writer that lays a bag out as rosbag2 does: ``<bag>_0.mcap``, ``<bag>_1.mcap``, ...
+
+rosbags' own :class:`~rosbags.rosbag2.Writer` writes one file named ``<bag>.mcap``; rosbag2
+(``ros2 bag record``) names its files ``<bag>_<n>.<ext>``, starts a new file of the *same* bag
+at a split, and lists every file in one ``metadata.yaml`` (``relative_file_paths`` and
+``files``, each with its start, duration and message count). ``ros2 bag reindex`` only finds
+``_<n>`` files. :class:`Rosbag2Writer` keeps rosbags' storage plugins, connections and metadata
+format, and adds that naming and :meth:`Rosbag2Writer.split`. Every file is self-contained
+(schemas and channels are repeated), as with rosbag2.
+"""
+
+from __future__ import annotations
+
+import re
+from io import StringIO
+from pathlib import Path
+from typing import Any
+
+from rosbags.interfaces import Connection, ConnectionExtRosbag2, Qos
+from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin, Writer
+from rosbags.rosbag2.errors import WriterError
+from rosbags.rosbag2.metadata import dump_qos_v9
+from ruamel.yaml import YAML
+
+EXTENSIONS = {StoragePlugin.MCAP: '.mcap', StoragePlugin.SQLITE3: '.db3'}
+
+
+class _FileIn:
+    """Stands in for the bag folder so that a rosbags storage names its file ``<stem>.<ext>``.
+
+    rosbags' storage writers open ``folder / f'{folder.name}.<ext>'``; this object answers
+    ``name`` with the rosbag2 stem and ``/`` with the real folder.
+    """
+
+    def __init__(self, folder: Path, stem: str) -> None:
+        self.folder = folder
+        self.name = stem
+
+    def __truediv__(self, other: str) -> Path:
+        return self.folder / other
+
+
+def file_index(path: Path) -> int:
+    """The ``n`` of a rosbag2 file name ``<bag>_<n>.<ext>`` (-1 when it has none)."""
+    match = re.search(r'_(\d+)$', path.name.split('.', 1)[0])
+    return int(match.group(1)) if match else -1
+
+
+def storage_files(folder: Path) -> list[Path]:
+    """The storage files of a bag folder in write order (``_0``, ``_1``, ..., ``_10``)."""
+    files = [p for p in folder.iterdir() if p.suffix in ('.mcap', '.db3') and p.is_file()]
+    return sorted(files, key=lambda p: (file_index(p), p.name))
+
+
+def _yaml_text(value: Any) -> str:
+    yaml = YAML(typ='safe')
+    yaml.default_flow_style = False
+    stream = StringIO()
+    yaml.dump(value, stream)
+    return stream.getvalue()
+
+
+class Rosbag2Writer(Writer):
+    """rosbags' writer with rosbag2's file names and splits (metadata version 9)."""
+
+    def __init__(self, path: Path | str, *,
+                 storage_plugin: StoragePlugin = StoragePlugin.MCAP) -> None:
+        super().__init__(path, version=9, storage_plugin=storage_plugin)
+        self.closed_files: list[dict[str, Any]] = []
+        self._qos_text: dict[int, str] = {}
+        self._file_start = 2**63 - 1
+        self._file_end = 0
+        self._file_count = 0
+
+    @property
+    def file_path(self) -> Path:
+        """The storage file being written."""
+        return self.path / f'{self.path.name}_{len(self.closed_files)}' \
+            f'{EXTENSIONS[self.storage_plugin]}'
+
+    def set_compression(self, mode: CompressionMode, fmt: CompressionFormat) -> None:
+        """As rosbags, without file compression (rosbag2 deprecates it)."""
+        if mode == CompressionMode.FILE:
+            raise WriterError('file compression is not supported; use storage or message')
+        super().set_compression(mode, fmt)
+
+    def open(self) -> None:
+        """Create the bag folder and its first file ``<bag>_0.<ext>``."""
+        try:
+            self.path.mkdir(mode=0o755, parents=True)
+        except FileExistsError:
+            raise WriterError(f'{self.path} exists already, not overwriting.') from None
+        self.storage = self._new_storage()
+
+    def _new_storage(self) -> Any:
+        stem = self.file_path.stem
+        return self.STORAGE_PLUGINS[self.storage_plugin](_FileIn(self.path, stem),
+                                                         self.compression_mode)
+
+    def add_connection(self, topic: str, msgtype: str, *,
+                       offered_qos_profiles: list[Qos] | tuple[Qos, ...] = (),
+                       **kwargs: Any) -> Connection:
+        """As rosbags; the connection is carried into every later file."""
+        connection = super().add_connection(topic, msgtype,
+                                            offered_qos_profiles=offered_qos_profiles, **kwargs)
+        self._qos_text[connection.id] = _yaml_text(
+            dump_qos_v9(list(offered_qos_profiles))).strip()
+        return connection
+
+    def write(self, connection: Connection, timestamp: int, data: bytes | memoryview) -> None:
+        """As rosbags; also counts the current file's span and messages."""
+        super().write(connection, timestamp, data)
+        self._file_start = min(self._file_start, timestamp)
+        self._file_end = max(self._file_end, timestamp)
+        self._file_count += 1
+
+    def split(self) -> Path:
+        """Close the current file and go on in ``<bag>_<n+1>.<ext>``; returns the new file."""
+        if self.storage is None:
+            raise WriterError('Bag was not opened.')
+        self._close_file()
+        self.storage = self._new_storage()
+        added: set[str] = set()
+        for connection in self.connections:
+            if connection.msgtype not in added:
+                self.storage.add_msgtype(connection)
+                added.add(connection.msgtype)
+            self.storage.add_connection(connection, self._qos_text[connection.id])
+        return self.file_path
+
+    def _close_file(self) -> None:
+        entry = {
+            'path': self.file_path.name,
+            'starting_time': {'nanoseconds_since_epoch': self._file_start},
+            'duration': {'nanoseconds': max(0, self._file_end - self._file_start)},
+            'message_count': self._file_count,
+        }
+        self.closed_files.append(entry)
+        info = self.metadata()['rosbag2_bagfile_information']
+        self.storage.close(self.version, _yaml_text(info).strip())
+        self.storage = None
+        self._file_start, self._file_end, self._file_count = 2**63 - 1, 0, 0
+
+    def metadata(self) -> dict[str, Any]:
+        """``metadata.yaml`` of the files closed so far, as rosbags lays it out."""
+        compressed = self.compression_mode == CompressionMode.MESSAGE
+        duration = max(0, self.max_timestamp - self.min_timestamp)
+        return {
+            'rosbag2_bagfile_information': {
+                'version': self.version,
+                'storage_identifier': self.storage_plugin.name.lower(),
+                'relative_file_paths': [f['path'] for f in self.closed_files],
+                'duration': {'nanoseconds': duration},
+                'starting_time': {'nanoseconds_since_epoch': self.min_timestamp},
+                'message_count': sum(self.counts.values()),
+                'topics_with_message_count': [
+                    {
+                        'topic_metadata': {
+                            'name': c.topic,
+                            'type': c.msgtype,
+                            'serialization_format': c.ext.serialization_format,
+                            'offered_qos_profiles': dump_qos_v9(c.ext.offered_qos_profiles),
+                            'type_description_hash': c.digest,
+                        },
+                        'message_count': self.counts[c.id],
+                    }
+                    for c in self.connections if isinstance(c.ext, ConnectionExtRosbag2)
+                ],
+                'compression_format': self.compression_format if compressed else '',
+                'compression_mode': 'message' if compressed else '',
+                'files': list(self.closed_files),
+                'custom_data': self.custom_data or None,
+                'ros_distro': 'rosbags',
+            },
+        }
+
+    def close(self) -> None:
+        """Close the last file and write ``metadata.yaml`` listing every file."""
+        if self.storage is None:
+            raise WriterError('Bag was not opened.')
+        self._close_file()
+        tmp = self.metapath.with_suffix('.yaml.tmp')
+        tmp.write_text(_yaml_text(self.metadata()), 'utf8')
+        tmp.replace(self.metapath)
