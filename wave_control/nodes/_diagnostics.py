@@ -8,6 +8,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.node import Node
 
 from wave_control.io.topics import DIAGNOSTICS
+from wave_control.nodes import _qos as qos
 from wave_control.nodes._realtime import scheduler_text
 
 OK = DiagnosticStatus.OK
@@ -26,7 +27,7 @@ class Diagnostics:
 
     def __init__(self, node: Node, hardware_id: str = '') -> None:
         self._node = node
-        self._pub = node.create_publisher(DiagnosticArray, DIAGNOSTICS, 10)
+        self._pub = qos.publisher(node, DiagnosticArray, DIAGNOSTICS, 10)
         self._name = f'wave_control{node.get_fully_qualified_name()}'
         self._hardware_id = hardware_id
 

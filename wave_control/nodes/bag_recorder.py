@@ -25,7 +25,7 @@ from typing import Any
 import rclpy
 from rclpy.duration import Duration
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.qos import QoSProfile
 from rosbags.interfaces import (
     Qos,
     QosDurability,
@@ -38,6 +38,7 @@ from rosbags.interfaces import (
 from wave_control.core.errors import WaveControlError
 from wave_control.core.params import ParamSpec
 from wave_control.io.recording import RecordingError, SafeBagWriter
+from wave_control.nodes import _qos as qos
 from wave_control.nodes._diagnostics import ERROR, OK, Diagnostics
 from wave_control.nodes._params import declare
 from wave_control.nodes._runner import make_executor
@@ -73,7 +74,7 @@ RECORDER_PARAMS: tuple[ParamSpec, ...] = (
     ParamSpec(name='rate_hz', default=1000.0, unit='Hz', low=1.0, high=20000.0,
               description='expected sample rate: a stamp step over 1.5 periods is a gap'),
     ParamSpec(name='queue_depth', default=1000, low=1, high=1000000,
-              description='subscription history depth (reliable)'),
+              description='subscription history depth (reliability: see nodes/_qos.py)'),
 )
 
 
@@ -122,8 +123,6 @@ class BagRecorderNode(Node):
         self._last_stamp: dict[str, int] = {}
         self._types: dict[str, str] = {}
         self._gap_ns = 1.5e9 / self.values['rate_hz']
-        self._qos = QoSProfile(depth=self.values['queue_depth'],
-                               reliability=ReliabilityPolicy.RELIABLE)
         self._error = ''
         wanted = [t.strip() for t in self.values['topics'].split(',') if t.strip()]
         for topic in wanted or list(CONTRACT_TOPICS):
@@ -152,9 +151,9 @@ class BagRecorderNode(Node):
         self._types[resolved] = msgtype
         self._counts[resolved] = 0
         self._gaps[resolved] = 0
-        self.create_subscription(message_class(msgtype), topic,
-                                 lambda raw, t=resolved: self._on_message(t, raw), self._qos,
-                                 raw=True)
+        qos.subscription(self, message_class(msgtype), topic,
+                         lambda raw, t=resolved: self._on_message(t, raw),
+                         self.values['queue_depth'], raw=True)
 
     def _discover(self) -> None:
         for name, types in self.get_topic_names_and_types():

@@ -18,7 +18,6 @@ import math
 from collections.abc import Mapping
 from typing import Any
 
-from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
@@ -39,6 +38,7 @@ from wave_control.io.topics import (
     REFERENCE,
     mass_names,
 )
+from wave_control.nodes import _qos as qos
 from wave_control.nodes._diagnostics import ERROR, OK, WARN, Diagnostics
 from wave_control.nodes._joint_input import JointInput, stamp_ns
 from wave_control.nodes._local_bus import BusNode
@@ -78,16 +78,15 @@ class ControllerNode(BusNode):
         self._pairs = StampPairer(values['pairing_window'])
         self.counters = dict.fromkeys(('commands', 'zero_torque_nonfinite', 'rejected_reference'),
                                       0)
-        qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
         gap = values['max_gap_s']
         self._observer_in = JointInput(self, OBSERVER_STATES, [MOTOR_JOINT], max_gap_s=gap,
                                        on_reset=self._reset, reset_on_gap=False)
         self._estimator_in = JointInput(self, ESTIMATOR_STATES, mass_names(n), max_gap_s=gap,
                                         fields=('position', 'velocity'), reset_on_gap=False)
-        self._command_pub = self.create_publisher(Float64MultiArray, EFFORT_COMMAND, qos)
-        self.create_subscription(JointState, OBSERVER_STATES, self._on_observer, qos)
-        self.create_subscription(JointState, ESTIMATOR_STATES, self._on_estimate, qos)
-        self.create_subscription(Float64MultiArray, REFERENCE, self._on_reference, qos)
+        self._command_pub = qos.publisher(self, Float64MultiArray, EFFORT_COMMAND, 100)
+        qos.subscription(self, JointState, OBSERVER_STATES, self._on_observer, 100)
+        qos.subscription(self, JointState, ESTIMATOR_STATES, self._on_estimate, 100)
+        qos.subscription(self, Float64MultiArray, REFERENCE, self._on_reference, 100)
         self._command = Float64MultiArray(data=[0.0])
         self._command.layout.dim = [MultiArrayDimension(label='', size=1, stride=1)]
         self._diagnostics = Diagnostics(self)

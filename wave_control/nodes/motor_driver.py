@@ -28,7 +28,6 @@ from collections import OrderedDict
 from collections.abc import Mapping
 from typing import Any
 
-from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
@@ -46,6 +45,7 @@ from wave_control.io.topics import (
     MOTOR_STATES,
     mass_names,
 )
+from wave_control.nodes import _qos as qos
 from wave_control.nodes._diagnostics import ERROR, OK, WARN, Diagnostics
 from wave_control.nodes._drive_backends import CANOPEN_PARAMS, CanopenBackend, SimBackend
 from wave_control.nodes._local_bus import BusNode
@@ -162,14 +162,13 @@ class MotorDriverNode(BusNode):
 
         # 1000 samples of history: a reader stalled for up to a second (the recorder, while
         # another process starts on a small machine) still gets every sample.
-        qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
-        self._motor_pub = self.create_publisher(JointState, MOTOR_STATES, qos)
-        self._encoder_pub = (self.create_publisher(JointState, ENCODER_STATES, qos)
+        self._motor_pub = qos.publisher(self, JointState, MOTOR_STATES, 1000)
+        self._encoder_pub = (qos.publisher(self, JointState, ENCODER_STATES, 1000)
                              if self.publish_encoders else None)
-        self._clock_pub = (self.create_publisher(Clock, CLOCK, qos)
+        self._clock_pub = (qos.publisher(self, Clock, CLOCK, 1000)
                            if self.mode == 'lockstep' else None)
-        self._command_sub = self.create_subscription(Float64MultiArray, EFFORT_COMMAND,
-                                                     self._on_command, qos)
+        self._command_sub = qos.subscription(self, Float64MultiArray, EFFORT_COMMAND,
+                                               self._on_command, 1000)
         self._motor_msg = JointState(name=[MOTOR_JOINT])
         self._encoder_msg = JointState(name=mass_names(config.n))
         self._diagnostics = Diagnostics(self, hardware_id=self.backend.name)

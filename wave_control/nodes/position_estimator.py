@@ -16,7 +16,6 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
-from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
@@ -33,6 +32,7 @@ from wave_control.io.topics import (
     mass_names,
 )
 from wave_control.io.yaml_params import identification_values
+from wave_control.nodes import _qos as qos
 from wave_control.nodes._diagnostics import OK, WARN, Diagnostics
 from wave_control.nodes._joint_input import JointInput, stamp_ns
 from wave_control.nodes._local_bus import BusNode
@@ -62,16 +62,15 @@ class PositionEstimatorNode(BusNode):
         self.done = False
         self._pairs = StampPairer(values['pairing_window'])
         self.counters = {'published': 0}
-        qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
         gap = values['max_gap_s']
         self._motor_in = JointInput(self, MOTOR_STATES, [MOTOR_JOINT], max_gap_s=gap,
                                     on_reset=self._reset, reset_on_gap=False)
         self._observer_in = JointInput(self, OBSERVER_STATES, [MOTOR_JOINT], max_gap_s=gap,
                                        reset_on_gap=False)
-        self._states_pub = self.create_publisher(JointState, ESTIMATOR_STATES, qos)
-        self._modal_pub = self.create_publisher(Float64MultiArray, MODAL_TORQUES, qos)
-        self.create_subscription(JointState, MOTOR_STATES, self._on_motor, qos)
-        self.create_subscription(JointState, OBSERVER_STATES, self._on_observer, qos)
+        self._states_pub = qos.publisher(self, JointState, ESTIMATOR_STATES, 100)
+        self._modal_pub = qos.publisher(self, Float64MultiArray, MODAL_TORQUES, 100)
+        qos.subscription(self, JointState, MOTOR_STATES, self._on_motor, 100)
+        qos.subscription(self, JointState, OBSERVER_STATES, self._on_observer, 100)
         self._states = JointState(name=mass_names(config.n))
         self._modal = Float64MultiArray()
         bands = len(self.estimator.labels)  # one dimension, its label naming the bands

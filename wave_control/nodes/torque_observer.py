@@ -14,12 +14,12 @@ from collections.abc import Mapping
 from dataclasses import replace
 from typing import Any
 
-from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 
 from wave_control.core.observer import OBSERVER_PARAMS, ObserverConfig, TorqueObserver
 from wave_control.core.params import ParamSpec
 from wave_control.io.topics import MOTOR_JOINT, MOTOR_STATES, OBSERVER_STATES
+from wave_control.nodes import _qos as qos
 from wave_control.nodes._diagnostics import OK, WARN, Diagnostics
 from wave_control.nodes._joint_input import JointInput
 from wave_control.nodes._local_bus import BusNode
@@ -52,11 +52,10 @@ class TorqueObserverNode(BusNode):
         self.observer = TorqueObserver(ObserverConfig.from_params(
             {k: v for k, v in values.items() if k in _FIELDS}))
         self.done = False
-        qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
         self._input = JointInput(self, MOTOR_STATES, [MOTOR_JOINT],
                                  max_gap_s=values['max_gap_s'], on_reset=self.observer.reset)
-        self._pub = self.create_publisher(JointState, OBSERVER_STATES, qos)
-        self.create_subscription(JointState, MOTOR_STATES, self._on_motor, qos)
+        self._pub = qos.publisher(self, JointState, OBSERVER_STATES, 100)
+        qos.subscription(self, JointState, MOTOR_STATES, self._on_motor, 100)
         self._out = JointState(name=[MOTOR_JOINT])
         self._diagnostics = Diagnostics(self)
         guard_changes(self, OBSERVER_PARAMS + NODE_PARAMS + REALTIME_PARAMS, self._apply_changes)
