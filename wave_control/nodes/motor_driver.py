@@ -52,6 +52,7 @@ from wave_control.nodes._local_bus import BusNode
 from wave_control.nodes._params import declare, guard_changes
 from wave_control.nodes._realtime import REALTIME_PARAMS
 from wave_control.nodes._runner import run_node
+from wave_control.nodes._sim_time import keep_system_clock
 
 DRIVER_PARAMS: tuple[ParamSpec, ...] = (
     ParamSpec(name='backend', default='sim', choices=('sim', 'canopen'),
@@ -123,6 +124,8 @@ class MotorDriverNode(BusNode):
                 and not values['canopen.sync_timeout_s']):
             self.backend.sync_timeout_s = 0.1  # no deadline in lockstep: wait for the drive
         self.mode = values['mode']
+        if self.mode == 'lockstep':
+            keep_system_clock(self)  # the source of /clock
         self.command_timeout_periods = values['command_timeout_periods']
         self.lockstep_timeout_s = values['lockstep_timeout_s']
         self.pause_at_ns = round(values['pause_at_s'] * 1e9)
