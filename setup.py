@@ -1,10 +1,10 @@
 """ament_python / setuptools build of wave_control.
 
 `colcon build` installs the executables into ``lib/wave_control`` (see setup.cfg), the ament
-index marker, ``package.xml`` and ``config/`` into ``share/wave_control``. A pip install also
-carries a copy of ``config/`` inside the Python package (``wave_control/_config``) so that the
-configuration files are found without an ament index; an editable install finds them in the
-source tree.
+index marker, ``package.xml``, ``launch/`` and ``config/`` into ``share/wave_control``. A pip
+install also carries a copy of ``config/`` inside the Python package (``wave_control/_config``)
+so that the configuration files are found without an ament index; an editable install finds
+them in the source tree.
 """
 
 import shutil
@@ -53,6 +53,7 @@ setup(
     data_files=[
         ('share/ament_index/resource_index/packages', [f'resource/{PACKAGE}']),
         (f'share/{PACKAGE}', ['package.xml']),
+        (f'share/{PACKAGE}/launch', sorted(glob('launch/*.launch.py'))),
         *config_data_files(),
     ],
     python_requires='>=3.10',

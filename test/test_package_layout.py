@@ -60,6 +60,7 @@ def test_colcon_layout(colcon_install: Path):
     assert (marker / 'wave_control').is_file()
     share = colcon_install / 'share' / 'wave_control'
     assert (share / 'package.xml').is_file()
+    assert (share / 'launch' / 'wave_control.launch.py').is_file()
     shipped = {p.relative_to(REPO / 'config') for p in (REPO / 'config').rglob('*.yaml')}
     installed = {p.relative_to(share / 'config') for p in (share / 'config').rglob('*.yaml')}
     assert shipped and shipped == installed
