@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """ament_python / setuptools build of wave_control.
 
 `colcon build` installs the executables into ``lib/wave_control`` (see setup.cfg), the ament

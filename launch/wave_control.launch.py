@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """The wave_control graph: ``ros2 launch wave_control wave_control.launch.py [name:=value ...]``.
 
 Arguments (see ``ARGUMENTS``): ``backend`` sim | canopen (motor_driver's backend), ``namespace``

@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """Test set-up: a private ROS domain per run, localhost-only discovery, node helpers.
 
 The environment is set before anything imports rclpy, so parallel runs never see each other.

@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """The ROS layout: colcon build into a temporary folder, run an installed executable."""
 
 from __future__ import annotations

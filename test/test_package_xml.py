@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """package.xml names only real rosdep keys, so ``rosdep install --from-paths`` resolves it.
 
 Each key was looked up in ros/rosdistro at commit 8468e88ccd523427f9131e39d2af0938f1c298b2

@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """``python -m wave_control <command>`` (also installed as ``wave-control``)."""
 
 from __future__ import annotations

@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """Find the package's configuration files in every kind of install.
 
 Order: the ament index (``colcon build`` / a ROS install: ``share/wave_control/config``), the

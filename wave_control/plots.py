@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """Figures (matplotlib, headless Agg backend) shared by the tools."""
 
 from __future__ import annotations

@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """CiA 402 states, controlwords and units, without a bus."""
 
 import math

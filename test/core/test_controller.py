@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """Closed loop on the simulated rig: the paper's PID, the collocated PID, wave-based control."""
 
 from __future__ import annotations

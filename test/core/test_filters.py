@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """The shared filters: per-sample and batch paths agree."""
 
 import numpy as np

@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """SampleGate: what it accepts, rejects and resets on."""
 
 from wave_control.core.gate import SampleGate

@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """Impulse identification on the default (noisy) rig."""
 
 from __future__ import annotations

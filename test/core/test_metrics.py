@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """LatencyHistogram: run-long percentiles within the bin width, exact maximum, bounded."""
 
 from __future__ import annotations

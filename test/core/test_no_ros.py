@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """The algorithms and the batch tools run without ROS: importing them loads no rclpy."""
 
 import subprocess

@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """The reflected-torque observer against its transfer function and on the noisy rig."""
 
 from __future__ import annotations

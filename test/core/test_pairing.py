@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """StampPairer: pairs by stamp, drops what can no longer pair."""
 
 from wave_control.core.pairing import StampPairer

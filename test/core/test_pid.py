@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """The PID core: terms, limits, anti-windup, deadband, filter, bad inputs, bumpless changes."""
 
 from __future__ import annotations

@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """The simulated rig: exact discretisation, sensors, limits."""
 
 import numpy as np

@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """ZV / ZVD input shaping."""
 
 from __future__ import annotations

@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """The CiA 402 master against the emulated drive on python-can's virtual bus (no ROS)."""
 
 from __future__ import annotations

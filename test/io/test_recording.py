@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """SafeBagWriter and recover, without ROS: a writer that dies without closing."""
 
 from __future__ import annotations

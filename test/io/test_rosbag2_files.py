@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """Rosbag2Writer: rosbag2's file layout (``<bag>_<n>``, splits in one bag), rosbags' metadata."""
 
 from __future__ import annotations

@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """bag_recorder: nothing lost at full rate, SIGKILL + recover, clean close, bad targets."""
 
 from __future__ import annotations

@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """``composed``: the four nodes on one executor, the control path delivered in-process."""
 
 from __future__ import annotations

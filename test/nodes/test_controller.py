@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """The controller node: the full graph in lockstep equals the batch tool; safety; the graph."""
 
 from __future__ import annotations

@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """LocalBus: in-process delivery in publishing order, never nested, repeats deferred."""
 
 from __future__ import annotations

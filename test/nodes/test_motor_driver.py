@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """The motor_driver node: lockstep repeatability, limits, bad inputs, bad parameters."""
 
 from __future__ import annotations

@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """motor_driver with backend canopen against the emulated CiA 402 drive (python-can virtual).
 
 The emulated drive runs in the driver's process (python-can's virtual bus does not cross

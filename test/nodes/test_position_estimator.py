@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """The position_estimator node: the pipeline online equals batch, the graph, run-time changes."""
 
 from __future__ import annotations

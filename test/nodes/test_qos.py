@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """QoS (nodes/_qos.py): best-effort publishers are matched, reliable ones stay reliable, and
 ``qos_overrides`` from a params file take effect."""
 

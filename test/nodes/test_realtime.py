@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """``realtime_priority``: SCHED_FIFO on every thread of a node's process, or a clear refusal."""
 
 from __future__ import annotations

@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """use_sim_time: nodes follow the lockstep driver's /clock when asked, the wall clock when not;
 the driver, the clock's source, never follows it."""
 

@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """The torque_observer node: online equals batch, bad input is rejected and counted."""
 
 from __future__ import annotations

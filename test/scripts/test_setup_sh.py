@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """Sourcing scripts/setup.sh puts the venv on PATH and leaves the caller's shell as it was.
 
 The tests give setup.sh a stand-in venv (``WAVE_CONTROL_VENV``) whose stamp matches, so the

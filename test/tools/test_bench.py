@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """``bench`` runs and reports (its figures are the benchmark's, never asserted as timings)."""
 
 from __future__ import annotations

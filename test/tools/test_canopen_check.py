@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """canopen-check against the emulated drive: it reports, and it never enables the drive."""
 
 import pytest

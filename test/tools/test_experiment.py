@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """``experiment`` on a live graph against ``simulate`` of the same file; ``analyze`` on bags
 from another writer; ``compare``."""
 

@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """The fault-injection campaign on a live graph: every fault survived, the figures on target."""
 
 from __future__ import annotations

@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """``python -m wave_control simulate``: bag, metrics, excitations, errors."""
 
 from __future__ import annotations

@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """The lumped chain m_1..m_n, k_i, c_i driven through a crank (paper eqs 1-9, 12).
 
 Element ``i`` (spring ``k_i`` and damper ``c_i``) joins node ``i-1`` and mass ``i``; node 0 is

@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """CiA 402 (CANopen drive profile) without a bus: states, controlwords, unit conversions.
 
 Used by the ``canopen`` backend of ``motor_driver`` (the master side) and by the emulated drive

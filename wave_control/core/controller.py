@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """The controller's core: modes, phases and the conversion to a torque command.
 
 Modes: ``hold`` (a stiff PD loop on the motor angle, plus the impulse-test pulse), ``pid``

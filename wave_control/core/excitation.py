@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """Open-loop excitations of the motor, as a current reference [A] sampled at ``t_k``.
 
 Kinds: ``impulse`` (a rectangular pulse of ``width_s``), ``step``, ``sine``, ``chirp``

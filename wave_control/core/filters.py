@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """Small discrete filters shared by the observer and the estimators.
 
 Each runs per sample (``update``) and over a whole record (``run``, through scipy.signal) with

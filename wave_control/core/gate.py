@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """Input checks on joint-state samples, shared by every node that consumes them.
 
 A :class:`SampleGate` accepts a sample (stamp, names, arrays) or says why not, and counts.

@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """The ``hold`` phase: a stiff PD position loop on the motor, plus an optional torque pulse.
 
 Used by the impulse test (the paper's a_i are the chain's modes with the base clamped):

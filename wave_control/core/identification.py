@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """Impulse identification of the chain: natural frequencies and stiffnesses.
 
 Two frequency estimators work on the reflected-torque estimate after the pulse:

@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """Figures of merit (SI): estimation errors against the encoders, step-response metrics,
 run-long latency percentiles.
 

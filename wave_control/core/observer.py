@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """Reflected-torque observer: the disturbance observer of paper eqs 17-20.
 
 With nominal motor parameters ``J_mn``, ``B_mn``, ``k_tn`` the disturbance is

@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """Parameter specifications shared by the nodes (ROS parameters) and the batch tools (YAML).
 
 A :class:`ParamSpec` knows its name, default, unit, allowed range and where its default comes

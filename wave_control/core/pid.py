@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """A PID controller that knows no ROS (after control_toolbox's ``Pid``).
 
 ``u = p e + i ∫e dt + d ė`` with: integral clamp ``[i_min, i_max]`` (on the integral *term*,

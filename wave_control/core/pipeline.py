@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """The per-sample loop shared by the batch tool and the tests: rig → observer → command.
 
 Sample ``k``: the rig is measured, the observer (if any) updates from the motor sample, the

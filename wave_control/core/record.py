@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """A whole run as arrays, one row per sample (SI units); shared by the tools and tests."""
 
 from __future__ import annotations

@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """The simulated rig: DC motor with a current-controlled drive, crank, lumped chain, sensors.
 
 Motor (paper eq 10): ``J_m θ̈ + B_m θ̇ = k_t i_a − τ_ref`` with ``τ_ref = r f_1`` the torque the

@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """Input shaping: ZV and ZVD shapers per mode, convolved, as a filter on a reference.
 
 For a mode of natural frequency ω and damping ζ: ``K = exp(−ζπ/√(1−ζ²))``, half period

@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """Wave-based control after O'Connor, fed by the observer instead of a force sensor.
 
 The actuator position ``x_0 = r θ`` is the sum of a launched wave ``a`` and a returning wave

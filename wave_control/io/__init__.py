@@ -1,1 +1,3 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """File input/output without ROS: rosbag2 files through rosbags, YAML configuration."""

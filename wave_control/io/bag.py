@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """Write and read rosbag2 recordings of the contract topics with rosbags (mcap or sqlite3).
 
 Stamps are integer nanoseconds. The writer stores each message with its ``header.stamp`` as

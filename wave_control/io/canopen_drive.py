@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """The master side of a CiA 402 drive in cyclic synchronous torque mode, over python-can.
 
 :class:`CanopenDrive` configures the drive at start (heartbeat time, mode of operation 10,

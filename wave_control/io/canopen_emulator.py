@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """An emulated CiA 402 drive (and linear-encoder node) on a CAN bus, its shaft the simulated rig.
 
 A ``canopen.LocalNode`` with the project's EDS (``config/canopen/cia402_drive.eds``): its SDO

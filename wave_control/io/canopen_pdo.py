@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """PDO payloads from an object dictionary's mapping entries (shared by the drive and its emulator).
 
 A mapping entry is the UNSIGNED32 ``index << 16 | subindex << 8 | bits`` of objects 0x16xx and

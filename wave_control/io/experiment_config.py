@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """Experiment files: the nodes' parameters and the phases to run.
 
 An experiment YAML looks like::

@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """Crash-safe rosbag2 recording with rosbags, and recovery of a bag whose writer was killed.
 
 The standard rosbags writer commits sqlite3 only at close and writes an mcap chunk only per

@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """A rosbags writer that lays a bag out as rosbag2 does: ``<bag>_0.mcap``, ``<bag>_1.mcap``, ...
 
 rosbags' own :class:`~rosbags.rosbag2.Writer` writes one file named ``<bag>.mcap``; rosbag2

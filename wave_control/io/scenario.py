@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """Scenario files for the batch tools: which rig, observer, control and excitation, how long.
 
 A scenario YAML looks like::

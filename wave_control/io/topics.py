@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """Topic names and joint names of the contract (relative names; a bag stores them absolute)."""
 
 MOTOR_JOINT = 'motor_joint'

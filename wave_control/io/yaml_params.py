@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """Read ROS 2 parameter files and scenario YAML without ROS."""
 
 from __future__ import annotations

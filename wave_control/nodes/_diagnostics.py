@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """Build ``diagnostic_msgs/DiagnosticArray`` messages for a node's status and counters."""
 
 from __future__ import annotations

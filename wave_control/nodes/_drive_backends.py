@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """The motor behind ``motor_driver``: the simulated rig, or a CiA 402 drive over CANopen.
 
 Both backends offer the same few calls the node makes: :meth:`sample` (the measurement at the

@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """Node side of :class:`~wave_control.core.gate.SampleGate`: JointState in, log lines out."""
 
 from __future__ import annotations

@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """In-process delivery of the control path for ``composed`` (what rclcpp calls intra-process).
 
 In one process, rclpy still hands every message to DDS and takes it back: a copy into C, a

@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """Declare ROS parameters from :class:`~wave_control.core.params.ParamSpec` and guard changes."""
 
 from __future__ import annotations

@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """The QoS of every publisher and subscription of the nodes, in one place.
 
 Every entity is created with ``QoSOverridingOptions`` (history, depth, reliability), so a user

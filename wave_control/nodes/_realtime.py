@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """Real-time scheduling of a node's process: SCHED_FIFO on every thread, garbage collector frozen.
 
 On a PC the control loop shares two or four cores with everything else; under the normal

@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """Run a node in the rclpy style with the EventsExecutor and a finite spin loop."""
 
 from __future__ import annotations

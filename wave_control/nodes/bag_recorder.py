@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """``bag_recorder``: record the contract topics to a rosbag2 (mcap or sqlite3) with rosbags.
 
 Raw (serialised) subscriptions, so nothing is deserialised on the way to disk. The writer

@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """``controller``: PID on the estimated position, wave-based control, hold, position moves.
 
 Subscribes ``estimator/joint_states`` and ``observer/joint_states`` (paired by stamp) and

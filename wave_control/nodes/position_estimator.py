@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """``position_estimator``: the position of every mass from the motor's signals alone.
 
 Subscribes ``observer/joint_states`` (θ, ω, τ̂_ref) and ``motor/joint_states`` (effort) and

@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """``torque_observer``: the reflected-torque observer (paper eqs 17-20) as a node.
 
 Subscribes ``motor/joint_states``; publishes ``observer/joint_states`` (name ``[motor_joint]``,

@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """A tool's own rclpy node (experiment, faults, bench): a private context, spun on demand."""
 
 from __future__ import annotations

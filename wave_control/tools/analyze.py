@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """``python -m wave_control analyze BAG --out DIR``: metrics, figures and a report.
 
 Works on any rosbag2 (mcap or sqlite3) with the contract topics, whoever recorded it: signals

@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """``python -m wave_control bench``: does this machine hold the control rate?
 
 Runs the graph (driver in ``realtime``, observer, estimator, PID controller) as separate

@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """``wave-control canopen-check``: is the drive wired and configured? The motor never moves.
 
 Reads, by SDO only, the drive's identity, device type (402 = a CiA 402 drive), its state, the

@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """``python -m wave_control experiment CONFIG --out DIR``: the real thing, one process a node.
 
 Starts ``bag_recorder``, ``torque_observer``, ``position_estimator``, ``controller`` and

@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """The batch twin of ``experiment``: the same phases and events, one process, no graph.
 
 ``simulate`` runs this when its config is an experiment file. Sample ``k`` at stamp

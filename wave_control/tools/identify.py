@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """``python -m wave_control identify BAG --out YAML``: the chain from an impulse-test bag.
 
 Uses ``observer/joint_states`` (τ̂_ref) when the bag has it, else runs the observer core over

@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """``python -m wave_control simulate CONFIG --out DIR``: the rig and pipeline without a graph.
 
 Writes ``DIR/bag`` (rosbag2 with the contract topics and stamps, as the nodes would publish

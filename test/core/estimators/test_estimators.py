@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """Position estimators on the simulated rig (default noise unless stated)."""
 
 from __future__ import annotations

@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """Position estimators: every mass from the motor's signals alone (paper eqs 27-30).
 
 * ``rigid`` (eq 29) — the double integral of τ̂_ref / (r Σm): the chain's centre of mass.

@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """Parameters of the position estimators (shared by the node and the batch tools)."""
 
 from __future__ import annotations

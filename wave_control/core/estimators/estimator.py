@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """The facade the node and the tools use: every method kept running, one published."""
 
 from __future__ import annotations

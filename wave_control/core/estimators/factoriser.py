@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """The paper's reflected-wave factorisation (eq 30) and its rigid special case (eq 29).
 
 The filters are Butterworth SOS (scipy.signal.butter) designed from the identified

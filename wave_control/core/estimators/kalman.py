@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """Steady-state Kalman filter on the full model: motor + crank + chain (exact ZOH).
 
 State ``[θ, x_1..x_n, ω, ẋ_1..ẋ_n]`` (+ the observer's filter state ``z`` when τ̂_ref is used
