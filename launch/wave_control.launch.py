@@ -1,6 +1,7 @@
 # Copyright 2026 wave_control maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""The wave_control graph: ``ros2 launch wave_control wave_control.launch.py [name:=value ...]``.
+"""
+The wave_control graph: ``ros2 launch wave_control wave_control.launch.py [name:=value ...]``.
 
 Arguments (see ``ARGUMENTS``): ``backend`` sim | canopen (motor_driver's backend), ``namespace``
 (every node, e.g. ``rig1``), ``graph`` composed (driver, observer, estimator and controller in
@@ -50,7 +51,7 @@ ARGUMENTS = {
 
 
 def _nodes(context, *_args, **_kwargs):
-    """The graph's Node actions for the arguments' values."""
+    """Return the graph's Node actions for the arguments' values."""
     value = {name: LaunchConfiguration(name).perform(context) for name in ARGUMENTS}
     config = os.path.join(get_package_share_directory(PACKAGE), 'config')
     extra = [path.strip() for path in value['params_file'].split(',') if path.strip()]
@@ -77,7 +78,7 @@ def _nodes(context, *_args, **_kwargs):
 
 
 def generate_launch_description() -> LaunchDescription:
-    """The arguments, then the nodes they choose."""
+    """Return the arguments, then the nodes they choose."""
     declared = [DeclareLaunchArgument(name, default_value=default, description=text,
                                       **({'choices': list(choices)} if choices else {}))
                 for name, (default, choices, text) in ARGUMENTS.items()]

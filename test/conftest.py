@@ -1,19 +1,20 @@
 # Copyright 2026 wave_control maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""Test set-up: a private ROS domain per run, localhost-only discovery, node helpers.
+"""
+Test set-up: a private ROS domain per run, localhost-only discovery, node helpers.
 
 The environment is set before anything imports rclpy, so parallel runs never see each other.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable, Iterator
 import os
+from pathlib import Path
 import signal
 import subprocess
 import sys
 import time
-from collections.abc import Callable, Iterator
-from pathlib import Path
 from typing import Any
 
 import pytest
@@ -107,7 +108,8 @@ class Probe:
         return done()
 
     def call(self, client: Any, request: Any, *, timeout: float = 5.0, attempts: int = 3) -> Any:
-        """Call a service and spin until the answer; resend if none comes within ``timeout``.
+        """
+        Call a service and spin until the answer; resend if none comes within ``timeout``.
 
         The first answer to a new client can be lost while DDS is still matching the client's
         response reader (seen in CI): only for requests that may be repeated (set_parameters).
@@ -124,7 +126,8 @@ class Probe:
         self.spin_until(lambda: False, seconds)
 
     def wait_ready(self, *nodes: str, timeout: float = 30.0) -> bool:
-        """Wait for a /diagnostics status of each named node: it is fully constructed.
+        """
+        Wait for a /diagnostics status of each named node: it is fully constructed.
 
         Starting the driver while another node is still creating its entities was seen to
         leave the driver unheard (Fast DDS), so tests start it only after this.
@@ -152,7 +155,7 @@ class Probe:
 
 @pytest.fixture
 def probe() -> Iterator[Probe]:
-    """A fresh probe node for one test."""
+    """Return a fresh probe node for one test."""
     p = Probe(f'probe_{os.getpid()}')
     yield p
     p.close()

@@ -1,6 +1,7 @@
 # Copyright 2026 wave_control maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""Licence: LICENSE holds the Apache-2.0 text and every Python file names it (SPDX).
+"""
+Licence: LICENSE holds the Apache-2.0 text and every Python file names it (SPDX).
 
 ament_copyright has no PyPI wheel; this test checks what it would: a copyright line and the
 licence identifier at the top of every file, matching package.xml and setup.py.
@@ -9,9 +10,9 @@ licence identifier at the top of every file, matching package.xml and setup.py.
 from __future__ import annotations
 
 import ast
+from pathlib import Path
 import re
 import xml.etree.ElementTree as ET
-from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
 SKIP = {'.venv', '.git', 'build', 'install', 'log', 'out', '__pycache__'}

@@ -6,11 +6,11 @@ from __future__ import annotations
 
 import configparser
 import os
+from pathlib import Path
 import shutil
 import subprocess
 import sys
 import zipfile
-from pathlib import Path
 
 import pytest
 from sensor_msgs.msg import JointState

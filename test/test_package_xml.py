@@ -1,6 +1,7 @@
 # Copyright 2026 wave_control maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""package.xml names only real rosdep keys, so ``rosdep install --from-paths`` resolves it.
+"""
+package.xml names only real rosdep keys, so ``rosdep install --from-paths`` resolves it.
 
 Each key was looked up in ros/rosdistro at commit 8468e88ccd523427f9131e39d2af0938f1c298b2
 (2026-08-22); the comment gives the file and line where it is defined. ROS packages resolve
@@ -11,9 +12,9 @@ system and pip packages through ``rosdep/python.yaml``. pip keys end in ``-pip``
 from __future__ import annotations
 
 import ast
+from pathlib import Path
 import re
 import xml.etree.ElementTree as ET
-from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
 

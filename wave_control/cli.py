@@ -5,9 +5,9 @@
 from __future__ import annotations
 
 import argparse
+from collections.abc import Sequence
 import json
 import sys
-from collections.abc import Sequence
 
 from wave_control.core.errors import WaveControlError
 
@@ -28,7 +28,7 @@ def _simulate(args: argparse.Namespace) -> int:
 
 
 def _identify(args: argparse.Namespace) -> int:
-    from wave_control.tools.identify import IdentifyOptions, identify
+    from wave_control.tools.identify import identify, IdentifyOptions
 
     options = IdentifyOptions(
         boundary=args.boundary, hold_stiffness_n_m_rad=args.hold_stiffness,
@@ -37,7 +37,8 @@ def _identify(args: argparse.Namespace) -> int:
     found = identify(args.bag, args.out, options)['identification']
     print(f"boundary {found['boundary']}: natural frequencies "
           + ', '.join(f'{w:.4f}' for w in found['natural_frequencies_rad_s'])
-          + ' rad/s (ESPRIT); FFT ' + ', '.join(f'{w:.4f}' for w in found['fft_frequencies_rad_s']))
+          + ' rad/s (ESPRIT); FFT '
+          + ', '.join(f'{w:.4f}' for w in found['fft_frequencies_rad_s']))
     print('fitted stiffness ' + ', '.join(f'{k:.2f}' for k in found['stiffness_n_m'])
           + ' N/m; fixed-base a_i ' + ', '.join(f'{a:.5f}' for a in found['coefficients_a']))
     print(f'wrote {args.out} (position_estimator parameters), its .png and .json')
@@ -66,13 +67,13 @@ def _analyze(args: argparse.Namespace) -> int:
 
 
 def summary_table(metrics: dict) -> str:
-    """A short plain-text summary of metrics.json."""
+    """Return a short plain-text summary of metrics.json."""
     rows = []
     step = metrics.get('step')
     if step and step.get('overshoot_percent') is not None:
         settling = step.get('settling_time_s')
         rows.append(f"step {step['mass']}: overshoot {step['overshoot_percent']:.2f} %, "
-                    f"settling {settling if settling is None else round(settling, 3)} s, "
+                    f'settling {settling if settling is None else round(settling, 3)} s, '
                     f"steady-state error {step['steady_state_error_m'] * 1e3:.4f} mm")
     for name, e in (metrics.get('estimation') or {}).items():
         rows.append(f"estimate {name}: rms {e['rms_error_m'] * 1e3:.4f} mm, max "
@@ -136,7 +137,7 @@ def _canopen_check(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    """The argument parser with one sub-command per tool."""
+    """Return the argument parser with one sub-command per tool."""
     parser = argparse.ArgumentParser(prog='wave-control', description=__doc__)
     commands = parser.add_subparsers(dest='command', required=True)
     sim = commands.add_parser('simulate', help='run the rig (and pipeline) without a ROS graph')

@@ -1,6 +1,7 @@
 # Copyright 2026 wave_control maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""Find the package's configuration files in every kind of install.
+"""
+Find the package's configuration files in every kind of install.
 
 Order: the ament index (``colcon build`` / a ROS install: ``share/wave_control/config``), the
 copy a pip install carries inside the package (``wave_control/_config``), then the source tree
@@ -19,8 +20,8 @@ PACKAGE = 'wave_control'
 def _ament_config_dir() -> Path | None:
     try:
         from ament_index_python.packages import (
-            PackageNotFoundError,
             get_package_share_directory,
+            PackageNotFoundError,
         )
     except ImportError:
         return None
@@ -38,7 +39,7 @@ def config_dirs() -> list[Path]:
 
 
 def config_dir() -> Path:
-    """The configuration folder of this install."""
+    """Return the configuration folder of this install."""
     dirs = config_dirs()
     if not dirs:
         raise ConfigFileError(
@@ -49,7 +50,7 @@ def config_dir() -> Path:
 
 
 def config_file(name: str | Path) -> Path:
-    """An existing path as given, else ``name`` inside the package's configuration folder."""
+    """Return an existing path as given, else ``name`` in the package's configuration folder."""
     path = Path(name)
     if path.is_file():
         return path

@@ -6,13 +6,12 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use('Agg')
 import matplotlib.pyplot as plt
 
 from wave_control.core.record import RunRecord
 from wave_control.io.topics import mass_names
+
+plt.switch_backend('Agg')  # headless, whatever MPLBACKEND says
 
 
 def save(fig, path: Path, *, ax=None, xlabel: str = '', ylabel: str = '',
@@ -88,7 +87,7 @@ def estimate_vs_encoder(time_s, estimate_m, encoder_m, names, path: Path) -> str
 
 
 def torque_comparison(time_s, estimate_n_m, reflected_n_m, path: Path) -> str:
-    """The observer's τ̂_ref against the reflected torque computed from the encoders (fig 4)."""
+    """Plot the observer's τ̂_ref against the reflected torque from the encoders (fig 4)."""
     fig, ax = plt.subplots(figsize=(9, 4))
     ax.plot(time_s, reflected_n_m * 1e3, 'k', lw=0.9, label='reflected (encoders, verification)')
     ax.plot(time_s, estimate_n_m * 1e3, 'tab:orange', lw=0.7, alpha=0.8,
@@ -98,7 +97,7 @@ def torque_comparison(time_s, estimate_n_m, reflected_n_m, path: Path) -> str:
 
 def step_response(encoders, estimator, target: str, estimate_column, steps, metrics,
                   path: Path) -> str:
-    """The controlled mass (encoder and estimate) against the reference, metrics in the title."""
+    """Plot the controlled mass (encoder, estimate) against the reference, metrics in the title."""
     column = encoders.names.index(target)
     fig, ax = plt.subplots(figsize=(9, 4.5))
     ax.plot(encoders.time_s, encoders.position[:, column] * 1e3, 'k', lw=1.1,
@@ -116,6 +115,7 @@ def step_response(encoders, estimator, target: str, estimate_column, steps, metr
         return float('nan') if value is None else value * scale
 
     title = (f"overshoot {number('overshoot_percent'):.2f} %, settling "
-             f"{number('settling_time_s'):.3f} s, sse {number('steady_state_error_m', 1e3):.3f} mm")
+             f"{number('settling_time_s'):.3f} s, "
+             f"sse {number('steady_state_error_m', 1e3):.3f} mm")
     ax.set_title(title)
     return save(fig, path, ax=ax, xlabel='time [s]', ylabel='position [mm]')

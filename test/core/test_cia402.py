@@ -8,9 +8,9 @@ import pytest
 
 from wave_control.core.cia402 import (
     Control,
+    drive_transition,
     DriveUnits,
     State,
-    drive_transition,
     state_of,
     statusword_of,
     towards_operation,

@@ -50,8 +50,12 @@ def test_collocated_pid_on_the_kalman_estimate_matches_the_encoder_baseline(load
 
 @pytest.mark.parametrize('feedback', ['estimate', 'encoder'])
 def test_derivative_on_the_non_collocated_error_is_unstable(feedback):
-    """Eq 33 as written, on an accurate last-mass position (the Kalman estimate or the
-    encoder itself): the derivative acts through the chain's phase lag and destabilises."""
+    """
+    Check that eq 33 as written is unstable on an accurate last-mass position.
+
+    With the Kalman estimate or the encoder itself, the derivative acts through the chain's
+    phase lag and destabilises.
+    """
     metrics, closed = _step('nominal', 'kalman', 'error', feedback=feedback)
     assert not metrics['stable'] or np.max(np.abs(closed.run.mass_positions_m[:, 2])) > 0.5
 

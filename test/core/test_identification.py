@@ -9,10 +9,10 @@ import pytest
 
 from wave_control.core.chain import natural_frequencies
 from wave_control.core.identification import (
-    IdentificationError,
     esprit_modes,
     fft_peaks,
     fit_stiffness,
+    IdentificationError,
     identify_chain,
     pulse_interval,
 )

@@ -10,9 +10,9 @@ import scipy.signal
 
 from wave_control.core.observer import (
     DISCRETISATIONS,
+    lowpass_coefficients,
     ObserverConfig,
     TorqueObserver,
-    lowpass_coefficients,
 )
 from wave_control.io.scenario import scenario_from_mapping
 from wave_control.tools.simulate import run
@@ -25,7 +25,8 @@ def _config(method: str) -> ObserverConfig:
 
 
 def _motor_with_disturbance_step(seconds: float = 0.2, step_n_m: float = 0.01):
-    """A free motor (J, B) hit by a disturbance step at t = 0, sampled as the drive does.
+    """
+    Return a free motor (J, B) hit by a disturbance step at t = 0, sampled as the drive does.
 
     The angle is exact; the velocity is the drive's difference of successive angles.
     """

@@ -9,7 +9,7 @@ import scipy.integrate
 from wave_control.core.errors import ParameterError
 from wave_control.core.excitation import Excitation
 from wave_control.core.pipeline import run_open_loop
-from wave_control.core.rig import Rig, RigConfig, continuous_model
+from wave_control.core.rig import continuous_model, Rig, RigConfig
 
 # Starting as a cosine keeps the free chain's rigid-body drift bounded (centimetres).
 CHIRP = {'kind': 'chirp', 'amplitude_a': 0.05, 'f0_hz': 1.0, 'f1_hz': 8.0, 'sweep_s': 10.0,

@@ -13,7 +13,7 @@ from wave_control.core.estimators import EstimatorConfig, PositionEstimator
 from wave_control.core.observer import ObserverConfig, TorqueObserver
 from wave_control.core.pipeline import run_closed_loop, step_reference
 from wave_control.core.rig import Rig, RigConfig
-from wave_control.core.shaping import ReferenceShaper, mode_shaper, shaper_taps
+from wave_control.core.shaping import mode_shaper, ReferenceShaper, shaper_taps
 
 
 @pytest.mark.parametrize('kind', ['zv', 'zvd'])

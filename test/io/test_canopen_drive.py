@@ -71,7 +71,7 @@ def test_every_fault_latches_zero_torque_until_reset(bus, fault):
     for _ in range(3):
         drive.exchange(0.1, 0.05)
     figures = emulator.figures()
-    print(f"\n{fault}: {drive.fault_text}; emulator torque zero after "
+    print(f'\n{fault}: {drive.fault_text}; emulator torque zero after '
           f"{figures['emulator_cycles_to_zero_torque']} cycles")
     assert emulator.applied[-1] == 0.0 and drive.commanded_torque_n_m == 0.0
     if fault != 'heartbeat':  # the heartbeat is judged lost only after its timeout

@@ -6,8 +6,8 @@ from __future__ import annotations
 
 import pytest
 
-from wave_control.io.bag import TYPESTORE, joint_state, read_bag, read_custom_data
-from wave_control.io.recording import RecordingError, SafeBagWriter, recover
+from wave_control.io.bag import joint_state, read_bag, read_custom_data, TYPESTORE
+from wave_control.io.recording import RecordingError, recover, SafeBagWriter
 
 
 @pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])

@@ -7,13 +7,13 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-import yaml
 from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability
 from rosbags.interfaces import QosTime as T
 from rosbags.rosbag2 import CompressionFormat, CompressionMode, Reader, Writer
+import yaml
 
-from wave_control.io.bag import STORAGE, TYPESTORE, joint_state, read_bag
-from wave_control.io.recording import SafeBagWriter, recover
+from wave_control.io.bag import joint_state, read_bag, STORAGE, TYPESTORE
+from wave_control.io.recording import recover, SafeBagWriter
 from wave_control.io.rosbag2_files import Rosbag2Writer, storage_files
 
 EXT = {'mcap': '.mcap', 'sqlite3': '.db3'}

@@ -1,6 +1,7 @@
 # Copyright 2026 wave_control maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""launch/wave_control.launch.py: a static check (always) and a real launch (where it imports).
+"""
+launch/wave_control.launch.py: a static check (always) and a real launch (where it imports).
 
 The static check reads the launch file's tables without importing ROS's ``launch`` package:
 every executable it starts is a console script of setup.py, every params file it names is

@@ -9,8 +9,8 @@ import signal
 import time
 
 import numpy as np
-import yaml
 from sensor_msgs.msg import JointState
+import yaml
 
 from wave_control.io.bag import read_bag, read_custom_data
 from wave_control.io.recording import recover

@@ -6,11 +6,11 @@ from __future__ import annotations
 
 import sys
 
-import numpy as np
-import yaml
 from diagnostic_msgs.msg import DiagnosticArray
+import numpy as np
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
+import yaml
 
 from wave_control.core.controller import Controller, ControllerConfig
 from wave_control.core.estimators import EstimatorConfig, PositionEstimator

@@ -4,9 +4,9 @@
 
 from __future__ import annotations
 
+from diagnostic_msgs.msg import DiagnosticArray
 import numpy as np
 import pytest
-from diagnostic_msgs.msg import DiagnosticArray
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
 from rcl_interfaces.srv import SetParameters
 from sensor_msgs.msg import JointState
@@ -107,7 +107,8 @@ def test_realtime_limits_torque_and_rejects_bad_commands(start_node, probe):
 
 
 def test_lost_commands_give_zero_torque_within_the_timeout(start_node, probe):
-    """Answer every sample with 0.1 N m, stop: the driver holds it at most 3 periods, then zero.
+    """
+    Answer every sample with 0.1 N m, stop: the driver holds it at most 3 periods, then zero.
 
     Counted by the driver in its own ticks (``held_without_command_max_periods``) and seen from
     outside in the samples stamped after the last command was sent: at most one more, for a
@@ -194,7 +195,6 @@ def test_bad_parameters_stop_the_node_with_a_clear_message(start_node, params, n
     driver = start_node('motor_driver', params)
     assert driver.wait(30.0) == 2
     assert needle in driver.output()
-
 
 
 def test_lockstep_counts_a_missed_command_and_goes_on_with_zero_torque(start_node, probe):

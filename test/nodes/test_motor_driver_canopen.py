@@ -1,6 +1,7 @@
 # Copyright 2026 wave_control maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""motor_driver with backend canopen against the emulated CiA 402 drive (python-can virtual).
+"""
+motor_driver with backend canopen against the emulated CiA 402 drive (python-can virtual).
 
 The emulated drive runs in the driver's process (python-can's virtual bus does not cross
 processes); its shaft is the simulated rig, so the loop closed through PDOs can be compared
@@ -13,9 +14,9 @@ import itertools
 import os
 import time
 
+from diagnostic_msgs.msg import DiagnosticArray
 import numpy as np
 import pytest
-from diagnostic_msgs.msg import DiagnosticArray
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
 from rcl_interfaces.srv import SetParameters
 from sensor_msgs.msg import JointState
@@ -111,7 +112,7 @@ def _start_upstream(start_node, probe, **common) -> dict[int, float]:
 
 @pytest.mark.parametrize('load_kg', [0.0, 1.0], ids=['nominal', 'plus_1kg'])
 def test_full_graph_closes_the_loop_through_pdos_like_the_sim_backend(start_node, probe,
-                                                                       load_kg):
+                                                                      load_kg):
     duration = 3.0
     loads = [0.0, 0.0, load_kg]
     scenario = scenario_from_mapping({'rig': {'chain.load_masses_kg': loads}, 'simulate': {
@@ -229,7 +230,7 @@ def test_full_graph_in_realtime_at_500_hz_through_pdos(start_node, probe):
     stamps = sorted(positions)
     t = (np.array(stamps) - stamps[0]) * 1e-9
     got = _step(t, [positions[s] for s in stamps])
-    print(f"\nrealtime {rate:g} Hz through PDOs: achieved {min(rates):.1f}-{max(rates):.1f} Hz, "
+    print(f'\nrealtime {rate:g} Hz through PDOs: achieved {min(rates):.1f}-{max(rates):.1f} Hz, '
           f"{driver.value('late_commands')} late commands, {driver.value('can_missed_samples')}"
           f" late TPDOs, fault {driver.value('fault')}; overshoot {got.get('overshoot_percent')} "
           f"%, settling {got.get('settling_time_s')} s (sim: {expected['overshoot_percent']:.2f} "

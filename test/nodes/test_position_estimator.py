@@ -5,11 +5,11 @@
 from __future__ import annotations
 
 import numpy as np
-import yaml
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
 from rcl_interfaces.srv import SetParameters
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
+import yaml
 
 from wave_control.core.estimators import EstimatorConfig, PositionEstimator
 from wave_control.io.scenario import scenario_from_mapping

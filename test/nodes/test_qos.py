@@ -1,16 +1,20 @@
 # Copyright 2026 wave_control maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""QoS (nodes/_qos.py): best-effort publishers are matched, reliable ones stay reliable, and
-``qos_overrides`` from a params file take effect."""
+"""
+QoS (nodes/_qos.py).
+
+Best-effort publishers are matched, reliable ones stay reliable, and ``qos_overrides`` from a
+params file take effect.
+"""
 
 from __future__ import annotations
 
 import pytest
 import rclpy
-import yaml
-from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+from rclpy.qos import qos_profile_sensor_data, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
+import yaml
 
 from wave_control.nodes import _qos
 
@@ -35,8 +39,11 @@ def _reader_reliability(probe, topic: str, node_name: str) -> ReliabilityPolicy:
 
 
 def test_a_best_effort_publisher_that_starts_later_is_matched_and_heard(start_node, probe):
-    """A drive with sensor-data QoS started after the observer (rmw's best_available alone
-    would have kept the observer's reader reliable, deaf to it)."""
+    """
+    Hear a drive with sensor-data QoS started after the observer.
+
+    rmw's best_available alone would have kept the observer's reader reliable, deaf to it.
+    """
     observer = start_node('torque_observer', {})
     assert probe.wait_ready('torque_observer'), observer.output()
     answers: list[int] = []
@@ -80,7 +87,7 @@ def test_reliable_publishers_keep_a_reliable_lossless_connection(start_node, pro
 
 @pytest.fixture
 def context_with_params(tmp_path):
-    """An rclpy context whose arguments carry a params file with qos_overrides."""
+    """Return an rclpy context whose arguments carry a params file with qos_overrides."""
     params = tmp_path / 'qos.yaml'
     params.write_text(yaml.safe_dump({'/**/qos_node': {'ros__parameters': {'qos_overrides': {
         '/chatter': {'subscription': {'reliability': 'best_effort', 'depth': 7},

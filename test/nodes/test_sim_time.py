@@ -1,15 +1,19 @@
 # Copyright 2026 wave_control maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""use_sim_time: nodes follow the lockstep driver's /clock when asked, the wall clock when not;
-the driver, the clock's source, never follows it."""
+"""
+use_sim_time.
+
+Nodes follow the lockstep driver's /clock when asked, the wall clock when not; the driver,
+the clock's source, never follows it.
+"""
 
 from __future__ import annotations
 
 import sys
 import time
 
-import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
+import numpy as np
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 

@@ -1,6 +1,7 @@
 # Copyright 2026 wave_control maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""Sourcing scripts/setup.sh puts the venv on PATH and leaves the caller's shell as it was.
+"""
+Sourcing scripts/setup.sh puts the venv on PATH and leaves the caller's shell as it was.
 
 The tests give setup.sh a stand-in venv (``WAVE_CONTROL_VENV``) whose stamp matches, so the
 set-up is reused and nothing is installed.
@@ -10,9 +11,9 @@ from __future__ import annotations
 
 import hashlib
 import os
+from pathlib import Path
 import subprocess
 import sys
-from pathlib import Path
 
 import pytest
 
@@ -22,7 +23,7 @@ SETUP = REPO / 'scripts' / 'setup.sh'
 
 @pytest.fixture
 def venv(tmp_path: Path) -> Path:
-    """A venv folder that setup.sh takes as already set up (python + a matching stamp)."""
+    """Return a venv folder that setup.sh takes as already set up (python + a matching stamp)."""
     folder = tmp_path / 'venv'
     (folder / 'bin').mkdir(parents=True)
     (folder / 'bin' / 'python').symlink_to(sys.executable)

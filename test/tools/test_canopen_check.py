@@ -8,7 +8,7 @@ from wave_control.config import config_file
 from wave_control.core.cia402 import DriveUnits, State
 from wave_control.core.rig import Rig, RigConfig
 from wave_control.io.canopen_emulator import EmulatedDrive
-from wave_control.tools.canopen_check import CheckError, check_drive, format_report
+from wave_control.tools.canopen_check import check_drive, CheckError, format_report
 
 UNITS = DriveUnits(counts_per_rev=4096, gear_ratio=1.0, rated_torque_n_m=0.3,
                    rated_current_a=3.0, torque_constant_n_m_a=0.105)

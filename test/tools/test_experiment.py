@@ -1,23 +1,27 @@
 # Copyright 2026 wave_control maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""``experiment`` on a live graph against ``simulate`` of the same file; ``analyze`` on bags
-from another writer; ``compare``."""
+"""
+``experiment``, ``analyze`` and ``compare``.
+
+``experiment`` on a live graph against ``simulate`` of the same file; ``analyze`` on bags
+from another writer; ``compare``.
+"""
 
 from __future__ import annotations
 
 import json
+from pathlib import Path
 import shutil
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest
-import yaml
 from rosbags.rosbag2 import Reader, StoragePlugin, Writer
+import yaml
 
-from wave_control.io.bag import TYPESTORE, read_bag
+from wave_control.io.bag import read_bag, TYPESTORE
 
 SHORT = {
     'name': 'short recommended',
@@ -41,7 +45,7 @@ def _cli(*args: str, timeout: float = 300.0) -> subprocess.CompletedProcess:
 
 @pytest.fixture(scope='module')
 def runs(tmp_path_factory):
-    """The same short experiment on the live graph (lockstep) and in the batch tool."""
+    """Return the same short experiment on the live graph (lockstep) and in the batch tool."""
     root = tmp_path_factory.mktemp('experiment')
     config = root / 'short.yaml'
     config.write_text(yaml.safe_dump(SHORT, sort_keys=False))
@@ -80,10 +84,14 @@ def test_experiment_leaves_a_report_with_every_mass_and_the_step(runs):
 
 
 def _rewrite_as_another_recorder(source: Path, target: Path) -> None:
-    """The bag as ``ros2 bag record`` might lay it out: sqlite3, version 8, no custom data,
-    receive times 0.3 ms after the stamps, topics in another order."""
+    """
+    Rewrite the bag as ``ros2 bag record`` might lay it out.
+
+    sqlite3, version 8, no custom data, receive times 0.3 ms after the stamps, topics in
+    another order.
+    """
     with Reader(source) as reader, Writer(target, version=8,
-                                         storage_plugin=StoragePlugin.SQLITE3) as writer:
+                                          storage_plugin=StoragePlugin.SQLITE3) as writer:
         connections = {}
         for connection in sorted(reader.connections, key=lambda c: c.topic, reverse=True):
             connections[connection.id] = writer.add_connection(
@@ -119,11 +127,14 @@ def test_compare_reports_runs_side_by_side(runs, tmp_path):
 
 
 def test_realtime_experiment_runs_on_the_wall_clock(tmp_path):
-    """Realtime mode runs the same graph on the wall clock and measures the loop. It is not
-    repeatable, and on this 2-core machine the cross-process latency (several ms with the
+    """
+    Run the realtime mode: the same graph on the wall clock, the loop measured.
+
+    It is not repeatable, and on this 2-core machine the cross-process latency (several ms with the
     recorder running) is too long for the motor loops: control quality in realtime is the
     real-time performance issue's, so only the run itself and its figures are checked. The
-    rate is printed, not bounded: it is the machine's (``bench`` measures it)."""
+    rate is printed, not bounded: it is the machine's (``bench`` measures it).
+    """
     config = tmp_path / 'rt.yaml'
     config.write_text(yaml.safe_dump({
         'name': 'realtime', 'mode': 'realtime',

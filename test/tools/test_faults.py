@@ -8,7 +8,7 @@ import json
 
 import pytest
 
-from wave_control.tools.faults import TIMEOUT_PERIODS, format_table, run_faults
+from wave_control.tools.faults import format_table, run_faults, TIMEOUT_PERIODS
 
 CATEGORIES = {'node death': 5, 'rogue input': 44, 'bad configuration': 17, 'recorder': 2}
 

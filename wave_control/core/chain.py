@@ -1,6 +1,7 @@
 # Copyright 2026 wave_control maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""The lumped chain m_1..m_n, k_i, c_i driven through a crank (paper eqs 1-9, 12).
+"""
+The lumped chain m_1..m_n, k_i, c_i driven through a crank (paper eqs 1-9, 12).
 
 Element ``i`` (spring ``k_i`` and damper ``c_i``) joins node ``i-1`` and mass ``i``; node 0 is
 the crank pin at ``x_0 = r θ`` (the paper's linear map R, eq 12). The last mass is free.
@@ -65,7 +66,8 @@ def natural_frequencies(
     crank_radius_m: float = 1.0,
     hold_stiffness_n_m_rad: float = 0.0,
 ) -> NDArray[np.float64]:
-    """Undamped natural frequencies [rad/s], ascending, of the chain under a boundary.
+    """
+    Undamped natural frequencies [rad/s], ascending, of the chain under a boundary.
 
     ``fixed``: crank pin clamped (the paper's a_i, eq 31). ``free``: the motor turns freely
     (its inertia ``J/r²`` becomes a mass at node 0; the rigid mode at 0 rad/s is dropped).
@@ -90,7 +92,7 @@ def natural_frequencies(
             stiff = stiff.copy()
             stiff[0, 0] += hold_stiffness_n_m_rad
         elif boundary != 'free':
-            raise ValueError(f"boundary must be one of {BOUNDARIES}, got {boundary!r}")
+            raise ValueError(f'boundary must be one of {BOUNDARIES}, got {boundary!r}')
     # Symmetric generalised problem K v = w² M v through M^-1/2 K M^-1/2.
     inv_sqrt = np.diag(1.0 / np.sqrt(np.diag(mass)))
     eig = np.linalg.eigvalsh(inv_sqrt @ stiff @ inv_sqrt)

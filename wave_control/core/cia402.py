@@ -1,6 +1,7 @@
 # Copyright 2026 wave_control maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""CiA 402 (CANopen drive profile) without a bus: states, controlwords, unit conversions.
+"""
+CiA 402 (CANopen drive profile) without a bus: states, controlwords, unit conversions.
 
 Used by the ``canopen`` backend of ``motor_driver`` (the master side) and by the emulated drive
 (the drive side); no CANopen library is imported here. Numbers follow CiA 402-2: statusword
@@ -11,9 +12,9 @@ the motor rated current 0x6075, position in encoder increments, velocity in incr
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from enum import Enum
+import math
 
 from wave_control.core.errors import ParameterError
 
@@ -67,7 +68,7 @@ class Control:
 
 
 def state_of(statusword: int) -> State:
-    """The drive state a statusword reports."""
+    """Return the drive state a statusword reports."""
     for mask, value, state in _STATUS_PATTERNS:
         if statusword & mask == value:
             return state
@@ -75,7 +76,7 @@ def state_of(statusword: int) -> State:
 
 
 def statusword_of(state: State) -> int:
-    """A statusword for ``state`` (voltage enabled and remote set, as a drive reports them)."""
+    """Return a statusword for ``state`` (voltage enabled, remote set, as drives report them)."""
     word = _STATUS_OF[state] | REMOTE
     if state in (State.SWITCHED_ON, State.OPERATION_ENABLED, State.QUICK_STOP_ACTIVE):
         word |= VOLTAGE_ENABLED
@@ -83,7 +84,7 @@ def statusword_of(state: State) -> int:
 
 
 def towards_operation(state: State) -> int | None:
-    """The controlword that moves ``state`` one step towards Operation Enabled (None: there)."""
+    """Return the controlword one step from ``state`` towards Operation Enabled (None: there)."""
     return {
         State.SWITCH_ON_DISABLED: Control.SHUTDOWN,
         State.READY_TO_SWITCH_ON: Control.SWITCH_ON,
@@ -96,7 +97,8 @@ def towards_operation(state: State) -> int | None:
 
 
 def drive_transition(state: State, controlword: int, *, previous_controlword: int) -> State:
-    """The drive side: the state after receiving ``controlword`` in ``state``.
+    """
+    Return the drive side: the state after receiving ``controlword`` in ``state``.
 
     Fault reset acts on the rising edge of bit 7, as CiA 402 asks.
     """
@@ -126,7 +128,8 @@ def drive_transition(state: State, controlword: int, *, previous_controlword: in
 
 @dataclass(frozen=True)
 class DriveUnits:
-    """Conversions between SI (REP-103) and a CiA 402 drive's units.
+    """
+    Conversions between SI (REP-103) and a CiA 402 drive's units.
 
     ``gear_ratio`` is motor turns per output turn: the output angle is the motor angle over it,
     the output torque the motor torque times it.
@@ -155,11 +158,11 @@ class DriveUnits:
         return permille * 1e-3 * self.rated_torque_n_m * self.gear_ratio
 
     def current_a(self, permille: int) -> float:
-        """Current actual 0x6078 [‰ of rated current] → [A]."""
+        """Convert current actual 0x6078 [‰ of rated current] to [A]."""
         return permille * 1e-3 * self.rated_current_a
 
     def current_permille(self, current_a: float) -> int:
-        """[A] → ‰ of rated current, saturated to INTEGER16."""
+        """Convert [A] to ‰ of rated current, saturated to INTEGER16."""
         return max(-32768, min(32767, round(current_a / self.rated_current_a * 1000.0)))
 
     def effort_n_m(self, current_permille: int) -> float:

@@ -1,6 +1,7 @@
 # Copyright 2026 wave_control maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""The controller's core: modes, phases and the conversion to a torque command.
+"""
+The controller's core: modes, phases and the conversion to a torque command.
 
 Modes: ``hold`` (a stiff PD loop on the motor angle, plus the impulse-test pulse), ``pid``
 (eqs 32-33 on the estimated position of ``target_mass``), ``wave`` (O'Connor's wave-based
@@ -18,16 +19,16 @@ torque with the drive's nominal torque constant and clipped to ``torque_limit_n_
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+import math
 from typing import Any, NamedTuple
 
 from wave_control.core.errors import ParameterError
 from wave_control.core.hold import HOLD_PARAMS, HoldConfig, HoldLoop
 from wave_control.core.params import ParamSpec, resolve
 from wave_control.core.pid import ANTIWINDUP, Pid, PidGains
-from wave_control.core.shaping import SHAPERS, ReferenceShaper, shaper_taps
+from wave_control.core.shaping import ReferenceShaper, shaper_taps, SHAPERS
 from wave_control.core.wave import WaveConfig, WaveController
 
 MODES = ('hold', 'pid', 'wave', 'position')
@@ -125,7 +126,7 @@ class ControllerConfig:
         return self.values[name]
 
     def pid_gains(self) -> PidGains:
-        """The PID's gains and limits."""
+        """Return the PID's gains and limits."""
         v = self.values
         return PidGains(p=v['pid.p'], i=v['pid.i'], d=v['pid.d'],
                         i_min=-v['pid.i_clamp_a'], i_max=v['pid.i_clamp_a'],
@@ -136,7 +137,8 @@ class ControllerConfig:
 
 
 class ControlInput(NamedTuple):
-    """One sample for the controller (SI): time, motor, τ̂_ref, estimates, reference.
+    """
+    One sample for the controller (SI): time, motor, τ̂_ref, estimates, reference.
 
     A named tuple: immutable like a frozen dataclass, built in a third of the time (it is
     built once a sample).
@@ -162,7 +164,7 @@ class Controller:
         self.configure(config)
 
     def configure(self, config: ControllerConfig) -> None:
-        """New parameters from the next sample (PID integral and wave state kept)."""
+        """Take new parameters from the next sample (PID integral and wave state kept)."""
         previous = getattr(self, 'config', None)
         self.config = config
         # What every sample reads, looked up once (the per-sample path is plain attributes).

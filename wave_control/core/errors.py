@@ -8,7 +8,8 @@ class WaveControlError(Exception):
 
 
 class ParameterError(WaveControlError, ValueError):
-    """A parameter has a wrong type, is out of its allowed range, or is inconsistent.
+    """
+    A parameter has a wrong type, is out of its allowed range, or is inconsistent.
 
     The message always names the parameter and what is allowed.
     """

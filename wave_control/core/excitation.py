@@ -1,6 +1,7 @@
 # Copyright 2026 wave_control maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""Open-loop excitations of the motor, as a current reference [A] sampled at ``t_k``.
+"""
+Open-loop excitations of the motor, as a current reference [A] sampled at ``t_k``.
 
 Kinds: ``impulse`` (a rectangular pulse of ``width_s``), ``step``, ``sine``, ``chirp``
 (scipy.signal.chirp from ``f0_hz`` to ``f1_hz`` over ``duration_s``), ``csv`` (two columns,
@@ -16,8 +17,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import scipy.signal
 from numpy.typing import NDArray
+import scipy.signal
 
 from wave_control.core.errors import ConfigFileError
 from wave_control.core.params import ParamSpec, resolve
@@ -71,7 +72,7 @@ class Excitation:
         return cls(**{key: p[key] for key in p})
 
     def current_a(self, time_s: NDArray[np.float64] | float) -> NDArray[np.float64]:
-        """Current reference [A] at the given times [s]."""
+        """Return the current reference [A] at the given times [s]."""
         t = np.atleast_1d(np.asarray(time_s, dtype=float))
         tau = t - self.start_s
         on = tau >= 0.0

@@ -1,6 +1,7 @@
 # Copyright 2026 wave_control maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""Small discrete filters shared by the observer and the estimators.
+"""
+Small discrete filters shared by the observer and the estimators.
 
 Each runs per sample (``update``) and over a whole record (``run``, through scipy.signal) with
 the same arithmetic, so the online and batch paths agree to the last bit.
@@ -9,8 +10,8 @@ the same arithmetic, so the online and batch paths agree to the last bit.
 from __future__ import annotations
 
 import numpy as np
-import scipy.signal
 from numpy.typing import NDArray
+import scipy.signal
 
 
 class FirstOrderSection:
@@ -21,7 +22,7 @@ class FirstOrderSection:
         self.state = 0.0  # z = b1 u_{k-1} - a1 y_{k-1}
 
     def set_coefficients(self, b0: float, b1: float, a1: float) -> None:
-        """New coefficients keeping the last output (the caller re-seats the state if needed)."""
+        """Set new coefficients, keeping the last output (the caller re-seats the state)."""
         self.b0, self.b1, self.a1 = b0, b1, a1
 
     def rest_at(self, value: float) -> None:
@@ -39,7 +40,7 @@ class FirstOrderSection:
         return y
 
     def run(self, u: NDArray[np.float64]) -> NDArray[np.float64]:
-        """A whole record from the current state (the state is advanced)."""
+        """Return a whole record from the current state (the state is advanced)."""
         y, zf = scipy.signal.lfilter([self.b0, self.b1], [1.0, self.a1], np.asarray(u, float),
                                      zi=[self.state])
         self.state = float(zf[0])
@@ -71,14 +72,15 @@ class DoubleIntegrator:
         return self.position.update(v), v
 
     def run(self, acceleration: NDArray[np.float64]) -> tuple[NDArray[np.float64],
-                                                               NDArray[np.float64]]:
-        """A whole record → (positions, velocities)."""
+                                                              NDArray[np.float64]]:
+        """Return a whole record → (positions, velocities)."""
         v = self.velocity.run(acceleration)
         return self.position.run(v), v
 
 
 class SosBank:
-    """A bank of SOS filters on one input.
+    """
+    A bank of SOS filters on one input.
 
     Per sample: a scalar transposed-direct-form-II loop in plain floats (sosfilt's own
     recursion; calling sosfilt for one sample costs ~25 µs a filter). Whole records:
@@ -114,7 +116,7 @@ class SosBank:
         return np.array(outputs)
 
     def run(self, x: NDArray[np.float64]) -> NDArray[np.float64]:
-        """A whole record → array (samples × filters)."""
+        """Return a whole record → array (samples × filters)."""
         x = np.asarray(x, dtype=float)
         out = np.empty((len(x), len(self.sections)))
         states = self.states

@@ -1,6 +1,7 @@
 # Copyright 2026 wave_control maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""Input checks on joint-state samples, shared by every node that consumes them.
+"""
+Input checks on joint-state samples, shared by every node that consumes them.
 
 A :class:`SampleGate` accepts a sample (stamp, names, arrays) or says why not, and counts.
 It never raises. Stamps must move forward by at most ``max_gap_s``: a sample off that
@@ -16,8 +17,8 @@ costs ``confirm_samples - 1`` samples.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Sequence
+import math
 
 COUNTERS = ('accepted', 'rejected_names', 'rejected_length', 'rejected_nonfinite',
             'rejected_duplicate', 'rejected_stamp', 'resets', 'gaps')
@@ -55,7 +56,8 @@ class SampleGate:
 
     def accept(self, stamp_ns: int, names: Sequence[str], arrays: dict[str, Sequence[float]],
                *, arrival_ns: int | None = None) -> list[tuple[float, ...]] | None:
-        """Rows ``(field values…)`` for each expected joint, or None (rejected, counted).
+        """
+        Rows ``(field values…)`` for each expected joint, or None (rejected, counted).
 
         ``arrival_ns``: when the sample arrived (a monotonic clock), if known.
         """
@@ -93,7 +95,7 @@ class SampleGate:
         return rows
 
     def _confirmed(self, stamp_ns: int, arrival_ns: int | None) -> bool:
-        """An off-timeline stamp: count it towards a new timeline; True once confirmed."""
+        """Return an off-timeline stamp: count it towards a new timeline; True once confirmed."""
         candidate = self._candidate
         if candidate is not None and 0 < stamp_ns - candidate[0] <= self.max_gap_s * 1e9:
             count = candidate[1] + 1

@@ -1,6 +1,7 @@
 # Copyright 2026 wave_control maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""The ``hold`` phase: a stiff PD position loop on the motor, plus an optional torque pulse.
+"""
+The ``hold`` phase: a stiff PD position loop on the motor, plus an optional torque pulse.
 
 Used by the impulse test (the paper's a_i are the chain's modes with the base clamped):
 ``τ = −K_p (θ − θ_ref) − K_d ω + pulse(t)`` [N m], computed from the motor sample alone.
@@ -59,7 +60,7 @@ class HoldLoop:
         self.reference_rad = reference_rad
 
     def pulse_n_m(self, time_s: float) -> float:
-        """The test pulse at ``time_s`` (since the hold phase started)."""
+        """Return the test pulse at ``time_s`` (since the hold phase started)."""
         c = self.config
         on = c.pulse_start_s <= time_s < c.pulse_start_s + c.pulse_width_s - 1e-12
         return c.pulse_amplitude_n_m if on else 0.0

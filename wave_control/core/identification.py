@@ -1,6 +1,7 @@
 # Copyright 2026 wave_control maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""Impulse identification of the chain: natural frequencies and stiffnesses.
+"""
+Impulse identification of the chain: natural frequencies and stiffnesses.
 
 Two frequency estimators work on the reflected-torque estimate after the pulse:
 
@@ -18,10 +19,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import NDArray
 import scipy.linalg
 import scipy.optimize
 import scipy.signal
-from numpy.typing import NDArray
 
 from wave_control.core.chain import Boundary, natural_frequencies, uniform_chain_coefficients
 from wave_control.core.errors import WaveControlError
@@ -42,7 +43,7 @@ class Spectrum:
 
 def fft_peaks(signal: NDArray[np.float64], rate_hz: float, n_peaks: int, *,
               band_rad_s: tuple[float, float] = (1.0, 400.0), pad_factor: int = 16) -> Spectrum:
-    """The ``n_peaks`` strongest spectral peaks in ``band_rad_s``, interpolated [rad/s]."""
+    """Return the ``n_peaks`` strongest spectral peaks in ``band_rad_s``, interpolated [rad/s]."""
     x = scipy.signal.detrend(np.asarray(signal, dtype=float), type='linear')
     size = len(x) * pad_factor
     window = scipy.signal.windows.hann(len(x))
@@ -78,7 +79,8 @@ class Modes:
 def esprit_modes(signal: NDArray[np.float64], rate_hz: float, n_modes: int, *,
                  band_rad_s: tuple[float, float] = (1.0, 400.0), decimated_hz: float = 100.0,
                  extra_order: int = 6) -> Modes:
-    """Least-squares ESPRIT: the ``n_modes`` strongest damped sinusoids in ``band_rad_s``.
+    """
+    Least-squares ESPRIT: the ``n_modes`` strongest damped sinusoids in ``band_rad_s``.
 
     The signal is low-pass filtered and decimated to about ``decimated_hz`` (zero phase) so the
     poles sit well inside the unit circle's useful range; the model order is
@@ -114,7 +116,7 @@ def esprit_modes(signal: NDArray[np.float64], rate_hz: float, n_modes: int, *,
             f'{n_modes} needed')
     # Energy of a damped mode over the record, not just its initial amplitude.
     energy = amplitude[candidates] ** 2 / np.maximum(zeta[candidates] * natural[candidates],
-                                                      1.0 / (count / fs))
+                                                     1.0 / (count / fs))
     chosen = candidates[np.argsort(energy)[::-1][:n_modes]]
     chosen = chosen[np.argsort(natural[chosen])]
     return Modes(natural[chosen], zeta[chosen], amplitude[chosen])
@@ -124,7 +126,8 @@ def fit_stiffness(omega_rad_s: NDArray[np.float64], masses_kg: NDArray[np.float6
                   boundary: Boundary, motor_inertia_kg_m2: float = 0.0,
                   crank_radius_m: float = 1.0, hold_stiffness_n_m_rad: float = 0.0,
                   ) -> NDArray[np.float64]:
-    """Stiffnesses ``k_1..k_n`` [N/m] whose model has the natural frequencies ``omega_rad_s``.
+    """
+    Stiffnesses ``k_1..k_n`` [N/m] whose model has the natural frequencies ``omega_rad_s``.
 
     Least squares on log-frequencies, starting from the uniform chain that matches them best.
     With fewer frequencies than masses, a uniform chain (one stiffness) is fitted.
@@ -156,7 +159,8 @@ def fit_stiffness(omega_rad_s: NDArray[np.float64], masses_kg: NDArray[np.float6
 
 
 def pulse_interval(command: NDArray[np.float64]) -> tuple[int, int]:
-    """``(start, end)`` sample indices of the test pulse in a torque-command record.
+    """
+    ``(start, end)`` sample indices of the test pulse in a torque-command record.
 
     The pulse is the largest step of the command followed by the largest opposite step; a
     hold loop's own torque changes smoothly by comparison. ``end`` is the first sample after it.
@@ -196,7 +200,7 @@ class ChainIdentification:
 
     @property
     def coefficients(self) -> NDArray[np.float64]:
-        """The paper's a_i = ω_i / √(k/m) of the fixed-base chain (means of k and m)."""
+        """Return the paper's a_i = ω_i / √(k/m) of the fixed-base chain (means of k and m)."""
         scale = np.sqrt(np.mean(self.stiffness_n_m) / np.mean(self.masses_kg))
         return self.fixed_base_rad_s / scale
 
@@ -206,7 +210,8 @@ def identify_chain(reflected_torque_n_m: NDArray[np.float64], rate_hz: float, *,
                    boundary: Boundary, motor_inertia_kg_m2: float, crank_radius_m: float,
                    hold_stiffness_n_m_rad: float = 0.0,
                    band_rad_s: tuple[float, float] = (1.0, 200.0)) -> ChainIdentification:
-    """Frequencies (ESPRIT, FFT cross-check) and stiffnesses from the free ring after a pulse.
+    """
+    Frequencies (ESPRIT, FFT cross-check) and stiffnesses from the free ring after a pulse.
 
     ``start_index`` is the first sample after the pulse (plus any settling the caller wants);
     ``window_s`` seconds of data are used. The stiffnesses are fitted with the model of the

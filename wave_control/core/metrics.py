@@ -1,15 +1,17 @@
 # Copyright 2026 wave_control maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""Figures of merit (SI): estimation errors against the encoders, step-response metrics,
-run-long latency percentiles.
+"""
+Figures of merit (SI).
+
+Estimation errors against the encoders, step-response metrics, run-long latency percentiles.
 
 Step metrics come from python-control's ``step_info`` (2 % settling band).
 """
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
+import math
 from typing import Any
 
 import numpy as np
@@ -18,8 +20,12 @@ from numpy.typing import NDArray
 
 def estimation_metrics(estimate_m: NDArray[np.float64], truth_m: NDArray[np.float64],
                        names: Sequence[str], *, drift_window: int = 1000) -> dict[str, Any]:
-    """Per mass: RMS and max of (estimate − encoder), and the final drift (mean error over the
-    last ``drift_window`` samples minus the mean over the first)."""
+    """
+    Return per mass the RMS and max of (estimate − encoder), and the final drift.
+
+    The drift is the mean error over the last ``drift_window`` samples minus the mean over
+    the first.
+    """
     out: dict[str, Any] = {}
     error = np.asarray(estimate_m) - np.asarray(truth_m)
     window = max(1, min(drift_window, len(error) // 4))
@@ -65,7 +71,8 @@ def step_metrics(time_s: NDArray[np.float64], position_m: NDArray[np.float64], *
 
 
 class LatencyHistogram:
-    """Percentiles of a run's latencies [s] in bounded memory (a node may run for days).
+    """
+    Percentiles of a run's latencies [s] in bounded memory (a node may run for days).
 
     Log-spaced bins ``relative_width`` wide from ``low_s`` to ``high_s``; a percentile (the
     sample of that rank) is the upper edge of its bin, within ``relative_width`` above it; the
@@ -95,7 +102,7 @@ class LatencyHistogram:
         self.max_s = max(self.max_s, latency_s)
 
     def percentile(self, percent: float) -> float:
-        """The ``percent`` (0-100) percentile [s]; NaN without samples."""
+        """Return the ``percent`` (0-100) percentile [s]; NaN without samples."""
         if not self.count:
             return float('nan')
         wanted = percent / 100.0 * self.count

@@ -1,6 +1,7 @@
 # Copyright 2026 wave_control maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""Reflected-torque observer: the disturbance observer of paper eqs 17-20.
+"""
+Reflected-torque observer: the disturbance observer of paper eqs 17-20.
 
 With nominal motor parameters ``J_mn``, ``B_mn``, ``k_tn`` the disturbance is
 ``τ_dist = k_tn i_a − J_mn θ̈ − B_mn θ̇`` (eq 17), and the observer returns it low-pass
@@ -31,8 +32,8 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-import scipy.signal
 from numpy.typing import NDArray
+import scipy.signal
 
 from wave_control.core.filters import FirstOrderSection
 from wave_control.core.params import ParamSpec, resolve
@@ -131,7 +132,7 @@ class TorqueObserver:
         self._last_effort = 0.0
 
     def reconfigure(self, config: ObserverConfig) -> None:
-        """New gains/nominal values, keeping τ̂ where it was (bumpless)."""
+        """Take new gains/nominal values, keeping τ̂ where it was (bumpless)."""
         estimate = self._last_filtered - self._gain_j * self._last_velocity
         self.config = config
         self._design()

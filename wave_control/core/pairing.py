@@ -1,6 +1,7 @@
 # Copyright 2026 wave_control maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""Pair two streams of samples by stamp (the estimator and the controller each read two topics).
+"""
+Pair two streams of samples by stamp (the estimator and the controller each read two topics).
 
 Unpaired samples are kept up to ``window`` per side; a completed pair drops every older
 unpaired sample on both sides (they can no longer be completed), and each drop is counted.

@@ -1,6 +1,7 @@
 # Copyright 2026 wave_control maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""Parameter specifications shared by the nodes (ROS parameters) and the batch tools (YAML).
+"""
+Parameter specifications shared by the nodes (ROS parameters) and the batch tools (YAML).
 
 A :class:`ParamSpec` knows its name, default, unit, allowed range and where its default comes
 from (the paper or an assumption). Nodes declare ROS parameters from the specs; the tools read
@@ -9,9 +10,9 @@ the same names from YAML, so a node's parameter file and a simulation config agr
 
 from __future__ import annotations
 
-import math
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
+import math
 from typing import Any
 
 from wave_control.core.errors import ParameterError
@@ -51,7 +52,7 @@ class ParamSpec:
         return f'{left}{low}, {high}]'
 
     def describe(self) -> str:
-        """Description with unit, range and provenance, for a ROS parameter descriptor."""
+        """Describe with unit, range and provenance, for a ROS parameter descriptor."""
         unit = f' [{self.unit}]' if self.unit else ''
         return f'{self.description}{unit}; allowed {self.range_text()}; default from {self.source}'
 
@@ -116,7 +117,8 @@ class ParamSpec:
 
 
 def resolve(specs: Iterable[ParamSpec], values: Mapping[str, Any]) -> dict[str, Value]:
-    """Defaults overlaid with ``values`` (flat, dotted names), each checked against its spec.
+    """
+    Defaults overlaid with ``values`` (flat, dotted names), each checked against its spec.
 
     Unknown names are rejected so that a typo in a YAML file is not silently ignored.
     """
@@ -161,7 +163,7 @@ class SampledChain:
 
     @property
     def n(self) -> int:
-        """Number of masses."""
+        """Return the number of masses."""
         return len(self.masses_kg)
 
     @property

@@ -1,6 +1,7 @@
 # Copyright 2026 wave_control maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""A PID controller that knows no ROS (after control_toolbox's ``Pid``).
+"""
+A PID controller that knows no ROS (after control_toolbox's ``Pid``).
 
 ``u = p e + i ∫e dt + d ė`` with: integral clamp ``[i_min, i_max]`` (on the integral *term*,
 so gain changes are bumpless), output clamp ``[u_min, u_max]``, anti-windup ``none``,
@@ -18,9 +19,9 @@ reference in amperes (kp [A/m], ki [A/(m s)], kd [A s/m]).
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 from dataclasses import dataclass
+import math
 from typing import Any
 
 from wave_control.core.errors import ParameterError
@@ -73,7 +74,7 @@ class Pid:
         self.command = 0.0
 
     def set_gains(self, gains: PidGains) -> None:
-        """New gains from the next sample on; the integral term is kept (bumpless)."""
+        """Take new gains from the next sample on; the integral term is kept (bumpless)."""
         self.gains = gains
         self.integral_term = min(max(self.integral_term, gains.i_min), gains.i_max)
 

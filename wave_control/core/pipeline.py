@@ -1,6 +1,7 @@
 # Copyright 2026 wave_control maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""The per-sample loop shared by the batch tool and the tests: rig → observer → command.
+"""
+The per-sample loop shared by the batch tool and the tests: rig → observer → command.
 
 Sample ``k``: the rig is measured, the observer (if any) updates from the motor sample, the
 command function answers with a torque, and the rig advances one period with it. This is the
@@ -105,7 +106,8 @@ def run_closed_loop(rig: Rig, count: int, *, observer: TorqueObserver,
                     estimator: PositionEstimator, controller: Controller,
                     reference: Callable[[float], float], feedback: str = 'estimate',
                     load_changes: Sequence[LoadChange] = ()) -> ClosedLoopRecord:
-    """The whole graph in one loop: rig → observer → estimator → controller → rig.
+    """
+    Return the whole graph in one loop: rig → observer → estimator → controller → rig.
 
     ``feedback='encoder'`` hands the controller the verification encoders instead of the
     estimate (a baseline that exists only here, for comparison).

@@ -1,6 +1,7 @@
 # Copyright 2026 wave_control maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""The simulated rig: DC motor with a current-controlled drive, crank, lumped chain, sensors.
+"""
+The simulated rig: DC motor with a current-controlled drive, crank, lumped chain, sensors.
 
 Motor (paper eq 10): ``J_m θ̈ + B_m θ̇ = k_t i_a − τ_ref`` with ``τ_ref = r f_1`` the torque the
 chain reflects through the crank (eq 12, linear map ``x_0 = r θ``). Chain (eqs 1-5):
@@ -15,17 +16,17 @@ sample and held over it (the only approximation). Sample ``k`` at ``t_k = k / ra
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 from dataclasses import dataclass, replace
+import math
 from typing import Any, NamedTuple
 
 import numpy as np
-import scipy.linalg
 from numpy.typing import NDArray
+import scipy.linalg
 
 from wave_control.core.chain import chain_matrices
-from wave_control.core.params import ParamSpec, SampledChain, require_length, resolve
+from wave_control.core.params import ParamSpec, require_length, resolve, SampledChain
 
 PAPER = 'the paper (Khalil & Sabanovic)'
 
@@ -157,7 +158,8 @@ class RigConfig(SampledChain):
 
 
 def continuous_model(config: RigConfig) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Continuous state-space ``ż = A z + B u`` of the rig's linear part.
+    """
+    Continuous state-space ``ż = A z + B u`` of the rig's linear part.
 
     State ``z = [θ, x_1..x_n, ω, ẋ_1..ẋ_n]`` (+ ``i_a`` when the current loop has a finite
     bandwidth); input ``u = [i_ref, F_fric,1..F_fric,n]`` (A, N).
@@ -207,7 +209,8 @@ def discretise_zoh(
 
 
 class MotorSample(NamedTuple):
-    """What the drive measures at one sample: θ [rad], ω [rad/s], i [A], τ_m = k_tn i [N m].
+    """
+    What the drive measures at one sample: θ [rad], ω [rad/s], i [A], τ_m = k_tn i [N m].
 
     Named tuples (immutable, built once a sample in a third of a frozen dataclass's time).
     """

@@ -1,6 +1,7 @@
 # Copyright 2026 wave_control maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""Input shaping: ZV and ZVD shapers per mode, convolved, as a filter on a reference.
+"""
+Input shaping: ZV and ZVD shapers per mode, convolved, as a filter on a reference.
 
 For a mode of natural frequency ω and damping ζ: ``K = exp(−ζπ/√(1−ζ²))``, half period
 ``T/2 = π / (ω √(1−ζ²))``. ZV: impulses ``[1, K]/(1+K)`` at ``[0, T/2]``; ZVD:
@@ -62,5 +63,5 @@ class ReferenceShaper:
         return float(np.dot(self.taps, np.fromiter(self._history, float, len(self.taps))))
 
     def run(self, reference: NDArray[np.float64]) -> NDArray[np.float64]:
-        """A whole record (same numbers as :meth:`update`)."""
+        """Return a whole record (same numbers as :meth:`update`)."""
         return np.array([self.update(float(r)) for r in reference])

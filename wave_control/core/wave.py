@@ -1,6 +1,7 @@
-# Copyright 2026 wave_control maintainers
+# Copyright 2026 wave_control maintainers  # noqa: A005 - a package module, not the stdlib's
 # SPDX-License-Identifier: Apache-2.0
-"""Wave-based control after O'Connor, fed by the observer instead of a force sensor.
+"""
+Wave-based control after O'Connor, fed by the observer instead of a force sensor.
 
 The actuator position ``x_0 = r θ`` is the sum of a launched wave ``a`` and a returning wave
 ``b``. With the chain's wave impedance ``Z`` [N s/m] (the wave-transfer-function

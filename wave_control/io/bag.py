@@ -1,6 +1,7 @@
 # Copyright 2026 wave_control maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""Write and read rosbag2 recordings of the contract topics with rosbags (mcap or sqlite3).
+"""
+Write and read rosbag2 recordings of the contract topics with rosbags (mcap or sqlite3).
 
 Stamps are integer nanoseconds. The writer stores each message with its ``header.stamp`` as
 log time when it has one, so a simulated bag lines up exactly with its samples.
@@ -16,7 +17,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 from rosbags.rosbag2 import Reader, StoragePlugin
-from rosbags.typesys import Stores, get_typestore
+from rosbags.typesys import get_typestore, Stores
 
 from wave_control.io.rosbag2_files import Rosbag2Writer
 from wave_control.io.topics import FLOAT64_ARRAY, JOINT_STATE
@@ -39,7 +40,7 @@ def split_stamp(stamp_ns: int) -> tuple[int, int]:
 
 def joint_state(stamp_ns: int, names: Sequence[str], position: Iterable[float],
                 velocity: Iterable[float], effort: Iterable[float] = ()) -> Any:
-    """A rosbags ``sensor_msgs/JointState``."""
+    """Return a rosbags ``sensor_msgs/JointState``."""
     sec, nanosec = split_stamp(stamp_ns)
     return _JointState(
         header=_Header(stamp=_Time(sec=sec, nanosec=nanosec), frame_id=''),
@@ -51,7 +52,7 @@ def joint_state(stamp_ns: int, names: Sequence[str], position: Iterable[float],
 
 
 def float_array(values: Iterable[float], label: str | None = None) -> Any:
-    """A rosbags ``std_msgs/Float64MultiArray``: one dimension, labelled if ``label`` given."""
+    """Return a rosbags ``std_msgs/Float64MultiArray``: one dimension, labelled if ``label``."""
     data = np.asarray(list(values), dtype=np.float64)
     dims = [] if label is None else [_Dim(label=label, size=len(data), stride=len(data))]
     return _Float64MultiArray(layout=_Layout(dim=dims, data_offset=0), data=data)
@@ -121,7 +122,7 @@ def _pad(rows: list[NDArray[np.float64]], width: int) -> NDArray[np.float64]:
 
 
 def read_custom_data(path: Path | str) -> dict[str, str]:
-    """The ``custom_data`` of a bag's metadata.yaml (empty when it has none)."""
+    """Return the ``custom_data`` of a bag's metadata.yaml (empty when it has none)."""
     import yaml
 
     with open(Path(path) / 'metadata.yaml', encoding='utf-8') as stream:
@@ -130,7 +131,8 @@ def read_custom_data(path: Path | str) -> dict[str, str]:
 
 
 def read_bag(path: Path | str, topics: Iterable[str] | None = None) -> dict[str, Any]:
-    """Read JointState and Float64MultiArray topics of a rosbag2 into arrays.
+    """
+    Read JointState and Float64MultiArray topics of a rosbag2 into arrays.
 
     Returns ``{absolute topic: JointSeries | FloatSeries}``. Works for mcap and sqlite3 and for
     bags from any writer that stores CDR with the standard type names.

@@ -1,6 +1,7 @@
 # Copyright 2026 wave_control maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""The master side of a CiA 402 drive in cyclic synchronous torque mode, over python-can.
+"""
+The master side of a CiA 402 drive in cyclic synchronous torque mode, over python-can.
 
 :class:`CanopenDrive` configures the drive at start (heartbeat time, mode of operation 10,
 communication cycle, PDO mapping: RPDO1 = controlword + target torque; TPDO1 = statusword +
@@ -14,17 +15,17 @@ latches a fault, after which only zero torque with a quick-stop controlword is s
 
 from __future__ import annotations
 
-import threading
-import time
 from dataclasses import dataclass
 from pathlib import Path
+import threading
+import time
 
 import can
 import canopen
 
 from wave_control.core.cia402 import (
-    CYCLIC_SYNCHRONOUS_TORQUE,
     Control,
+    CYCLIC_SYNCHRONOUS_TORQUE,
     DriveUnits,
     State,
     state_of,
@@ -33,9 +34,9 @@ from wave_control.core.cia402 import (
 from wave_control.core.errors import WaveControlError
 from wave_control.io.canopen_pdo import (
     ENCODER_CHANNELS,
-    SYNC_COB_ID,
     mapping_entry,
     pack,
+    SYNC_COB_ID,
     unpack,
 )
 
@@ -49,7 +50,7 @@ class DriveError(WaveControlError):
 
 
 def connect_network(*, interface: str, channel: str, bitrate: int) -> canopen.Network:
-    """A canopen network on a python-can bus (the bitrate is not given to ``virtual``)."""
+    """Return a canopen network on a python-can bus (the bitrate is not given to ``virtual``)."""
     network = canopen.Network()
     kwargs: dict[str, object] = {'interface': interface, 'channel': channel}
     if interface != 'virtual':
@@ -153,7 +154,7 @@ class CanopenDrive:
         sdo[communication][1].raw = cob_id
 
     def read_state(self) -> State:
-        """The drive state, read by SDO."""
+        """Return the drive state, read by SDO."""
         self.state = state_of(self.node.sdo[0x6041].raw)
         return self.state
 
@@ -196,12 +197,13 @@ class CanopenDrive:
 
     @property
     def faulted(self) -> bool:
-        """A fault is latched."""
+        """Return a fault is latched."""
         return bool(self.fault_text)
 
     # ----------------------------------------------------------------- cycle
     def exchange(self, torque_n_m: float | None, timeout_s: float) -> DriveSample | None:
-        """One cycle: send ``torque_n_m`` (None: nothing, the first sample), SYNC, read TPDOs.
+        """
+        One cycle: send ``torque_n_m`` (None: nothing, the first sample), SYNC, read TPDOs.
 
         Returns the sample the drive took at this SYNC, or None if its TPDOs did not arrive
         within ``timeout_s`` (counted).
@@ -216,7 +218,8 @@ class CanopenDrive:
                 if self.faulted:
                     control, target = Control.QUICK_STOP, 0
                 else:
-                    control, target = Control.ENABLE_OPERATION, self.units.target_torque(torque_n_m)
+                    control = Control.ENABLE_OPERATION
+                    target = self.units.target_torque(torque_n_m)
                 self.commanded_torque_n_m = self.units.torque_n_m(target)
                 self.network.send_message(self._cob['rpdo1'], pack(
                     self.node.object_dictionary, RPDO1, {(0x6040, 0): control,

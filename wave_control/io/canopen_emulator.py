@@ -1,6 +1,7 @@
 # Copyright 2026 wave_control maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""An emulated CiA 402 drive (and linear-encoder node) on a CAN bus, its shaft the simulated rig.
+"""
+An emulated CiA 402 drive (and linear-encoder node) on a CAN bus, its shaft the simulated rig.
 
 A ``canopen.LocalNode`` with the project's EDS (``config/canopen/cia402_drive.eds``): its SDO
 server takes the master's configuration (PDO mapping, heartbeat time, mode of operation), its
@@ -16,24 +17,24 @@ Enabled by itself, as with a safe torque off), :meth:`EmulatedDrive.fault`.
 
 from __future__ import annotations
 
-import threading
 from pathlib import Path
+import threading
 
 import canopen
 
 from wave_control.core.cia402 import (
     CYCLIC_SYNCHRONOUS_TORQUE,
+    drive_transition,
     DriveUnits,
     State,
-    drive_transition,
     statusword_of,
 )
 from wave_control.core.rig import Rig
 from wave_control.io.canopen_pdo import (
-    ENCODER_CHANNELS,
-    SYNC_COB_ID,
     decode_entries,
+    ENCODER_CHANNELS,
     pack,
+    SYNC_COB_ID,
     unpack,
 )
 
@@ -149,8 +150,11 @@ class EmulatedDrive:
 
     # ----------------------------------------------------------------- faults
     def inject(self, kind: str) -> None:
-        """Inject ``emcy``, ``heartbeat``, ``drop_out`` or ``fault``; the cycles to zero torque
-        are counted from here (:meth:`figures`)."""
+        """
+        Inject ``emcy``, ``heartbeat``, ``drop_out`` or ``fault``.
+
+        The cycles to zero torque are counted from here (:meth:`figures`).
+        """
         actions = {'emcy': self.send_emcy, 'heartbeat': self.stop_heartbeat,
                    'drop_out': self.drop_out, 'fault': self.fault}
         with self._lock:
@@ -159,7 +163,7 @@ class EmulatedDrive:
         actions[kind]()
 
     def figures(self) -> dict[str, object]:
-        """The emulator's view, for diagnostics: state, torque, cycles from a fault to zero."""
+        """Return the emulator's view for diagnostics: state, torque, cycles from fault to zero."""
         with self._lock:
             kind, start = self._injected
             if kind != 'none' and self._cycles_to_zero is None:
@@ -174,7 +178,7 @@ class EmulatedDrive:
             }
 
     def send_emcy(self, code: int = 0x4210) -> None:
-        """An EMCY (default 0x4210, excess temperature) with the drive left running."""
+        """Send an EMCY (default 0x4210, excess temperature) with the drive left running."""
         self.node.emcy.send(code, register=0x01)
 
     def stop_heartbeat(self) -> None:
@@ -187,7 +191,7 @@ class EmulatedDrive:
             self.state = State.SWITCH_ON_DISABLED
 
     def fault(self, code: int = 0x2310) -> None:
-        """A drive fault (default 0x2310, over-current): state Fault, an EMCY."""
+        """Latch a drive fault, by default 0x2310 (over-current): state Fault, an EMCY."""
         with self._lock:
             self.state = State.FAULT
         self.node.emcy.send(code, register=0x03)

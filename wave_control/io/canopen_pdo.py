@@ -1,6 +1,7 @@
 # Copyright 2026 wave_control maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""PDO payloads from an object dictionary's mapping entries (shared by the drive and its emulator).
+"""
+PDO payloads from an object dictionary's mapping entries (shared by the drive and its emulator).
 
 A mapping entry is the UNSIGNED32 ``index << 16 | subindex << 8 | bits`` of objects 0x16xx and
 0x1Axx. Values are little-endian integers; their signedness comes from the object dictionary.
@@ -10,7 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
 
-from canopen.objectdictionary import ObjectDictionary, ODVariable, datatypes
+from canopen.objectdictionary import datatypes, ObjectDictionary, ODVariable
 
 SYNC_COB_ID = 0x80
 ENCODER_CHANNELS = 0x2000
@@ -20,7 +21,7 @@ _SIGNED = {datatypes.INTEGER8, datatypes.INTEGER16, datatypes.INTEGER32, datatyp
 
 
 def mapping_entry(index: int, subindex: int, bits: int) -> int:
-    """The UNSIGNED32 mapping entry of one object."""
+    """Return the UNSIGNED32 mapping entry of one object."""
     return index << 16 | subindex << 8 | bits
 
 
@@ -54,7 +55,7 @@ def unpack(od: ObjectDictionary, layout: Sequence[tuple[int, int, int]],
 
 def pack(od: ObjectDictionary, layout: Sequence[tuple[int, int, int]],
          values: dict[tuple[int, int], int]) -> bytes:
-    """A PDO payload from values by ``(index, subindex)`` (missing ones are 0)."""
+    """Return a PDO payload from values by ``(index, subindex)`` (missing ones are 0)."""
     out = bytearray()
     for index, subindex, bits in layout:
         size = bits // 8

@@ -1,6 +1,7 @@
 # Copyright 2026 wave_control maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""Experiment files: the nodes' parameters and the phases to run.
+"""
+Experiment files: the nodes' parameters and the phases to run.
 
 An experiment YAML looks like::
 
@@ -107,8 +108,9 @@ def experiment_from_mapping(document: Mapping[str, Any], source: Path | None = N
             events.append(Event(clock, 'mode', {'mode': 'hold', 'phase_start_s': clock}))
             clock += float(spec.get('duration_s', 3.0))
         elif kind == 'identify':
-            events.append(Event(clock, 'identify', {'window_s': float(spec.get('window_s', 2.0)),
-                                                    'settle_s': float(spec.get('settle_s', 0.02))}))
+            window = {'window_s': float(spec.get('window_s', 2.0)),
+                      'settle_s': float(spec.get('settle_s', 0.02))}
+            events.append(Event(clock, 'identify', window))
         else:
             start = clock
             mode_name = spec.get('mode', params['controller'].get('mode', 'pid'))

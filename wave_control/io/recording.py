@@ -1,6 +1,7 @@
 # Copyright 2026 wave_control maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""Crash-safe rosbag2 recording with rosbags, and recovery of a bag whose writer was killed.
+"""
+Crash-safe rosbag2 recording with rosbags, and recovery of a bag whose writer was killed.
 
 The standard rosbags writer commits sqlite3 only at close and writes an mcap chunk only per
 1 MiB, and both write ``metadata.yaml`` only at close. :class:`SafeBagWriter` flushes every
@@ -16,13 +17,13 @@ layout.
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 import json
 import os
+from pathlib import Path
 import shutil
 import sqlite3
 import time
-from collections.abc import Iterator
-from pathlib import Path
 from typing import Any
 
 from rosbags.interfaces import Qos
@@ -74,7 +75,7 @@ class SafeBagWriter:
 
     @property
     def file_path(self) -> Path:
-        """The storage file being written (``<bag>_<n>.mcap`` or ``.db3``)."""
+        """Return the storage file being written (``<bag>_<n>.mcap`` or ``.db3``)."""
         return self._writer.file_path
 
     def has_topic(self, topic: str) -> bool:
@@ -118,7 +119,7 @@ class SafeBagWriter:
         self._last_flush = time.monotonic()
 
     def set_custom_data(self, key: str, value: str) -> None:
-        """A key/value for metadata.yaml (written at close)."""
+        """Set a key/value for metadata.yaml (written at close)."""
         self._writer.set_custom_data(key, value)
 
     def close(self) -> None:
@@ -174,7 +175,8 @@ def _parse_qos(text: str) -> list[Qos]:
 
 
 def recover(bag: Path | str, out: Path | str | None = None) -> dict[str, Any]:
-    """Rewrite a bag whose writer died into a readable one; returns counts and time span.
+    """
+    Rewrite a bag whose writer died into a readable one; returns counts and time span.
 
     ``out`` defaults to ``<bag>_recovered``. The original is left as it was. The files of a split
     bag are read in order (``_0``, ``_1``, ...); the publishers' QoS are carried over.

@@ -1,6 +1,7 @@
 # Copyright 2026 wave_control maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""A rosbags writer that lays a bag out as rosbag2 does: ``<bag>_0.mcap``, ``<bag>_1.mcap``, ...
+"""
+A rosbags writer that lays a bag out as rosbag2 does: ``<bag>_0.mcap``, ``<bag>_1.mcap``, ...
 
 rosbags' own :class:`~rosbags.rosbag2.Writer` writes one file named ``<bag>.mcap``; rosbag2
 (``ros2 bag record``) names its files ``<bag>_<n>.<ext>``, starts a new file of the *same* bag
@@ -13,9 +14,9 @@ format, and adds that naming and :meth:`Rosbag2Writer.split`. Every file is self
 
 from __future__ import annotations
 
-import re
 from io import StringIO
 from pathlib import Path
+import re
 from typing import Any
 
 from rosbags.interfaces import Connection, ConnectionExtRosbag2, Qos
@@ -28,7 +29,8 @@ EXTENSIONS = {StoragePlugin.MCAP: '.mcap', StoragePlugin.SQLITE3: '.db3'}
 
 
 class _FileIn:
-    """Stands in for the bag folder so that a rosbags storage names its file ``<stem>.<ext>``.
+    """
+    Stands in for the bag folder so that a rosbags storage names its file ``<stem>.<ext>``.
 
     rosbags' storage writers open ``folder / f'{folder.name}.<ext>'``; this object answers
     ``name`` with the rosbag2 stem and ``/`` with the real folder.
@@ -43,13 +45,13 @@ class _FileIn:
 
 
 def file_index(path: Path) -> int:
-    """The ``n`` of a rosbag2 file name ``<bag>_<n>.<ext>`` (-1 when it has none)."""
+    """Return the ``n`` of a rosbag2 file name ``<bag>_<n>.<ext>`` (-1 when it has none)."""
     match = re.search(r'_(\d+)$', path.name.split('.', 1)[0])
     return int(match.group(1)) if match else -1
 
 
 def storage_files(folder: Path) -> list[Path]:
-    """The storage files of a bag folder in write order (``_0``, ``_1``, ..., ``_10``)."""
+    """Return the storage files of a bag folder in write order (``_0``, ``_1``, ..., ``_10``)."""
     files = [p for p in folder.iterdir() if p.suffix in ('.mcap', '.db3') and p.is_file()]
     return sorted(files, key=lambda p: (file_index(p), p.name))
 
@@ -76,7 +78,7 @@ class Rosbag2Writer(Writer):
 
     @property
     def file_path(self) -> Path:
-        """The storage file being written."""
+        """Return the storage file being written."""
         return self.path / f'{self.path.name}_{len(self.closed_files)}' \
             f'{EXTENSIONS[self.storage_plugin]}'
 
@@ -86,7 +88,7 @@ class Rosbag2Writer(Writer):
             raise WriterError('file compression is not supported; use storage or message')
         super().set_compression(mode, fmt)
 
-    def open(self) -> None:
+    def open(self) -> None:  # noqa: A003 - rosbags' Writer API
         """Create the bag folder and its first file ``<bag>_0.<ext>``."""
         try:
             self.path.mkdir(mode=0o755, parents=True)

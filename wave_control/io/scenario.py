@@ -1,6 +1,7 @@
 # Copyright 2026 wave_control maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""Scenario files for the batch tools: which rig, observer, control and excitation, how long.
+"""
+Scenario files for the batch tools: which rig, observer, control and excitation, how long.
 
 A scenario YAML looks like::
 
@@ -39,7 +40,7 @@ from wave_control.core.estimators import ESTIMATOR_PARAMS, EstimatorConfig
 from wave_control.core.excitation import Excitation
 from wave_control.core.hold import HoldConfig
 from wave_control.core.observer import OBSERVER_PARAMS, ObserverConfig
-from wave_control.core.params import ParamSpec, flatten, resolve
+from wave_control.core.params import flatten, ParamSpec, resolve
 from wave_control.core.pipeline import LoadChange
 from wave_control.core.rig import RIG_PARAMS, RigConfig
 from wave_control.io.yaml_params import load_yaml, node_parameters
@@ -78,12 +79,12 @@ class Scenario:
 
     @property
     def samples(self) -> int:
-        """Number of samples in the run."""
+        """Return the number of samples in the run."""
         return round(self.duration_s * self.rig.rate_hz)
 
     @property
     def boundary(self) -> str:
-        """The chain's boundary at the motor during this run (for identification)."""
+        """Return the chain's boundary at the motor during this run (for identification)."""
         return 'closed_loop' if self.control == 'hold' else 'free'
 
 
@@ -94,7 +95,7 @@ def _resolve_relative(name: str, base: Path | None) -> Path:
 
 
 def params_from_file(path: Path, node_name: str, specs: tuple[ParamSpec, ...]) -> dict[str, Any]:
-    """The parameters named in ``specs`` that a ROS params file gives ``node_name``."""
+    """Return the parameters named in ``specs`` that a ROS params file gives ``node_name``."""
     known = {spec.name for spec in specs}
     values = node_parameters(load_yaml(path), node_name)
     return {key: value for key, value in values.items() if key in known}

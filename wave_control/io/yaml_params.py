@@ -15,7 +15,7 @@ from wave_control.core.params import flatten
 
 
 def load_yaml(path: Path | str) -> dict[str, Any]:
-    """A YAML mapping from a file, with a clear error when it is missing or malformed."""
+    """Return a YAML mapping from a file, with a clear error when it is missing or malformed."""
     try:
         with open(path, encoding='utf-8') as stream:
             data = yaml.safe_load(stream)
@@ -31,7 +31,8 @@ def load_yaml(path: Path | str) -> dict[str, Any]:
 
 
 def node_parameters(document: Mapping[str, Any], node_name: str) -> dict[str, Any]:
-    """Flat ``ros__parameters`` that a ROS parameter file gives the node ``node_name``.
+    """
+    Flat ``ros__parameters`` that a ROS parameter file gives the node ``node_name``.
 
     Keys are applied in file order, as rcl does: ``/**``, ``/**/<name>``, ``<name>`` and
     ``/<name>`` all match an un-namespaced node.
@@ -45,12 +46,12 @@ def node_parameters(document: Mapping[str, Any], node_name: str) -> dict[str, An
 
 
 def ros_parameter_file(node_name: str, values: Mapping[str, Any]) -> dict[str, Any]:
-    """A parameter-file document giving ``values`` to ``node_name`` in any namespace."""
+    """Return a parameter-file document giving ``values`` to ``node_name`` in any namespace."""
     return {f'/**/{node_name}': {'ros__parameters': dict(values)}}
 
 
 def identification_values(path: str | Path) -> dict[str, Any]:
-    """The position_estimator parameters in an identification YAML (``identify --out``)."""
+    """Return the position_estimator parameters in an identification YAML (``identify --out``)."""
     from wave_control.config import config_file
     from wave_control.core.estimators import ESTIMATOR_PARAMS
 

@@ -1,6 +1,7 @@
 # Copyright 2026 wave_control maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""The motor behind ``motor_driver``: the simulated rig, or a CiA 402 drive over CANopen.
+"""
+The motor behind ``motor_driver``: the simulated rig, or a CiA 402 drive over CANopen.
 
 Both backends offer the same few calls the node makes: :meth:`sample` (the measurement at the
 current sample, or None when a real drive did not answer), :meth:`advance` (a torque command
@@ -80,7 +81,7 @@ class SimBackend:
         return self.rig.applied_torque_n_m
 
     def sample(self) -> tuple[MotorSample, TruthSample | None] | None:
-        """The measurement at the current sample."""
+        """Return the measurement at the current sample."""
         return self.rig.sample()
 
     def advance(self, torque_n_m: float) -> None:
@@ -93,7 +94,7 @@ class SimBackend:
         self.config = self.rig.config
 
     def latch(self, reason: str) -> None:
-        """The simulated drive latches nothing: the node's own timeout zeroes the torque."""
+        """Latch nothing: the simulated drive has no faults; the node's timeout zeroes torque."""
 
     def reset(self) -> tuple[bool, str]:
         """Nothing to reset."""
@@ -164,7 +165,7 @@ class CanopenBackend:
 
     @property
     def faulted(self) -> bool:
-        """A fault is latched."""
+        """Return a fault is latched."""
         return self.drive.faulted
 
     def _exchange(self, torque_n_m: float | None) -> None:
@@ -184,7 +185,7 @@ class CanopenBackend:
         self._sample = (motor, truth)
 
     def sample(self) -> tuple[MotorSample, TruthSample | None] | None:
-        """The drive's sample at the last SYNC (the first call sends the first SYNC)."""
+        """Return the drive's sample at the last SYNC (the first call sends the first SYNC)."""
         if self._taken:
             self._exchange(None)
         self._taken = True

@@ -4,8 +4,8 @@
 
 from __future__ import annotations
 
-import time
 from collections.abc import Callable, Sequence
+import time
 
 from rclpy.node import Node
 from sensor_msgs.msg import JointState

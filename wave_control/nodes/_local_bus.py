@@ -1,6 +1,7 @@
 # Copyright 2026 wave_control maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""In-process delivery of the control path for ``composed`` (what rclcpp calls intra-process).
+"""
+In-process delivery of the control path for ``composed`` (what rclcpp calls intra-process).
 
 In one process, rclpy still hands every message to DDS and takes it back: a copy into C, a
 write, a wake-up of the executor and a fresh Python message per subscriber, which costs more
@@ -38,7 +39,8 @@ class LocalPublisher:
         self._publisher = publisher
 
     def publish(self, msg: Any) -> None:
-        """Hand ``msg`` to the local subscribers, then to DDS if any reader is matched there.
+        """
+        Hand ``msg`` to the local subscribers, then to DDS if any reader is matched there.
 
         The publishers are volatile, so a reader that matches later would not get this
         message anyway; skipping DDS when nobody listens saves ~7 µs a message.
@@ -48,7 +50,7 @@ class LocalPublisher:
             self._publisher.publish(msg)
 
     def get_subscription_count(self) -> int:
-        """Subscribers in this process plus those DDS has matched."""
+        """Count the subscribers in this process plus those DDS has matched."""
         return self._bus.subscriber_count(self._topic) + self._publisher.get_subscription_count()
 
     def __getattr__(self, name: str) -> Any:
@@ -63,12 +65,13 @@ class LocalSubscription:
         self.topic_name = topic
 
     def get_publisher_count(self) -> int:
-        """Publishers of the topic in this process."""
+        """Count the publishers of the topic in this process."""
         return self._bus.publisher_count(self.topic_name)
 
 
 class LocalBus:
-    """Direct delivery of ``topics`` between the nodes of one process.
+    """
+    Direct delivery of ``topics`` between the nodes of one process.
 
     ``topics`` are the names as the nodes use them (``motor/joint_states``); messages are
     matched by the name each node resolves them to, so namespaces and remappings hold.
@@ -86,7 +89,7 @@ class LocalBus:
         self.delivered = 0
 
     def carries(self, topic: str) -> bool:
-        """True if ``topic`` (as a node names it) goes over this bus."""
+        """Tell whether ``topic`` (as a node names it) goes over this bus."""
         return topic in self.topics
 
     def bind(self, node: Node) -> None:
@@ -105,11 +108,11 @@ class LocalBus:
         return LocalSubscription(self, topic)
 
     def subscriber_count(self, topic: str) -> int:
-        """Subscribers of ``topic`` in this process."""
+        """Count the subscribers of ``topic`` in this process."""
         return len(self._subscribers.get(topic, ()))
 
     def publisher_count(self, topic: str) -> int:
-        """Publishers of ``topic`` in this process."""
+        """Count the publishers of ``topic`` in this process."""
         return self._publishers.get(topic, 0)
 
     def deliver(self, topic: str | None, msg: Any) -> None:
@@ -152,7 +155,8 @@ class LocalBus:
 
 
 class BusNode(Node):
-    """A node that sends and receives its bus topics over a :class:`LocalBus` when given one.
+    """
+    A node that sends and receives its bus topics over a :class:`LocalBus` when given one.
 
     With a bus, its other publishers skip DDS while no reader is matched (see
     :meth:`LocalPublisher.publish`).

@@ -4,8 +4,8 @@
 
 from __future__ import annotations
 
-import difflib
 from collections.abc import Callable, Iterable, Mapping
+import difflib
 from typing import Any
 
 from rcl_interfaces.msg import (

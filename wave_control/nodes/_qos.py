@@ -1,6 +1,7 @@
 # Copyright 2026 wave_control maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""The QoS of every publisher and subscription of the nodes, in one place.
+"""
+The QoS of every publisher and subscription of the nodes, in one place.
 
 Every entity is created with ``QoSOverridingOptions`` (history, depth, reliability), so a user
 changes them from a params file without touching code, e.g.::
@@ -43,7 +44,7 @@ OVERRIDABLE = (QoSPolicyKind.HISTORY, QoSPolicyKind.DEPTH, QoSPolicyKind.RELIABI
 
 
 def profile(depth: int, reliability: ReliabilityPolicy) -> QoSProfile:
-    """A fresh KEEP_LAST, VOLATILE profile (rclpy's overrides change the profile in place)."""
+    """Return a new KEEP_LAST, VOLATILE QoS (rclpy's overrides change it in place)."""
     return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=depth, reliability=reliability,
                       durability=DurabilityPolicy.VOLATILE)
 
@@ -61,12 +62,13 @@ def publisher(node: Node, msg_type: type, topic: str, depth: int, **kwargs: Any)
 
 def subscription(node: Node, msg_type: type, topic: str, callback: Callable[[Any], None],
                  depth: int, **kwargs: Any) -> Any:
-    """A subscription that matches reliable and best-effort publishers (see the module text)."""
+    """Subscribe so that reliable and best-effort publishers match (see the module text)."""
     return AdaptiveSubscription(node, msg_type, topic, callback, depth, **kwargs).handle
 
 
 class AdaptiveSubscription:
-    """Creates the subscription; re-creates it BEST_EFFORT when a best-effort publisher shows.
+    """
+    Creates the subscription; re-creates it BEST_EFFORT when a best-effort publisher shows.
 
     ``handle`` is what the node keeps: a proxy to the current subscription (``LocalBus``
     subscriptions of ``composed`` are returned as they are: they never meet DDS).

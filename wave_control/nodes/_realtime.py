@@ -1,6 +1,7 @@
 # Copyright 2026 wave_control maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""Real-time scheduling of a node's process: SCHED_FIFO on every thread, garbage collector frozen.
+"""
+Real-time scheduling of a node's process: SCHED_FIFO on every thread, garbage collector frozen.
 
 On a PC the control loop shares two or four cores with everything else; under the normal
 scheduler a node (or one of its DDS threads) waits behind any busy process and the loop misses
@@ -32,7 +33,7 @@ REALTIME_PARAMS: tuple[ParamSpec, ...] = (
 
 
 def scheduler_text() -> str:
-    """The calling thread's scheduling policy, e.g. ``'SCHED_FIFO 50'`` or ``'SCHED_OTHER'``."""
+    """Return the calling thread's policy, e.g. ``'SCHED_FIFO 50'`` or ``'SCHED_OTHER'``."""
     try:
         policy = os.sched_getscheduler(0)
     except (AttributeError, OSError):  # pragma: no cover - not Linux
@@ -45,7 +46,8 @@ def scheduler_text() -> str:
 
 
 def make_realtime(priority: int) -> str | None:
-    """Put every thread of this process on SCHED_FIFO at ``priority``; freeze the GC.
+    """
+    Put every thread of this process on SCHED_FIFO at ``priority``; freeze the GC.
 
     Returns ``None`` on success, else why the OS refused (the process is left as it was).
     """

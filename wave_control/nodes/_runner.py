@@ -4,9 +4,9 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
 import signal
 import sys
-from collections.abc import Callable, Sequence
 
 import rclpy
 from rclpy.executors import ExternalShutdownException
@@ -19,7 +19,7 @@ SPIN_TIMEOUT_S = 0.1
 
 
 def make_executor(context=None):
-    """The EventsExecutor (holds 1 kHz across processes), or the default one if missing."""
+    """Return the EventsExecutor (holds 1 kHz across processes), or the default one if missing."""
     try:
         from rclpy.experimental import EventsExecutor
     except ImportError:  # pragma: no cover - older rclpy
@@ -49,7 +49,8 @@ def _interrupt(_signum: int, _frame: object) -> None:
 
 
 def run_node(factory: Callable[[], Node], args: Sequence[str] | None = None) -> int:
-    """Create the node, spin until it is done or interrupted, shut down; return an exit code.
+    """
+    Create the node, spin until it is done or interrupted, shut down; return an exit code.
 
     A node signals a finished run by setting ``node.done = True``. A configuration error
     (:class:`~wave_control.core.errors.WaveControlError`) is logged and exits with code 2.
@@ -60,7 +61,8 @@ def run_node(factory: Callable[[], Node], args: Sequence[str] | None = None) -> 
 
 def run_nodes(create: Callable[[list[Node]], None], args: Sequence[str] | None = None, *,
               finish: Callable[[], None] | None = None) -> int:
-    """:func:`run_node` for several nodes on one executor; ``create`` appends them to a list.
+    """
+    :func:`run_node` for several nodes on one executor; ``create`` appends them to a list.
 
     The run ends when any node sets ``done``; ``finish`` then runs before the nodes close.
     """

@@ -1,6 +1,7 @@
 # Copyright 2026 wave_control maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""``use_sim_time``: every node follows ``/clock`` when asked, except the clock's own source.
+"""
+``use_sim_time``: every node follows ``/clock`` when asked, except the clock's own source.
 
 rclpy gives every node the ``use_sim_time`` parameter; with it true the node's clock (its
 timers, the stamps of ``/diagnostics``, the recorder's receive times) follows ``/clock``. The

@@ -1,6 +1,7 @@
 # Copyright 2026 wave_control maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""``bag_recorder``: record the contract topics to a rosbag2 (mcap or sqlite3) with rosbags.
+"""
+``bag_recorder``: record the contract topics to a rosbag2 (mcap or sqlite3) with rosbags.
 
 Raw (serialised) subscriptions, so nothing is deserialised on the way to disk. The writer
 flushes every ``flush_period_s`` (see :mod:`wave_control.io.recording`): a SIGKILL loses at
@@ -41,7 +42,7 @@ from wave_control.core.errors import WaveControlError
 from wave_control.core.params import ParamSpec
 from wave_control.io.recording import RecordingError, SafeBagWriter
 from wave_control.nodes import _qos as qos
-from wave_control.nodes._diagnostics import ERROR, OK, Diagnostics
+from wave_control.nodes._diagnostics import Diagnostics, ERROR, OK
 from wave_control.nodes._params import declare
 from wave_control.nodes._runner import make_executor
 
@@ -81,13 +82,13 @@ RECORDER_PARAMS: tuple[ParamSpec, ...] = (
 
 
 def message_class(msgtype: str) -> type:
-    """The rclpy message class of ``pkg/msg/Type``."""
+    """Return the rclpy message class of ``pkg/msg/Type``."""
     package, _, name = msgtype.split('/')
     return getattr(importlib.import_module(f'{package}.msg'), name)
 
 
 def rosbag2_qos(profile: QoSProfile) -> Qos:
-    """An rclpy QoS profile as rosbags writes it into ``offered_qos_profiles``."""
+    """Return an rclpy QoS profile as rosbags writes it into ``offered_qos_profiles``."""
     def time(duration: Duration) -> QosTime:
         sec, nsec = divmod(duration.nanoseconds, 1_000_000_000)
         return QosTime(*_INFINITE) if sec >= _INFINITE[0] else QosTime(sec, nsec)
@@ -139,7 +140,7 @@ class BagRecorderNode(Node):
             self.create_timer(0.5, self._discover)
         self._diagnostics = Diagnostics(self)
         self.create_timer(1.0, self._publish_diagnostics)
-        self.get_logger().info(f"recording {sorted(self._types)} to {self._writer.path}")
+        self.get_logger().info(f'recording {sorted(self._types)} to {self._writer.path}')
 
     def _add_to_bag(self, topic: str) -> None:
         qos = [rosbag2_qos(info.qos_profile)

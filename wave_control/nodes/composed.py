@@ -1,6 +1,7 @@
 # Copyright 2026 wave_control maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""``composed``: driver, observer, estimator and controller in one process on one executor.
+"""
+``composed``: driver, observer, estimator and controller in one process on one executor.
 
 For small computers and for the benchmark: the same nodes and parameters as the separate
 executables (``--ros-args --params-file`` applies to each by its node name), one EventsExecutor.

@@ -1,6 +1,7 @@
 # Copyright 2026 wave_control maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""``controller``: PID on the estimated position, wave-based control, hold, position moves.
+"""
+``controller``: PID on the estimated position, wave-based control, hold, position moves.
 
 Subscribes ``estimator/joint_states`` and ``observer/joint_states`` (paired by stamp) and
 ``controller/reference`` (``[x_ref]`` m); publishes ``motor/effort_command`` (``[τ]`` N m,
@@ -16,17 +17,17 @@ run time (bumpless: the PID integral and the wave state are kept).
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
+import math
 from typing import Any
 
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
 from wave_control.core.controller import (
-    CONTROLLER_PARAMS,
     ControlInput,
     Controller,
+    CONTROLLER_PARAMS,
     ControllerConfig,
 )
 from wave_control.core.errors import ParameterError
@@ -35,16 +36,16 @@ from wave_control.core.params import ParamSpec
 from wave_control.io.topics import (
     EFFORT_COMMAND,
     ESTIMATOR_STATES,
+    mass_names,
     MOTOR_JOINT,
     OBSERVER_STATES,
     REFERENCE,
-    mass_names,
 )
 from wave_control.nodes import _qos as qos
-from wave_control.nodes._diagnostics import ERROR, OK, WARN, Diagnostics
+from wave_control.nodes._diagnostics import Diagnostics, ERROR, OK, WARN
 from wave_control.nodes._joint_input import JointInput, stamp_ns
 from wave_control.nodes._local_bus import BusNode
-from wave_control.nodes._params import PAIRING_PARAMS, declare, guard_changes
+from wave_control.nodes._params import declare, guard_changes, PAIRING_PARAMS
 from wave_control.nodes._realtime import REALTIME_PARAMS
 from wave_control.nodes._runner import run_node
 
@@ -101,8 +102,9 @@ class ControllerNode(BusNode):
 
     def _check_target(self, target: int) -> None:
         if target > self._n_masses:
-            raise ParameterError(f"parameter 'target_mass' = {target} is out of range: the chain "
-                                 f'has n_masses = {self._n_masses} (allowed [1, {self._n_masses}])')
+            raise ParameterError(
+                f"parameter 'target_mass' = {target} is out of range: the chain has "
+                f'n_masses = {self._n_masses} (allowed [1, {self._n_masses}])')
 
     def _apply_changes(self, changes: Mapping[str, Any]) -> None:
         if 'target_mass' in changes:

@@ -23,11 +23,11 @@ driver then measures the sample-to-command latency and, in lockstep, ignores lat
 
 from __future__ import annotations
 
+from collections import OrderedDict
+from collections.abc import Mapping
 import itertools
 import math
 import time
-from collections import OrderedDict
-from collections.abc import Mapping
 from typing import Any
 
 from rosgraph_msgs.msg import Clock
@@ -43,12 +43,12 @@ from wave_control.io.topics import (
     CLOCK,
     EFFORT_COMMAND,
     ENCODER_STATES,
+    mass_names,
     MOTOR_JOINT,
     MOTOR_STATES,
-    mass_names,
 )
 from wave_control.nodes import _qos as qos
-from wave_control.nodes._diagnostics import ERROR, OK, WARN, Diagnostics
+from wave_control.nodes._diagnostics import Diagnostics, ERROR, OK, WARN
 from wave_control.nodes._drive_backends import CANOPEN_PARAMS, CanopenBackend, SimBackend
 from wave_control.nodes._local_bus import BusNode
 from wave_control.nodes._params import declare, guard_changes
@@ -173,7 +173,7 @@ class MotorDriverNode(BusNode):
         self._clock_pub = (qos.publisher(self, Clock, CLOCK, 1000)
                            if self.mode == 'lockstep' else None)
         self._command_sub = qos.subscription(self, Float64MultiArray, EFFORT_COMMAND,
-                                               self._on_command, 1000)
+                                             self._on_command, 1000)
         self._motor_msg = JointState(name=[MOTOR_JOINT])
         self._encoder_msg = JointState(name=mass_names(config.n))
         self._diagnostics = Diagnostics(self, hardware_id=self.backend.name)

@@ -1,6 +1,7 @@
 # Copyright 2026 wave_control maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""``position_estimator``: the position of every mass from the motor's signals alone.
+"""
+``position_estimator``: the position of every mass from the motor's signals alone.
 
 Subscribes ``observer/joint_states`` (θ, ω, τ̂_ref) and ``motor/joint_states`` (effort) and
 pairs them by stamp; publishes ``estimator/joint_states`` (``mass_1..mass_n``: x̂ [m],
@@ -27,18 +28,18 @@ from wave_control.core.pairing import StampPairer
 from wave_control.core.params import ParamSpec
 from wave_control.io.topics import (
     ESTIMATOR_STATES,
+    mass_names,
     MODAL_TORQUES,
     MOTOR_JOINT,
     MOTOR_STATES,
     OBSERVER_STATES,
-    mass_names,
 )
 from wave_control.io.yaml_params import identification_values
 from wave_control.nodes import _qos as qos
-from wave_control.nodes._diagnostics import OK, WARN, Diagnostics
+from wave_control.nodes._diagnostics import Diagnostics, OK, WARN
 from wave_control.nodes._joint_input import JointInput, stamp_ns
 from wave_control.nodes._local_bus import BusNode
-from wave_control.nodes._params import PAIRING_PARAMS, declare, guard_changes
+from wave_control.nodes._params import declare, guard_changes, PAIRING_PARAMS
 from wave_control.nodes._realtime import REALTIME_PARAMS
 from wave_control.nodes._runner import run_node
 

@@ -1,6 +1,7 @@
 # Copyright 2026 wave_control maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""``torque_observer``: the reflected-torque observer (paper eqs 17-20) as a node.
+"""
+``torque_observer``: the reflected-torque observer (paper eqs 17-20) as a node.
 
 Subscribes ``motor/joint_states``; publishes ``observer/joint_states`` (name ``[motor_joint]``,
 θ and ω as received, effort = τ̂_ref [N m], the motor sample's stamp) and ``/diagnostics``.
@@ -22,7 +23,7 @@ from wave_control.core.observer import OBSERVER_PARAMS, ObserverConfig, TorqueOb
 from wave_control.core.params import ParamSpec
 from wave_control.io.topics import MOTOR_JOINT, MOTOR_STATES, OBSERVER_STATES
 from wave_control.nodes import _qos as qos
-from wave_control.nodes._diagnostics import OK, WARN, Diagnostics
+from wave_control.nodes._diagnostics import Diagnostics, OK, WARN
 from wave_control.nodes._joint_input import JointInput
 from wave_control.nodes._local_bus import BusNode
 from wave_control.nodes._params import declare, guard_changes
@@ -101,4 +102,3 @@ def main(args: list[str] | None = None) -> int:
 
 if __name__ == '__main__':
     raise SystemExit(main())
-

@@ -1,6 +1,7 @@
 # Copyright 2026 wave_control maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""``python -m wave_control analyze BAG --out DIR``: metrics, figures and a report.
+"""
+``python -m wave_control analyze BAG --out DIR``: metrics, figures and a report.
 
 Works on any rosbag2 (mcap or sqlite3) with the contract topics, whoever recorded it: signals
 are aligned by ``header.stamp``; commands are matched to samples by the ``stamp=<ns>`` label
@@ -23,13 +24,13 @@ from wave_control.core.rig import RIG_PARAMS, RigConfig
 from wave_control.io.bag import FloatSeries, JointSeries, read_bag, read_custom_data
 from wave_control.io.scenario import params_from_file
 from wave_control.io.topics import (
+    absolute,
     EFFORT_COMMAND,
     ENCODER_STATES,
     ESTIMATOR_STATES,
     MOTOR_STATES,
     OBSERVER_STATES,
     REFERENCE,
-    absolute,
 )
 
 
@@ -77,12 +78,14 @@ def reflected_from_encoders(motor: JointSeries, encoders: JointSeries,
     r = rig.crank_radius_m
     theta, omega = motor.position[im, 0], motor.velocity[im, 0]
     x1, v1 = encoders.position[ie, 0], encoders.velocity[ie, 0]
-    torque = r * (rig.stiffness_n_m[0] * (r * theta - x1) + rig.damping_n_s_m[0] * (r * omega - v1))
+    torque = r * (rig.stiffness_n_m[0] * (r * theta - x1)
+                  + rig.damping_n_s_m[0] * (r * omega - v1))
     return motor.stamp_ns[im], torque
 
 
 def reference_time_s(log_time_ns: int, clock: JointSeries) -> float:
-    """A reference's time on the stamp clock: the stamp of the first sample recorded after it.
+    """
+    Return a reference's time on the stamp clock: the stamp of the first sample recorded after it.
 
     The recorder's receive times and the samples' stamps may run on different clocks (wall
     time and simulated time in lockstep); both messages pass the same recorder, so its order
@@ -185,7 +188,7 @@ def _fmt(value: Any, scale: float = 1.0, unit: str = '') -> str:
 
 def write_report(path: Path, bag: Path | str, metrics: dict[str, Any],
                  figures: dict[str, str]) -> Path:
-    """A one-page Markdown report linking the figures."""
+    """Return a one-page Markdown report linking the figures."""
     lines = [f'# wave_control report — `{bag}`', '']
     if 'step' in metrics:
         s = metrics['step']

@@ -1,6 +1,7 @@
 # Copyright 2026 wave_control maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""``python -m wave_control bench``: does this machine hold the control rate?
+"""
+``python -m wave_control bench``: whether this machine holds the control rate.
 
 Runs the graph (driver in ``realtime``, observer, estimator, PID controller) as separate
 processes and composed in one process, at the requested rates, and measures from the stamps
@@ -17,11 +18,11 @@ from __future__ import annotations
 
 import json
 import os
+from pathlib import Path
 import random
 import re
 import subprocess
 import time
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -48,7 +49,8 @@ def _cpu_seconds(pid: int) -> float | None:
 
 def graph_run(*, composed: bool, rate_hz: float, duration_s: float, out: Path,
               realtime_priority: int = 0) -> dict[str, Any]:
-    """One run of the live graph; returns its loop figures.
+    """
+    One run of the live graph; returns its loop figures.
 
     ``realtime_priority`` > 0: every node (and the bench's own listener) on SCHED_FIFO at
     that priority, the driver one above it so its clock preempts the pipeline.
@@ -56,7 +58,6 @@ def graph_run(*, composed: bool, rate_hz: float, duration_s: float, out: Path,
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Float64MultiArray
-
 
     domain = str(random.Random(os.getpid() ^ time.time_ns()).randint(1, 100))
     env = {**os.environ, 'ROS_DOMAIN_ID': domain, 'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST'}
@@ -173,7 +174,8 @@ def batch_throughput(seconds: float = 5.0) -> float:
 
 
 def per_sample_cost_us(samples: int = 5000, *, all_methods: bool = True) -> float:
-    """Mean µs of observer + estimator + controller for one sample (online path).
+    """
+    Mean µs of observer + estimator + controller for one sample (online path).
 
     ``all_methods``: the estimator runs all three methods (the default) or only Kalman.
     """
@@ -195,7 +197,8 @@ def per_sample_cost_us(samples: int = 5000, *, all_methods: bool = True) -> floa
 
 
 def wakeup_cpu_us(count: int = 2000) -> float:
-    """CPU [µs] one sleep and wake-up of a thread costs on this machine (a 1 ms sleep).
+    """
+    CPU [µs] one sleep and wake-up of a thread costs on this machine (a 1 ms sleep).
 
     Every message between processes costs a few of these; it bounds what Python nodes reach.
     """
@@ -232,7 +235,8 @@ def median_row(rows: list[dict[str, Any]]) -> dict[str, Any]:
 
 def bench(*, duration_s: float, rates: list[float], out: Path, realtime_priority: int = 0,
           runs: int = 1) -> dict[str, Any]:
-    """All the figures, medians over ``runs`` runs; also written to ``out/bench.json``.
+    """
+    All the figures, medians over ``runs`` runs; also written to ``out/bench.json``.
 
     The JSON keeps every run under ``runs``; ``graph`` and the scalar figures are medians.
     """
@@ -253,7 +257,7 @@ def bench(*, duration_s: float, rates: list[float], out: Path, realtime_priority
     summary: dict[str, Any] = {
         'runs': every,
         'graph': [median_row(list(rows)) for rows in zip(*(r['graph'] for r in every),
-                                                          strict=True)],
+                                                         strict=True)],
         'wakeup_cpu_us': wakeup_cpu_us(),
     }
     for key in ('batch_samples_per_s', 'per_sample_cost_us', 'per_sample_cost_chosen_method_us'):
@@ -263,7 +267,7 @@ def bench(*, duration_s: float, rates: list[float], out: Path, realtime_priority
 
 
 def table(results: dict[str, Any]) -> str:
-    """The figures as a plain-text table."""
+    """Return the figures as a plain-text table."""
     def ms(value: float | None) -> str:
         return '—' if value is None else f'{value * 1e3:.3f}'
 
@@ -283,9 +287,10 @@ def table(results: dict[str, Any]) -> str:
                      f"{ms(row['driver_latency_max_s']):>8}  {cpu}")
         spread = row.get('range', {})
         if runs > 1 and spread:
-            parts = [f"on time {spread['on_time_fraction'][0]:.3%}-"
-                     f"{spread['on_time_fraction'][1]:.3%}"] if 'on_time_fraction' in spread else []
-            parts += [f"p99 {where} {ms(spread[key][0])}-{ms(spread[key][1])} ms"
+            parts = ([f"on time {spread['on_time_fraction'][0]:.3%}-"
+                      f"{spread['on_time_fraction'][1]:.3%}"]
+                     if 'on_time_fraction' in spread else [])
+            parts += [f'p99 {where} {ms(spread[key][0])}-{ms(spread[key][1])} ms'
                       for key, where in (('latency_p99_s', 'at the bench'),
                                          ('driver_latency_p99_s', 'at the driver'))
                       if key in spread]

@@ -1,6 +1,7 @@
 # Copyright 2026 wave_control maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""``wave-control canopen-check``: is the drive wired and configured? The motor never moves.
+"""
+``wave-control canopen-check``: is the drive wired and configured? The motor never moves.
 
 Reads, by SDO only, the drive's identity, device type (402 = a CiA 402 drive), its state, the
 supported drive modes (cyclic synchronous torque must be there), rated torque and current,
@@ -28,8 +29,12 @@ class CheckError(WaveControlError):
 def check_drive(*, interface: str, channel: str, bitrate: int, node_id: int,
                 eds: str = 'canopen/cia402_drive.eds', heartbeat_ms: int = 100,
                 timeout_s: float = 1.0) -> dict[str, Any]:
-    """What the drive reports; raises :class:`CheckError` when it does not answer (and
-    :class:`~wave_control.io.canopen_drive.DriveError` when the interface cannot be opened)."""
+    """
+    Return what the drive reports.
+
+    Raises :class:`CheckError` when it does not answer (and
+    :class:`~wave_control.io.canopen_drive.DriveError` when the interface cannot be opened).
+    """
     network = connect_network(interface=interface, channel=channel, bitrate=bitrate)
     node = canopen.RemoteNode(node_id, str(config_file(eds)))
     node.sdo.RESPONSE_TIMEOUT = timeout_s
@@ -65,7 +70,7 @@ def check_drive(*, interface: str, channel: str, bitrate: int, node_id: int,
 
 
 def format_report(report: dict[str, Any]) -> str:
-    """The report, one line a value, with what to fix."""
+    """Return the report, one line a value, with what to fix."""
     lines = [f'{key:28s} {value}' for key, value in report.items()]
     if not report.get('cia402'):
         lines.append('! device type does not say CiA 402 (0x....0192)')

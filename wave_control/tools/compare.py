@@ -1,6 +1,7 @@
 # Copyright 2026 wave_control maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""``python -m wave_control compare DIR... --out DIR``: results of several runs side by side.
+"""
+``python -m wave_control compare DIR... --out DIR``: results of several runs side by side.
 
 Each input folder is the output of ``experiment`` or ``simulate`` (``metrics.json`` and
 ``bag/``). Writes ``comparison.md`` with a table of the step and estimation metrics and

@@ -1,6 +1,7 @@
 # Copyright 2026 wave_control maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""``python -m wave_control experiment CONFIG --out DIR``: the real thing, one process a node.
+"""
+``python -m wave_control experiment CONFIG --out DIR``: the real thing, one process a node.
 
 Starts ``bag_recorder``, ``torque_observer``, ``position_estimator``, ``controller`` and
 ``motor_driver`` through their installed executables with ``--ros-args --params-file``, on a
@@ -19,13 +20,13 @@ from __future__ import annotations
 
 import math
 import os
+from pathlib import Path
 import random
 import shutil
 import signal
 import subprocess
 import sys
 import time
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -45,7 +46,7 @@ class ExperimentError(WaveControlError):
 
 
 def executable(name: str) -> str:
-    """The installed executable of a node (console script or colcon's lib/wave_control)."""
+    """Return the installed executable of a node (console script or colcon's lib/wave_control)."""
     found = shutil.which(name) or shutil.which(name, path=str(Path(sys.executable).parent))
     if found is None:
         raise ExperimentError(f"executable '{name}' not found: install the package "
@@ -182,7 +183,7 @@ class Conductor(ToolNode):
                                   each=graph.check_alive if graph is not None else None)
 
     def connect(self, node: str) -> Any:
-        """The parameter client of ``node``, its service found (call before the run)."""
+        """Return the parameter client of ``node``, its service found (call before the run)."""
         from rcl_interfaces.srv import SetParameters
 
         client = self._clients.get(node)
@@ -263,9 +264,6 @@ def apply_event(event: Event, conductor: Conductor, config: ExperimentConfig, ou
     if event.kind == 'identify':
         tau = conductor.impulse_record(event.time_s, exact=config.mode == 'lockstep')
         values = config.node_params('position_estimator')
-        from wave_control.core.estimators import ESTIMATOR_PARAMS
-        from wave_control.tools.experiment_batch import subset
-
         result = impulse_identification(config, tau, event, subset(values, ESTIMATOR_PARAMS))
         path = write_identification(result, out)
         conductor.set_parameters('position_estimator', {'identification_file': str(path)})

@@ -1,6 +1,7 @@
 # Copyright 2026 wave_control maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""The batch twin of ``experiment``: the same phases and events, one process, no graph.
+"""
+The batch twin of ``experiment``: the same phases and events, one process, no graph.
 
 ``simulate`` runs this when its config is an experiment file. Sample ``k`` at stamp
 ``k · period_ns``; an event at time ``T`` applies before the first sample stamped at or after
@@ -17,9 +18,9 @@ import numpy as np
 import yaml
 
 from wave_control.core.controller import (
-    CONTROLLER_PARAMS,
     ControlInput,
     Controller,
+    CONTROLLER_PARAMS,
     ControllerConfig,
 )
 from wave_control.core.estimators import ESTIMATOR_PARAMS, EstimatorConfig, PositionEstimator
@@ -27,13 +28,13 @@ from wave_control.core.identification import ChainIdentification, identify_chain
 from wave_control.core.observer import OBSERVER_PARAMS, ObserverConfig, TorqueObserver
 from wave_control.core.pipeline import ClosedLoopRecord
 from wave_control.core.record import RunRecord
-from wave_control.core.rig import RIG_PARAMS, Rig, RigConfig
+from wave_control.core.rig import Rig, RIG_PARAMS, RigConfig
 from wave_control.io.experiment_config import Event, ExperimentConfig
 from wave_control.io.yaml_params import identification_values
 
 
 def subset(values: dict[str, Any], specs) -> dict[str, Any]:
-    """The entries of ``values`` named by ``specs``."""
+    """Return the entries of ``values`` named by ``specs``."""
     names = {spec.name for spec in specs}
     return {k: v for k, v in values.items() if k in names}
 

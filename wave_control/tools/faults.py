@@ -1,6 +1,7 @@
 # Copyright 2026 wave_control maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""``python -m wave_control faults --out DIR``: inject faults into a live graph, print a table.
+"""
+``python -m wave_control faults --out DIR``: inject faults into a live graph, print a table.
 
 One realtime graph (driver, observer, estimator, controller in ``hold``, recorder), one
 process a node, on a private domain. Then, in turn:
@@ -23,15 +24,15 @@ for and applied, the longest non-zero torque held without a new command) and fro
 
 from __future__ import annotations
 
+from dataclasses import asdict, dataclass
 import json
 import math
 import os
+from pathlib import Path
 import random
 import resource
 import subprocess
 import time
-from dataclasses import asdict, dataclass
-from pathlib import Path
 from typing import Any
 
 import yaml
@@ -40,13 +41,14 @@ from wave_control.core.errors import WaveControlError
 from wave_control.io.yaml_params import ros_parameter_file
 from wave_control.nodes._joint_input import stamp_ns
 from wave_control.tools._ros import ToolNode
-from wave_control.tools.experiment import Graph, executable
+from wave_control.tools.experiment import executable, Graph
 
 TIMEOUT_PERIODS = 3
 
 
 class FaultCampaignError(WaveControlError):
     """The campaign's graph could not be brought up."""
+
 
 NODES = ('torque_observer', 'position_estimator', 'controller', 'bag_recorder')
 
@@ -129,7 +131,7 @@ class _Probe(ToolNode):
             lambda: all(self.seen.get(n, 0) >= start[n] + count for n in nodes), timeout)
 
     def value(self, node: str, key: str) -> float:
-        """A diagnostics value of a node as a number (0 when absent)."""
+        """Return a diagnostics value of a node as a number (0 when absent)."""
         try:
             return float(self.diagnostics.get(node, {}).get(key, 0.0))
         except ValueError:
@@ -169,9 +171,8 @@ class _Probe(ToolNode):
             self.node.destroy_client(client)
 
 
-
 def _with_stamp(msg: Any, stamp: int) -> Any:
-    """A copy of a JointState with another stamp [ns]."""
+    """Return a copy of a JointState with another stamp [ns]."""
     from sensor_msgs.msg import JointState
 
     out = JointState(name=list(msg.name), position=list(msg.position),
@@ -494,7 +495,7 @@ class FaultCampaign:
 
     # ----------------------------------------------------------------- recorder targets
     def recorder_targets(self) -> None:
-        """A recorder whose target cannot be written: a clear error, the graph unaffected."""
+        """Run a recorder whose target cannot be written: a clear error, the graph unaffected."""
         blocker = self.out / 'not_a_directory'
         blocker.write_text('a file where the bag folder should be\n')
         start = self.probe.window_reset()
@@ -586,7 +587,7 @@ def _motor_stamps(series: dict[str, Any]) -> set[int]:
 
 
 def report(rows: list[FaultRow], limit_n_m: float, codes: dict[str, Any]) -> dict[str, Any]:
-    """The summary figures and the rows, as one JSON-ready document."""
+    """Return the summary figures and the rows, as one JSON-ready document."""
     torques = [r.torque_applied_max_n_m for r in rows if r.torque_applied_max_n_m is not None]
     held = [r.held_without_command_periods for r in rows
             if r.held_without_command_periods is not None]
@@ -607,9 +608,10 @@ def report(rows: list[FaultRow], limit_n_m: float, codes: dict[str, Any]) -> dic
 
 
 def format_table(result: dict[str, Any]) -> str:
-    """The report as a Markdown table with the summary under it."""
+    """Return the report as a Markdown table with the summary under it."""
     lines = ['| category | fault | survived | max torque applied [N m] | held w/o command '
              '[periods] | samples lost | detail |', '|---|---|---|---|---|---|---|']
+
     def cell(value: Any, form: str = '') -> str:
         return '' if value is None else format(value, form)
 
@@ -635,7 +637,7 @@ def format_table(result: dict[str, Any]) -> str:
 def run_faults(out: Path | str, *, rate_hz: float = 1000.0,
                categories: tuple[str, ...] = ('deaths', 'rogue', 'config', 'recorder')
                ) -> dict[str, Any]:
-    """The whole campaign on a live graph; writes ``faults.json`` and ``faults.md``."""
+    """Return the whole campaign on a live graph; writes ``faults.json`` and ``faults.md``."""
     out = Path(out)
     campaign = FaultCampaign(out, rate_hz=rate_hz)
     result: dict[str, Any] | None = None

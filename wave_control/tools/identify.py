@@ -1,6 +1,7 @@
 # Copyright 2026 wave_control maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""``python -m wave_control identify BAG --out YAML``: the chain from an impulse-test bag.
+"""
+``python -m wave_control identify BAG --out YAML``: the chain from an impulse-test bag.
 
 Uses ``observer/joint_states`` (τ̂_ref) when the bag has it, else runs the observer core over
 ``motor/joint_states``. The pulse is found in ``motor/effort_command`` (or taken from the bag's
@@ -11,8 +12,8 @@ parameter file for ``position_estimator`` is written, with a spectrum plot besid
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
+import json
 from pathlib import Path
 from typing import Any
 
@@ -31,7 +32,7 @@ from wave_control.core.observer import OBSERVER_PARAMS, ObserverConfig, TorqueOb
 from wave_control.core.rig import RIG_PARAMS, RigConfig
 from wave_control.io.bag import read_bag, read_custom_data
 from wave_control.io.scenario import params_from_file
-from wave_control.io.topics import EFFORT_COMMAND, MOTOR_STATES, OBSERVER_STATES, absolute
+from wave_control.io.topics import absolute, EFFORT_COMMAND, MOTOR_STATES, OBSERVER_STATES
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -109,7 +110,7 @@ def _floats(values: np.ndarray) -> list[float]:
 
 
 def estimator_parameters(result: ChainIdentification) -> dict[str, Any]:
-    """The ``position_estimator`` parameter document for an identification."""
+    """Return the ``position_estimator`` parameter document for an identification."""
     return {'/**/position_estimator': {'ros__parameters': {
         'chain': {'masses_kg': _floats(result.masses_kg),
                   'stiffness_n_m': _floats(result.stiffness_n_m)},
@@ -124,7 +125,7 @@ def estimator_parameters(result: ChainIdentification) -> dict[str, Any]:
 
 
 def metrics(result: ChainIdentification) -> dict[str, Any]:
-    """The contract's ``identification`` metrics block, with the details."""
+    """Return the contract's ``identification`` metrics block, with the details."""
     return {
         'natural_frequencies_rad_s': _floats(result.measured_rad_s),
         'boundary': result.boundary,

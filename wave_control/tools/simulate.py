@@ -1,6 +1,7 @@
 # Copyright 2026 wave_control maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""``python -m wave_control simulate CONFIG --out DIR``: the rig and pipeline without a graph.
+"""
+``python -m wave_control simulate CONFIG --out DIR``: the rig and pipeline without a graph.
 
 Writes ``DIR/bag`` (rosbag2 with the contract topics and stamps, as the nodes would publish
 them) and ``DIR/metrics.json``.
@@ -9,9 +10,9 @@ them) and ``DIR/metrics.json``.
 from __future__ import annotations
 
 import json
+from pathlib import Path
 import shutil
 import time
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -31,21 +32,21 @@ from wave_control.core.pipeline import (
     step_reference,
 )
 from wave_control.core.record import RunRecord
-from wave_control.core.rig import RIG_PARAMS, Rig, RigConfig
+from wave_control.core.rig import Rig, RIG_PARAMS, RigConfig
 from wave_control.io.bag import BagWriter, float_array, joint_state
 from wave_control.io.experiment_config import ExperimentConfig, is_experiment, load_experiment
-from wave_control.io.scenario import Scenario, load_scenario
+from wave_control.io.scenario import load_scenario, Scenario
 from wave_control.io.topics import (
+    absolute,
     EFFORT_COMMAND,
     ENCODER_STATES,
     ESTIMATOR_STATES,
+    mass_names,
     MODAL_TORQUES,
     MOTOR_JOINT,
     MOTOR_STATES,
     OBSERVER_STATES,
     REFERENCE,
-    absolute,
-    mass_names,
 )
 from wave_control.io.yaml_params import load_yaml
 
@@ -62,7 +63,7 @@ def open_loop_commands(scenario: Scenario) -> np.ndarray:
 
 
 def command_function(scenario: Scenario) -> CommandFn:
-    """The per-sample command: the excitation, plus the hold loop and pulse under ``hold``."""
+    """Return the per-sample command: the excitation, plus hold loop and pulse under ``hold``."""
     commands = open_loop_commands(scenario)
     if scenario.control == 'hold':
         hold = HoldLoop(scenario.hold)
@@ -89,7 +90,7 @@ def run_closed(scenario: Scenario) -> ClosedLoopRecord:
 
 
 def estimate_offline(scenario: Scenario, record: RunRecord) -> ClosedLoopRecord:
-    """The estimators over an open-loop record (batch), packaged like a closed-loop run."""
+    """Return the estimators over an open-loop record (batch), packaged like a closed-loop run."""
     estimate = PositionEstimator(scenario.estimator).run(
         record.motor_effort_n_m, record.motor_position_rad, record.reflected_torque_estimate_n_m)
     count = len(record.time_s)
@@ -150,7 +151,7 @@ def write_bag(record: RunRecord, path: Path, *, period_ns: int, storage: str = '
 
 
 def closed_loop_metrics(scenario: Scenario, closed: ClosedLoopRecord) -> dict[str, Any]:
-    """The contract's ``estimation`` and ``step`` blocks for a closed-loop run."""
+    """Return the contract's ``estimation`` and ``step`` blocks for a closed-loop run."""
     names = mass_names(scenario.rig.n)
     out: dict[str, Any] = {'estimation': estimation_metrics(
         closed.estimate_positions_m, closed.run.mass_positions_m, names)}
@@ -169,7 +170,7 @@ def closed_loop_metrics(scenario: Scenario, closed: ClosedLoopRecord) -> dict[st
 
 def simulate_experiment(config: ExperimentConfig, out: Path, *, plot: bool = False,
                         ) -> dict[str, Any]:
-    """An experiment file in one process; the bag and report as ``experiment`` leaves them."""
+    """Run an experiment file in one process; bag and report as ``experiment`` leaves them."""
     from wave_control.tools.analyze import analyze
     from wave_control.tools.experiment_batch import run_experiment_batch
 
@@ -196,7 +197,7 @@ def simulate_experiment(config: ExperimentConfig, out: Path, *, plot: bool = Fal
 
 
 def scenario_metadata(scenario: Scenario) -> dict[str, str]:
-    """Custom bag metadata that lets ``identify`` know how the data was taken."""
+    """Return custom bag metadata that lets ``identify`` know how the data was taken."""
     data = {'wave_control.boundary': scenario.boundary,
             'wave_control.control': scenario.control}
     if scenario.control == 'hold':
@@ -210,7 +211,8 @@ def scenario_metadata(scenario: Scenario) -> dict[str, str]:
 
 
 def simulate(config: Path | str, out_dir: Path | str, *, plot: bool = False) -> dict[str, Any]:
-    """Run a scenario file, write ``out_dir/bag`` and ``out_dir/metrics.json``; return metrics.
+    """
+    Run a scenario file, write ``out_dir/bag`` and ``out_dir/metrics.json``; return metrics.
 
     With ``plot``, also ``out_dir/positions.png``.
     """

@@ -85,8 +85,12 @@ def test_rigid_tracks_the_centre_of_mass_without_noise():
 
 
 def test_rigid_drift_grows_as_the_noise_analysis_predicts():
-    """Current noise σ_i through k_tn/(r Σm) is white acceleration noise: its double integral
-    has std σ_a √(T t³/3) at time t. Zero input, eight seeds, 10 s."""
+    """
+    Check the rigid estimate's drift against the noise analysis.
+
+    Current noise σ_i through k_tn/(r Σm) is white acceleration noise: its double integral
+    has std σ_a √(T t³/3) at time t. Zero input, eight seeds, 10 s.
+    """
     finals = []
     for seed in range(8):
         record = _record(10.0, rig={'sensors': {'seed': seed}}, pulse={'width_s': 0.0})

@@ -12,7 +12,7 @@ import numpy as np
 
 from wave_control.core.chain import natural_frequencies
 from wave_control.core.errors import ParameterError
-from wave_control.core.params import ParamSpec, SampledChain, require_length, resolve
+from wave_control.core.params import ParamSpec, require_length, resolve, SampledChain
 
 METHODS = ('rigid', 'modal_factoriser', 'kalman')
 _DEFAULT_FREQUENCIES = [float(w) for w in natural_frequencies([0.5] * 3, [200.0] * 3)]

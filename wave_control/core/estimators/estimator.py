@@ -11,10 +11,10 @@ from numpy.typing import NDArray
 
 from wave_control.core.estimators.config import EstimatorConfig
 from wave_control.core.estimators.factoriser import (
-    FactoriserEstimator,
-    RigidEstimator,
     band_labels,
     design_bank,
+    FactoriserEstimator,
+    RigidEstimator,
 )
 from wave_control.core.estimators.kalman import KalmanEstimator
 from wave_control.core.filters import SosBank
@@ -31,7 +31,8 @@ class EstimateRecord:
 
 
 class PositionEstimator:
-    """All three estimators on the same samples; ``config.method`` picks the published one.
+    """
+    All three estimators on the same samples; ``config.method`` picks the published one.
 
     Running them side by side makes a run-time change of ``method`` seamless: the new method
     has its own history and does not restart from zero. With ``all_methods`` false only the
@@ -47,7 +48,7 @@ class PositionEstimator:
         self.kalman = KalmanEstimator(config)
 
     def reconfigure(self, config: EstimatorConfig) -> None:
-        """New masses, frequencies, noise levels or method, effective from the next sample."""
+        """Take new masses, frequencies, noise levels or method from the next sample."""
         if config.n != self.config.n:
             raise ValueError('the number of masses cannot change at run time')
         old = self.config
@@ -80,7 +81,7 @@ class PositionEstimator:
 
     def run(self, effort_n_m: NDArray[np.float64], position_rad: NDArray[np.float64],
             tau_hat_n_m: NDArray[np.float64]) -> EstimateRecord:
-        """A whole record at once (same results as :meth:`update` sample by sample)."""
+        """Return a whole record at once (same results as :meth:`update` sample by sample)."""
         components = self.bank.run(tau_hat_n_m)
         by_method = {
             'rigid': self.rigid.run(tau_hat_n_m),

@@ -1,6 +1,7 @@
 # Copyright 2026 wave_control maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""The paper's reflected-wave factorisation (eq 30) and its rigid special case (eq 29).
+"""
+The paper's reflected-wave factorisation (eq 30) and its rigid special case (eq 29).
 
 The filters are Butterworth SOS (scipy.signal.butter) designed from the identified
 frequencies ω_1 < … < ω_n: a low-pass below the first band edge, band-passes between
@@ -22,8 +23,8 @@ sum to τ̂ exactly (phase), and a real mass's motion is a mix of every mode. Th
 from __future__ import annotations
 
 import numpy as np
-import scipy.signal
 from numpy.typing import NDArray
+import scipy.signal
 
 from wave_control.core.estimators.config import EstimatorConfig
 from wave_control.core.filters import DoubleIntegrator
@@ -56,8 +57,11 @@ def design_bank(config: EstimatorConfig) -> list[NDArray[np.float64]]:
 
 
 def band_labels(n: int) -> list[str]:
-    """Names of the bands; joined by commas they are ``layout.dim[0].label`` of
-    estimator/modal_torques."""
+    """
+    Return the names of the bands.
+
+    Joined by commas they are ``layout.dim[0].label`` of estimator/modal_torques.
+    """
     if n == 1:
         return ['all']
     return ['low_1', *[f'band_{j}' for j in range(2, n)], f'high_{n}']
@@ -85,7 +89,7 @@ class FactoriserEstimator:
         self.weights = weights  # acceleration of mass i = weights[i] @ components
 
     def update(self, components: NDArray[np.float64]) -> tuple[NDArray[np.float64],
-                                                                 NDArray[np.float64]]:
+                                                               NDArray[np.float64]]:
         """Band components [N m] of one sample → (positions [m], velocities [m/s])."""
         acceleration = self.weights @ components
         out = [integrator.update(float(a))
@@ -93,7 +97,7 @@ class FactoriserEstimator:
         return np.array([p for p, _ in out]), np.array([v for _, v in out])
 
     def run(self, components: NDArray[np.float64]) -> tuple[NDArray[np.float64],
-                                                              NDArray[np.float64]]:
+                                                            NDArray[np.float64]]:
         """Components (samples × bands) → (positions, velocities), samples × masses."""
         acceleration = components @ self.weights.T
         columns = [integrator.run(acceleration[:, i])
@@ -110,7 +114,7 @@ class RigidEstimator:
         self.configure(config)
 
     def configure(self, config: EstimatorConfig) -> None:
-        """New masses; the integrator state (the estimate so far) is kept."""
+        """Take new masses; the integrator state (the estimate so far) is kept."""
         self.config = config
         self.scale = 1.0 / (config.crank_radius_m * float(np.sum(config.masses_kg)))
 
@@ -121,8 +125,8 @@ class RigidEstimator:
         return np.full(n, position), np.full(n, velocity)
 
     def run(self, tau_hat_n_m: NDArray[np.float64]) -> tuple[NDArray[np.float64],
-                                                              NDArray[np.float64]]:
-        """A whole record."""
+                                                             NDArray[np.float64]]:
+        """Return a whole record."""
         position, velocity = self.integrator.run(np.asarray(tau_hat_n_m) * self.scale)
         n = self.config.n
         return np.repeat(position[:, None], n, axis=1), np.repeat(velocity[:, None], n, axis=1)

@@ -1,6 +1,7 @@
 # Copyright 2026 wave_control maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""Steady-state Kalman filter on the full model: motor + crank + chain (exact ZOH).
+"""
+Steady-state Kalman filter on the full model: motor + crank + chain (exact ZOH).
 
 State ``[θ, x_1..x_n, ω, ẋ_1..ẋ_n]`` (+ the observer's filter state ``z`` when τ̂_ref is used
 as a measurement: ``ż = g (τ_ref(state) − z)``, so that τ̂ is modelled with its lag).
@@ -15,15 +16,15 @@ Because θ anchors the chain through the springs, the estimate does not drift.
 from __future__ import annotations
 
 import numpy as np
-import scipy.linalg
 from numpy.typing import NDArray
+import scipy.linalg
 
 from wave_control.core.estimators.config import EstimatorConfig
-from wave_control.core.rig import RigConfig, continuous_model, discretise_zoh
+from wave_control.core.rig import continuous_model, discretise_zoh, RigConfig
 
 
 def model_matrices(config: EstimatorConfig) -> tuple[NDArray[np.float64], NDArray[np.float64],
-                                                      NDArray[np.float64]]:
+                                                     NDArray[np.float64]]:
     """Continuous ``A``, ``B`` (inputs: motor torque, force on each mass) and output ``C``."""
     n = config.n
     rig = RigConfig.from_params({
@@ -65,7 +66,7 @@ class KalmanEstimator:
         self._started = False
 
     def configure(self, config: EstimatorConfig) -> None:
-        """New model and noise levels; the physical state (positions, velocities) is kept."""
+        """Take a new model and noise levels; the physical state (positions, velocities) stays."""
         self.config = config
         a, b, c = model_matrices(config)
         self.a_d, b_d = discretise_zoh(a, b, config.period_s)
@@ -119,8 +120,8 @@ class KalmanEstimator:
 
     def run(self, effort_n_m: NDArray[np.float64], position_rad: NDArray[np.float64],
             tau_hat_n_m: NDArray[np.float64]) -> tuple[NDArray[np.float64],
-                                                        NDArray[np.float64]]:
-        """A whole record (samples × masses)."""
+                                                       NDArray[np.float64]]:
+        """Return a whole record (samples × masses)."""
         count, n = len(effort_n_m), self.config.n
         positions, velocities = np.zeros((count, n)), np.zeros((count, n))
         for k in range(count):
