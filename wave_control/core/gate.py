@@ -95,7 +95,7 @@ class SampleGate:
         return rows
 
     def _confirmed(self, stamp_ns: int, arrival_ns: int | None) -> bool:
-        """Return an off-timeline stamp: count it towards a new timeline; True once confirmed."""
+        """Count an off-timeline stamp towards a new timeline; True once confirmed."""
         candidate = self._candidate
         if candidate is not None and 0 < stamp_ns - candidate[0] <= self.max_gap_s * 1e9:
             count = candidate[1] + 1

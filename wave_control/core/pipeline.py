@@ -107,7 +107,7 @@ def run_closed_loop(rig: Rig, count: int, *, observer: TorqueObserver,
                     reference: Callable[[float], float], feedback: str = 'estimate',
                     load_changes: Sequence[LoadChange] = ()) -> ClosedLoopRecord:
     """
-    Return the whole graph in one loop: rig → observer → estimator → controller → rig.
+    Run the whole graph in one loop: rig → observer → estimator → controller → rig.
 
     ``feedback='encoder'`` hands the controller the verification encoders instead of the
     estimate (a baseline that exists only here, for comparison).

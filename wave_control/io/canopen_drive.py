@@ -197,7 +197,7 @@ class CanopenDrive:
 
     @property
     def faulted(self) -> bool:
-        """Return a fault is latched."""
+        """Tell whether a fault is latched."""
         return bool(self.fault_text)
 
     # ----------------------------------------------------------------- cycle

@@ -165,7 +165,7 @@ class CanopenBackend:
 
     @property
     def faulted(self) -> bool:
-        """Return a fault is latched."""
+        """Tell whether a fault is latched."""
         return self.drive.faulted
 
     def _exchange(self, torque_n_m: float | None) -> None:

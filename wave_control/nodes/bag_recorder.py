@@ -143,8 +143,12 @@ class BagRecorderNode(Node):
         self.get_logger().info(f'recording {sorted(self._types)} to {self._writer.path}')
 
     def _add_to_bag(self, topic: str) -> None:
-        qos = [rosbag2_qos(info.qos_profile)
-               for info in self.get_publishers_info_by_topic(topic)]
+        try:
+            qos = [rosbag2_qos(info.qos_profile)
+                   for info in self.get_publishers_info_by_topic(topic)]
+        except Exception as exc:  # a graph query at shutdown: the bag matters more
+            self.get_logger().warn(f'offered QoS of {topic} unknown ({exc}); recorded as none')
+            qos = []
         self._writer.add_topic(topic, self._types[topic], qos)
 
     def _subscribe(self, topic: str, msgtype: str) -> None:

@@ -637,7 +637,7 @@ def format_table(result: dict[str, Any]) -> str:
 def run_faults(out: Path | str, *, rate_hz: float = 1000.0,
                categories: tuple[str, ...] = ('deaths', 'rogue', 'config', 'recorder')
                ) -> dict[str, Any]:
-    """Return the whole campaign on a live graph; writes ``faults.json`` and ``faults.md``."""
+    """Run the whole campaign on a live graph; writes ``faults.json`` and ``faults.md``."""
     out = Path(out)
     campaign = FaultCampaign(out, rate_hz=rate_hz)
     result: dict[str, Any] | None = None
