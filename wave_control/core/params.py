@@ -1,18 +1,24 @@
 """Parameter specifications shared by the nodes (ROS parameters) and the batch tools (YAML).
 
-A :class:`ParamSpec` knows its name, default, unit, allowed range and where its default comes
-from (the paper or an assumption). Nodes declare ROS parameters from the specs; the tools read
-the same names from YAML, so a node's parameter file and a simulation config agree.
+A :class:`ParamSpec` knows its name, default, unit, allowed range, where its default comes
+from (the paper or an assumption), the config-dataclass field it fills and the names it had
+before (accepted for one release with a :class:`~wave_control.core.errors.DeprecatedParameter`
+warning). Nodes declare ROS parameters from the specs; the tools read the same names from
+YAML; :func:`build` fills a config dataclass from the same table, so a parameter is written in
+one place.
 """
 
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, TypeVar
 
-from wave_control.core.errors import ParameterError
+from wave_control.core.errors import DeprecatedParameter, ParameterError
+
+ConfigT = TypeVar('ConfigT')
 
 Value = bool | int | float | str | list
 
@@ -31,6 +37,10 @@ class ParamSpec:
     choices: tuple[str, ...] = ()
     source: str = 'assumed'
     runtime: bool = False
+    field: str = ''
+    """Field of the config dataclass this parameter fills ('' = used by the node only)."""
+    aliases: tuple[str, ...] = ()
+    """Former names, still accepted (with a deprecation warning naming this one)."""
 
     @property
     def kind(self) -> type:
@@ -113,11 +123,40 @@ class ParamSpec:
         return checked
 
 
+def alias_table(specs: Iterable[ParamSpec]) -> dict[str, str]:
+    """Former name → current name, for every spec with aliases."""
+    return {old: spec.name for spec in specs for old in spec.aliases}
+
+
+def canonical(specs: Iterable[ParamSpec], values: Mapping[str, Any]) -> dict[str, Any]:
+    """``values`` with former names replaced by current ones (warning once for each).
+
+    Raises :class:`ParameterError` when a former and the current name are both given with
+    different values.
+    """
+    aliases = alias_table(specs)
+    out = {k: v for k, v in values.items() if k not in aliases}
+    for old, value in values.items():
+        new = aliases.get(old)
+        if new is None:
+            continue
+        warnings.warn(f"parameter '{old}' is deprecated: use '{new}'", DeprecatedParameter,
+                      stacklevel=3)
+        if new in out and out[new] != value:
+            raise ParameterError(f"parameter '{old}' (deprecated) = {value!r} and '{new}' = "
+                                 f'{out[new]!r} are both given and differ: give only {new!r}')
+        out[new] = value
+    return out
+
+
 def resolve(specs: Iterable[ParamSpec], values: Mapping[str, Any]) -> dict[str, Value]:
     """Defaults overlaid with ``values`` (flat, dotted names), each checked against its spec.
 
-    Unknown names are rejected so that a typo in a YAML file is not silently ignored.
+    Former names (aliases) are mapped to current ones with a warning. Unknown names are
+    rejected so that a typo in a YAML file is not silently ignored.
     """
+    specs = tuple(specs)
+    values = canonical(specs, values)
     table = {spec.name: spec for spec in specs}
     unknown = sorted(set(values) - set(table))
     if unknown:
@@ -128,6 +167,38 @@ def resolve(specs: Iterable[ParamSpec], values: Mapping[str, Any]) -> dict[str, 
     for name, spec in table.items():
         out[name] = spec.check(values[name]) if name in values else spec.check(spec.default)
     return out
+
+
+def build(cls: type[ConfigT], specs: Iterable[ParamSpec], values: Mapping[str, Any],
+          **extra: Any) -> ConfigT:
+    """A config dataclass ``cls`` from the specs' fields: defaults overlaid with ``values``.
+
+    Lists become tuples; ``extra`` gives fields that no spec fills (derived ones).
+    """
+    specs = tuple(specs)
+    checked = resolve(specs, values)
+    fields = {spec.field: tuple(checked[spec.name]) if isinstance(checked[spec.name], list)
+              else checked[spec.name] for spec in specs if spec.field}
+    return cls(**fields, **extra)
+
+
+def subset(values: Mapping[str, Any], specs: Iterable[ParamSpec]) -> dict[str, Any]:
+    """The entries of ``values`` named by ``specs`` (current or former names)."""
+    names = set()
+    for spec in specs:
+        names.add(spec.name)
+        names.update(spec.aliases)
+    return {k: v for k, v in values.items() if k in names}
+
+
+RATE_SPEC = ParamSpec(name='rate_hz', default=1000.0, unit='Hz', low=1.0, high=20000.0,
+                      field='rate_hz', description='sample rate: one motor sample per period')
+"""The sample rate, shared by every node of the control path."""
+DIAGNOSTICS_PERIOD_SPEC = ParamSpec(name='diagnostics_period_s', default=1.0, unit='s',
+                                    low=0.01, high=3600.0, description='period of /diagnostics')
+MAX_GAP_SPEC = ParamSpec(name='max_gap_s', default=0.05, unit='s', low=0.0, low_exclusive=True,
+                         high=60.0, runtime=True,
+                         description='a longer gap between samples is reported')
 
 
 def flatten(tree: Mapping[str, Any], prefix: str = '') -> dict[str, Any]:

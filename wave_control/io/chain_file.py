@@ -1,0 +1,196 @@
+"""Chain files: the one YAML that describes the chain model to every node.
+
+::
+
+    # wave_control chain model
+    chain:
+      masses_kg: [0.5, 0.5, 0.5]          # incl. known loads
+      stiffness_n_m: [200.0, 200.0, 200.0]
+      damping_n_s_m: [0.2, 0.2, 0.2]
+    nominal:                              # optional: the paper's motor, r = 0.01 m
+      crank_radius_m: 0.01
+      inertia_kg_m2: 6.42e-6
+      damping_n_m_s_rad: 1.0e-5
+      torque_constant_n_m_a: 0.105
+    identification:                       # optional: what `wave-control identify` found
+      natural_frequencies_rad_s: [...]    # fixed-base modes (the factoriser's filters)
+      measured_frequencies_rad_s: [...]
+      damping_ratios: [...]
+      boundary: closed_loop
+
+A parameter file that ``identify`` wrote before chain files existed
+(``/**/position_estimator: ros__parameters: {chain: …, identification: …}``) is read too.
+Every error names the file, the key and what is allowed.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from wave_control.core.chain_model import (
+    CHAIN_PARAMS,
+    DEFAULT_CHAIN,
+    NOMINAL_PARAMS,
+    ChainModel,
+    NominalMotor,
+)
+from wave_control.core.errors import ConfigFileError, ParameterError
+from wave_control.core.params import ParamSpec
+from wave_control.io.yaml_params import load_yaml, node_parameters
+
+_SECTIONS = ('chain', 'nominal', 'identification')
+_CHAIN_KEYS = {spec.name.removeprefix('chain.'): spec for spec in CHAIN_PARAMS}
+_NOMINAL_KEYS = {spec.name.removeprefix('nominal.'): spec for spec in NOMINAL_PARAMS}
+_FREQ = dict(unit='rad/s', low=0.0, high=1.0e5)
+_IDENTIFICATION_KEYS = {
+    'natural_frequencies_rad_s': ParamSpec(name='identification.natural_frequencies_rad_s',
+                                           default=[1.0], low_exclusive=True,
+                                           description='fixed-base modes', **_FREQ),
+    'measured_frequencies_rad_s': ParamSpec(name='identification.measured_frequencies_rad_s',
+                                            default=[1.0], description='measured modes', **_FREQ),
+    'fft_frequencies_rad_s': ParamSpec(name='identification.fft_frequencies_rad_s',
+                                       default=[1.0], description='FFT peaks', **_FREQ),
+    'damping_ratios': ParamSpec(name='identification.damping_ratios', default=[0.0], low=-1.0,
+                                high=10.0, description='modal damping ratios'),
+    'boundary': ParamSpec(name='identification.boundary', default='fixed',
+                          choices=('fixed', 'free', 'closed_loop'),
+                          description='boundary of the test'),
+    'hold_stiffness_n_m_rad': ParamSpec(name='identification.hold_stiffness_n_m_rad',
+                                        default=0.0, low=0.0, high=1.0e4,
+                                        description='hold stiffness of the test'),
+}
+_FREE_FORM = ('uncertainty', 'window_s', 'method', 'coefficients_a')
+"""identification keys kept as they are (informational)."""
+
+
+def _fail(path: Path | str, text: str) -> ConfigFileError:
+    return ConfigFileError(f"chain file '{path}': {text}")
+
+
+def _check(path: Path | str, spec: ParamSpec, value: Any) -> Any:
+    try:
+        return spec.check(value)
+    except ParameterError as exc:
+        raise _fail(path, str(exc).replace("parameter '", "key '", 1)) from exc
+
+
+def _section(path: Path | str, document: Mapping[str, Any], name: str) -> dict[str, Any]:
+    section = document.get(name)
+    if section is None:
+        return {}
+    if not isinstance(section, Mapping):
+        raise _fail(path, f"key '{name}' must be a mapping, got {section!r}")
+    return dict(section)
+
+
+def _legacy(document: Mapping[str, Any]) -> Mapping[str, Any] | None:
+    """A chain document from a position_estimator parameter file, or None."""
+    if not any(isinstance(v, Mapping) and 'ros__parameters' in v for v in document.values()):
+        return None
+    values = node_parameters(document, 'position_estimator')
+    tree: dict[str, dict[str, Any]] = {name: {} for name in _SECTIONS}
+    for key, value in values.items():
+        section, _, rest = key.partition('.')
+        if section in ('chain', 'identification') and rest:
+            tree[section][rest] = value
+    if 'damping_n_s_m' not in tree['chain'] and 'masses_kg' in tree['chain']:
+        tree['chain']['damping_n_s_m'] = [DEFAULT_CHAIN.damping_n_s_m[0]] * len(
+            tree['chain']['masses_kg'])
+    return tree
+
+
+def chain_from_mapping(document: Mapping[str, Any], path: Path | str = '<chain>') -> ChainModel:
+    """A :class:`ChainModel` from a parsed chain document; errors name ``path`` and the key."""
+    legacy = _legacy(document)
+    if legacy is not None:
+        document = legacy
+    unknown = sorted(set(document) - set(_SECTIONS))
+    if unknown:
+        raise _fail(path, f"unknown key(s) {', '.join(map(repr, unknown))}: allowed "
+                          + ', '.join(_SECTIONS))
+    chain = _section(path, document, 'chain')
+    nominal = _section(path, document, 'nominal')
+    found = _section(path, document, 'identification')
+    for section, given, known in (('chain', chain, _CHAIN_KEYS), ('nominal', nominal,
+                                                                   _NOMINAL_KEYS),
+                                  ('identification', found, {**_IDENTIFICATION_KEYS,
+                                                             **dict.fromkeys(_FREE_FORM)})):
+        extra = sorted(set(given) - set(known))
+        if extra:
+            raise _fail(path, f"unknown key(s) {', '.join(f'{section}.{k}' for k in extra)}: "
+                              f"allowed {', '.join(f'{section}.{k}' for k in known)}")
+    missing = [f'chain.{key}' for key in _CHAIN_KEYS if key not in chain]
+    if missing:
+        raise _fail(path, f"missing key(s) {', '.join(missing)}: a chain needs masses_kg, "
+                          'stiffness_n_m and damping_n_s_m (one entry per mass)')
+    values = {key: _check(path, spec, chain[key]) for key, spec in _CHAIN_KEYS.items()}
+    n = len(values['masses_kg'])
+    for key in ('stiffness_n_m', 'damping_n_s_m'):
+        if len(values[key]) != n:
+            raise _fail(path, f"key 'chain.{key}' has {len(values[key])} entries but "
+                              f"'chain.masses_kg' has {n}: allowed exactly {n} (one per mass)")
+    motor = {key: _check(path, _NOMINAL_KEYS[key], value) for key, value in nominal.items()}
+    identification: dict[str, Any] = {}
+    for key, value in found.items():
+        spec = _IDENTIFICATION_KEYS.get(key)
+        identification[key] = value if spec is None else _check(path, spec, value)
+        if spec is not None and isinstance(spec.default, list) and len(value) != n:
+            raise _fail(path, f"key 'identification.{key}' has {len(value)} entries but the "
+                              f'chain has {n} masses: allowed exactly {n}')
+    return ChainModel(masses_kg=tuple(values['masses_kg']),
+                      stiffness_n_m=tuple(values['stiffness_n_m']),
+                      damping_n_s_m=tuple(values['damping_n_s_m']),
+                      nominal=NominalMotor(**motor),
+                      identification=identification)
+
+
+def load_chain(path: Path | str) -> ChainModel:
+    """Read a chain file (a path, or a name in the package's config folder)."""
+    from wave_control.config import config_file
+
+    resolved = config_file(path)
+    return chain_from_mapping(load_yaml(resolved), resolved)
+
+
+def chain_document(model: ChainModel) -> dict[str, Any]:
+    """The YAML document of a chain model."""
+    def floats(values: Any) -> Any:
+        if isinstance(values, list | tuple):
+            return [floats(v) for v in values]
+        return float(values) if isinstance(values, int | float) and not isinstance(
+            values, bool) else values
+
+    document: dict[str, Any] = {
+        'chain': {'masses_kg': floats(model.masses_kg),
+                  'stiffness_n_m': floats(model.stiffness_n_m),
+                  'damping_n_s_m': floats(model.damping_n_s_m)},
+        'nominal': {'crank_radius_m': model.nominal.crank_radius_m,
+                    'inertia_kg_m2': model.nominal.inertia_kg_m2,
+                    'damping_n_m_s_rad': model.nominal.damping_n_m_s_rad,
+                    'torque_constant_n_m_a': model.nominal.torque_constant_n_m_a},
+    }
+    if model.identification:
+        document['identification'] = {k: floats(v) if not isinstance(v, Mapping) else
+                                      {kk: floats(vv) for kk, vv in v.items()}
+                                      for k, v in model.identification.items()}
+    return document
+
+
+def write_chain(path: Path | str, model: ChainModel, *, header: str = '') -> Path:
+    """Write ``model`` as a chain file; ``header`` becomes leading comment lines."""
+    out = Path(path)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    lines = ''.join(f'# {line}\n' for line in (header or 'wave_control chain model').splitlines())
+    out.write_text(lines + yaml.safe_dump(chain_document(model), sort_keys=False),
+                   encoding='utf-8')
+    return out
+
+
+def chain_parameters(path: Path | str) -> dict[str, Any]:
+    """The flat ``chain.*``/``nominal.*``/``identification.*`` values of a chain file."""
+    return load_chain(path).parameters()
+
