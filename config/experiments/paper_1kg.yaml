@@ -3,9 +3,10 @@
 # of the error), kp = 2, ki = 0, kd = 1, a 50 mm step of the last mass.
 name: paper fig 11 (1 kg, rigid estimate, eq 33)
 mode: lockstep
+chain_file: chains/paper_1kg.yaml   # the estimator and controller are told the load
 params:
-  motor_driver: {chain: {load_masses_kg: [0.0, 1.0, 1.0]}}
-  position_estimator: {method: rigid, chain: {masses_kg: [0.5, 1.5, 1.5]}}
+  motor_driver: {plant: {chain: {load_masses_kg: [0.0, 1.0, 1.0]}}}
+  position_estimator: {method: rigid}
   controller: {target_mass: 3, pid: {p: 2.0, i: 0.0, d: 1.0, derivative_on: error}}
 phases:
   - impulse_test: {duration_s: 3.0}

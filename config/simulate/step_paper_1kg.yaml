@@ -1,8 +1,9 @@
 # The paper's fig 11: 1 kg on the middle and last masses, the estimator told so; the paper's
 # methods: the rigid estimate (eq 29) and the PID of eq 33 with kp = 2, ki = 0, kd = 1.
 rig_params_file: motor_driver.yaml
-rig: {chain: {load_masses_kg: [0.0, 1.0, 1.0]}}
-estimator: {method: rigid, chain: {masses_kg: [0.5, 1.5, 1.5]}}
+rig: {plant: {chain: {load_masses_kg: [0.0, 1.0, 1.0]}}}
+chain_file: chains/paper_1kg.yaml   # the estimator and controller are told the load
+estimator: {method: rigid}
 controller: {mode: pid, target_mass: 3, pid: {derivative_on: error}}
 simulate:
   duration_s: 12.0

@@ -12,18 +12,20 @@ from wave_control.io.scenario import scenario_from_mapping
 from wave_control.tools.simulate import run_closed
 
 LOADS = {'nominal': [0.0, 0.0, 0.0], '+1 kg': [0.0, 1.0, 1.0], '+2 kg': [0.0, 2.0, 2.0]}
+CHAINS = {'nominal': 'chain.yaml', '+1 kg': 'chains/paper_1kg.yaml',
+          '+2 kg': 'chains/paper_2kg.yaml'}
+"""The chain file the estimator and controller are told for each load."""
 
 
 @functools.cache
 def _step(load: str, method: str, derivative_on: str, feedback: str = 'estimate',
           mode: str = 'pid', seconds: float = 8.0):
     loads = LOADS[load]
-    masses = [0.5 + extra for extra in loads]
     scenario = scenario_from_mapping({
-        'rig': {'chain': {'load_masses_kg': loads}},
-        'estimator': {'method': method, 'chain': {'masses_kg': masses}},
-        'controller': {'mode': mode, 'pid': {'derivative_on': derivative_on},
-                       'wave': {'masses_kg': masses}},
+        'rig': {'plant': {'chain': {'load_masses_kg': loads}}},
+        'chain_file': CHAINS[load],
+        'estimator': {'method': method},
+        'controller': {'mode': mode, 'pid': {'derivative_on': derivative_on}},
         'simulate': {'duration_s': seconds, 'control': 'closed_loop', 'feedback': feedback,
                      'reference': [[0.5, 0.05]]}})
     closed = run_closed(scenario)

@@ -125,11 +125,15 @@ def test_runtime_load_change_keeps_the_state():
 @pytest.mark.parametrize(
     ('values', 'needle'),
     [
-        ({'chain.masses_kg': [0.5, -0.5, 0.5]}, "'chain.masses_kg'[1] = -0.5 is out of range"),
-        ({'chain.stiffness_n_m': [200.0, 200.0]}, "'chain.stiffness_n_m' has 2 entries"),
+        ({'plant.chain.masses_kg': [0.5, -0.5, 0.5]},
+         "'plant.chain.masses_kg'[1] = -0.5 is out of range"),
+        ({'plant.chain.stiffness_n_m': [200.0, 200.0]},
+         "'plant.chain.stiffness_n_m' has 2 entries"),
+        ({'chain.masses_kg': [0.5, -0.5, 0.5]},  # a former name: the message gives the new one
+         "'plant.chain.masses_kg'[1] = -0.5 is out of range"),
         ({'rate_hz': 0.0}, "'rate_hz' = 0.0 is out of range: allowed [1, 20000]"),
         ({'rate_hz': 'fast'}, "'rate_hz' must be a number"),
-        ({'chain.mass_kg': [1.0]}, 'unknown parameter(s) chain.mass_kg'),
+        ({'plant.chain.mass_kg': [1.0]}, 'unknown parameter(s) plant.chain.mass_kg'),
     ],
 )
 def test_bad_parameters_name_the_parameter_and_range(values, needle):

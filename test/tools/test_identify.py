@@ -8,9 +8,6 @@ import sys
 from pathlib import Path
 
 import numpy as np
-import yaml
-
-from wave_control.io.yaml_params import node_parameters
 
 
 def _cli(*args: str) -> subprocess.CompletedProcess:
@@ -18,16 +15,19 @@ def _cli(*args: str) -> subprocess.CompletedProcess:
                           text=True, timeout=120, check=False)
 
 
-def test_identify_writes_estimator_params_plot_and_summary(tmp_path: Path):
+def test_identify_writes_a_chain_file_plot_and_summary(tmp_path: Path):
+    from wave_control.io.chain_file import load_chain
+
     assert _cli('simulate', 'simulate/impulse_hold.yaml', '--out', str(tmp_path)).returncode == 0
     out = tmp_path / 'identified.yaml'
     result = _cli('identify', str(tmp_path / 'bag'), '--out', str(out))
     assert result.returncode == 0, result.stderr
     assert 'boundary closed_loop' in result.stdout
-    params = node_parameters(yaml.safe_load(out.read_text()), 'position_estimator')
-    np.testing.assert_allclose(params['chain.stiffness_n_m'], 200.0, rtol=1e-2)
-    assert params['identification.boundary'] == 'closed_loop'
-    fixed = np.array(params['identification.natural_frequencies_rad_s'])
+    chain = load_chain(out)
+    np.testing.assert_allclose(chain.stiffness_n_m, 200.0, rtol=1e-2)
+    np.testing.assert_allclose(chain.masses_kg, 0.5)
+    assert chain.identification['boundary'] == 'closed_loop'
+    fixed = np.array(chain.identification['natural_frequencies_rad_s'])
     np.testing.assert_allclose(fixed / 20.0, [0.44504, 1.24698, 1.80194], rtol=2e-3)
     assert out.with_suffix('.png').stat().st_size > 10_000
     summary = json.loads(out.with_suffix('.json').read_text())['identification']

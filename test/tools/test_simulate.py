@@ -78,7 +78,8 @@ def test_simulate_reports_bad_configs_clearly(tmp_path: Path):
     assert missing.returncode == 2
     assert 'nope.yaml' in missing.stderr and 'not found' in missing.stderr
     bad = tmp_path / 'bad.yaml'
-    bad.write_text(yaml.safe_dump({'rig': {'chain': {'masses_kg': [0.5, 0.0, 0.5]}}}))
+    bad.write_text(yaml.safe_dump({'rig': {'plant': {'chain': {'masses_kg': [0.5, 0.0, 0.5]}}}}))
     result = _cli('simulate', str(bad), '--out', str(tmp_path))
     assert result.returncode == 2
-    assert "parameter 'chain.masses_kg'[1] = 0.0 is out of range" in result.stderr
+    assert "parameter 'plant.chain.masses_kg'[1] = 0.0 is out of range" in result.stderr
+    assert str(bad) in result.stderr and "section 'rig'" in result.stderr

@@ -135,12 +135,19 @@ class ChainModel:
                        if k != 'uncertainty'})
         return values
 
+    def parameters_for(self, names: Collection[str]) -> dict[str, Any]:
+        """The model's ``chain.*``/``nominal.*`` values among ``names``."""
+        return {k: v for k, v in self.parameters().items()
+                if k in names and k.startswith(('chain.', 'nominal.'))}
+
     @classmethod
     def from_parameters(cls, values: Mapping[str, Any],
                         base: ChainModel | None = None) -> ChainModel:
         """``base`` (default: the paper's chain) overlaid with flat ``chain.*``/``nominal.*``."""
         base = base or DEFAULT_CHAIN
         nominal = base.nominal
+        table = {spec.name: spec for spec in (*CHAIN_PARAMS, *NOMINAL_PARAMS)}
+        values = {k: table[k].check(v) for k, v in values.items() if k in table}
         fields = {name: values[f'nominal.{name}'] for name in
                   ('crank_radius_m', 'inertia_kg_m2', 'damping_n_m_s_rad',
                    'torque_constant_n_m_a') if f'nominal.{name}' in values}
@@ -241,11 +248,11 @@ def model_parameters(chain: ChainModel, *, strict: bool,
             if name.startswith(('chain.', 'nominal.')) and (names is None or name in names)]
 
 
-def _close(a: Any, b: Any) -> bool:
+def values_agree(a: Any, b: Any) -> bool:
     if isinstance(a, list | tuple) or isinstance(b, list | tuple):
         if not isinstance(a, list | tuple) or not isinstance(b, list | tuple) or len(a) != len(b):
             return False
-        return all(_close(x, y) for x, y in zip(a, b, strict=True))
+        return all(values_agree(x, y) for x, y in zip(a, b, strict=True))
     if isinstance(a, float | int) and isinstance(b, float | int) and not isinstance(a, bool):
         return math.isclose(float(a), float(b), rel_tol=1e-9, abs_tol=1e-12)
     return a == b
@@ -272,11 +279,47 @@ def reconcile(derived: Iterable[Derived], values: Mapping[str, Any], source: str
             out[item.name] = list(item.value) if isinstance(item.value, tuple) else item.value
             continue
         given = values[item.name]
-        if _close(given, item.value):
+        if values_agree(given, item.value):
             continue
         text = (f"parameter '{item.name}' = {_show(given)} contradicts {source}, which gives "
                 f'{_show(item.value)}')
         if item.strict:
             raise ParameterError(text + ': remove the parameter or change the chain file')
         warnings.warn(text + ': the hand-written value is used', ModelMismatch, stacklevel=2)
+    return out
+
+
+def complete(specs: Iterable[ParamSpec], derive: Any, values: Mapping[str, Any],
+             chain: ChainModel | None = None, source: str = 'the chain model',
+             ) -> dict[str, Any]:
+    """Flat values (current names) completed from the chain model, ready for ``from_values``.
+
+    ``derive(chain, values)`` lists the :class:`Derived` values; without ``chain`` the model is
+    the ``chain.*``/``nominal.*`` values given (over the paper's chain).
+    """
+    from wave_control.core.params import canonical
+
+    values = canonical(tuple(specs), values)
+    if chain is None:
+        chain = ChainModel.from_parameters(values)
+        source = 'the chain.* parameters'
+    return reconcile(derive(chain, values), values, source)
+
+
+def hand_written(derived: Iterable[Derived], values: Mapping[str, Any]) -> frozenset[str]:
+    """The derived names whose value in (complete) ``values`` is not the derived one."""
+    return frozenset(item.name for item in derived
+                     if item.name in values and not values_agree(values[item.name], item.value))
+
+
+def rederive(values: Mapping[str, Any], chain: ChainModel, derive: Any,
+             explicit: Iterable[str]) -> dict[str, Any]:
+    """Complete ``values`` for a new ``chain``: its model values, and every derived value
+    taken from it except the hand-written (``explicit``) ones."""
+    out = dict(values)
+    keep = set(explicit)
+    out.update(chain.parameters_for(set(values)))
+    for item in derive(chain, out):
+        if item.name not in keep:
+            out[item.name] = list(item.value) if isinstance(item.value, tuple) else item.value
     return out

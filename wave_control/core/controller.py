@@ -18,12 +18,29 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any, NamedTuple
 
+from wave_control.core.chain_model import (
+    CHAIN_PARAMS,
+    DRIVE_TORQUE_CONSTANT_SPEC,
+    ChainModel,
+    Derived,
+    NominalMotor,
+    complete,
+    model_parameters,
+    nominal_specs,
+)
 from wave_control.core.errors import ParameterError
 from wave_control.core.hold import HOLD_PARAMS, HoldConfig, HoldLoop
-from wave_control.core.params import ParamSpec, resolve
+from wave_control.core.params import (
+    RATE_SPEC,
+    ParamSpec,
+    SampledChain,
+    build,
+    require_length,
+    resolve,
+)
 from wave_control.core.pid import ANTIWINDUP, Pid, PidGains
 from wave_control.core.shaping import SHAPERS, ReferenceShaper, shaper_taps
 from wave_control.core.wave import WaveConfig, WaveController
@@ -32,105 +49,193 @@ MODES = ('hold', 'pid', 'wave', 'position')
 DERIVATIVE_ON = ('error', 'measurement', 'actuator_velocity')
 
 CONTROLLER_PARAMS: tuple[ParamSpec, ...] = (
-    ParamSpec(name='rate_hz', default=1000.0, unit='Hz', low=1.0, high=20000.0,
-              description='sample rate (the PID time step is taken from the stamps)'),
-    ParamSpec(name='mode', default='pid', choices=MODES, runtime=True,
+    RATE_SPEC,
+    ParamSpec(name='mode', default='pid', choices=MODES, runtime=True, field='mode',
               description='control law'),
-    ParamSpec(name='target_mass', default=3, low=1, high=1000, runtime=True,
+    ParamSpec(name='target_mass', default=3, low=1, high=1000, runtime=True, field='target_mass',
               description='mass (1-based) whose estimated position is controlled'),
-    ParamSpec(name='torque_constant_n_m_a', default=0.105, unit='N m/A', low=0.0,
-              low_exclusive=True, high=100.0, description="the drive's nominal k_tn"),
-    ParamSpec(name='torque_limit_n_m', default=0.3, unit='N m', low=0.0, high=1000.0,
-              runtime=True, description='commands are clipped to +-this'),
-    ParamSpec(name='crank.radius_m', default=0.01, unit='m', low=0.0, low_exclusive=True,
-              high=10.0, description='crank radius r (x_0 = r theta)'),
+    replace(DRIVE_TORQUE_CONSTANT_SPEC, field='torque_constant_n_m_a',
+            aliases=('torque_constant_n_m_a',)),
+    ParamSpec(name='drive.torque_limit_n_m', default=0.3, unit='N m', low=0.0, high=1000.0,
+              runtime=True, field='torque_limit_n_m', aliases=('torque_limit_n_m',),
+              description='commands are clipped to +-this (keep it at the drive\'s limit)'),
+    *(replace(spec, aliases=('wave.masses_kg',)) if spec.name == 'chain.masses_kg' else spec
+      for spec in CHAIN_PARAMS),
+    *nominal_specs('crank_radius_m', 'inertia_kg_m2', 'damping_n_m_s_rad',
+                   aliases={'crank_radius_m': ('crank.radius_m',)}),
     ParamSpec(name='pid.p', default=2.0, unit='A/m', low=-1.0e6, high=1.0e6, runtime=True,
-              source='the paper (kp = 2)', description='proportional gain'),
+              source='the paper (kp = 2)', field='pid_p', description='proportional gain'),
     ParamSpec(name='pid.i', default=0.0, unit='A/(m s)', low=-1.0e6, high=1.0e6, runtime=True,
-              source='the paper (ki = 0)', description='integral gain'),
+              source='the paper (ki = 0)', field='pid_i', description='integral gain'),
     ParamSpec(name='pid.d', default=1.0, unit='A s/m', low=-1.0e6, high=1.0e6, runtime=True,
-              source='the paper (kd = 1)', description='derivative gain'),
+              source='the paper (kd = 1)', field='pid_d', description='derivative gain'),
     ParamSpec(name='pid.i_clamp_a', default=1.0, unit='A', low=0.0, high=1.0e3, runtime=True,
-              description='integral term clamped to +-this'),
+              field='pid_i_clamp_a', description='integral term clamped to +-this'),
     ParamSpec(name='pid.output_clamp_a', default=3.0, unit='A', low=0.0, high=1.0e3,
-              runtime=True, description='PID output clamped to +-this'),
+              runtime=True, field='pid_output_clamp_a',
+              description='PID output clamped to +-this'),
     ParamSpec(name='pid.antiwindup', default='back_calculation', choices=ANTIWINDUP,
-              runtime=True, description='anti-windup strategy'),
+              runtime=True, field='pid_antiwindup', description='anti-windup strategy'),
     ParamSpec(name='pid.tracking_time_s', default=0.0, unit='s', low=0.0, high=1.0e3,
-              runtime=True,
+              runtime=True, field='pid_tracking_time_s',
               description='back-calculation time constant (0 = sqrt(kd/ki))'),
     ParamSpec(name='pid.deadband_m', default=0.0, unit='m', low=0.0, high=1.0, runtime=True,
-              description='error deadband'),
+              field='pid_deadband_m', description='error deadband'),
     ParamSpec(name='pid.derivative_filter_s', default=0.002, unit='s', low=0.0, high=10.0,
-              runtime=True, description='first-order filter on the derivative (0 = none)'),
+              runtime=True, field='pid_derivative_filter_s',
+              description='first-order filter on the derivative (0 = none)'),
     ParamSpec(name='pid.derivative_on', default='actuator_velocity', choices=DERIVATIVE_ON,
-              runtime=True,
+              runtime=True, field='pid_derivative_on',
               description='error (eq 33), measurement (estimate) or actuator_velocity (r omega)'),
     ParamSpec(name='wave.impedance_n_s_m', default=10.0, unit='N s/m', low=0.0,
-              low_exclusive=True, high=1.0e6, runtime=True,
-              description='wave impedance Z of the chain (sqrt(k m) for a uniform chain)'),
+              low_exclusive=True, high=1.0e6, runtime=True, field='wave_impedance_n_s_m',
+              description='wave impedance Z of the chain (default sqrt(k_1 m_1) of the chain)'),
     ParamSpec(name='wave.correction', default='momentum', choices=('momentum', 'leak'),
-              runtime=True,
+              runtime=True, field='wave_correction',
               description='how the force integral is kept from drifting (see core/wave.py)'),
     ParamSpec(name='wave.leak_time_s', default=0.1, unit='s', low=0.0, low_exclusive=True,
-              high=1.0e4, runtime=True,
+              high=1.0e4, runtime=True, field='wave_leak_time_s',
               description='time constant of the drift correction of the force integral'),
-    ParamSpec(name='wave.masses_kg', default=[0.5, 0.5, 0.5], unit='kg', low=0.0,
-              low_exclusive=True, high=1.0e4, runtime=True,
-              description='masses for the momentum correction (keep equal to the estimator)'),
     ParamSpec(name='wave.launch_filter_s', default=0.05, unit='s', low=0.0, high=10.0,
-              runtime=True, description='critically damped smoothing of the launched wave'),
+              runtime=True, field='wave_launch_filter_s',
+              description='critically damped smoothing of the launched wave'),
     ParamSpec(name='inner.stiffness_n_m_rad', default=0.2, unit='N m/rad', low=0.0,
-              high=1.0e4, runtime=True,
+              high=1.0e4, runtime=True, field='inner_stiffness_n_m_rad',
               description='inner motor position loop (wave, position modes)'),
     ParamSpec(name='inner.damping_n_m_s_rad', default=1.6e-3, unit='N m s/rad', low=0.0,
-              high=1.0e3, runtime=True, description='inner loop damping'),
+              high=1.0e3, runtime=True, field='inner_damping_n_m_s_rad',
+              description='inner loop damping'),
     ParamSpec(name='inner.reflected_feedforward', default=True, runtime=True,
+              field='inner_reflected_feedforward',
               description='add tau_hat to the inner loop (the motor as a position source)'),
     ParamSpec(name='shaping.kind', default='none', choices=SHAPERS, runtime=True,
-              description='input shaper on the reference'),
-    ParamSpec(name='shaping.frequencies_rad_s', default=[8.6773, 24.5356, 35.8730],
+              field='shaping_kind', description='input shaper on the reference'),
+    ParamSpec(name='shaping.frequencies_rad_s', default=[8.6676, 24.5392, 35.8702],
               unit='rad/s', low=0.0, low_exclusive=True, high=1.0e5, runtime=True,
-              description='modes to shape for (the impulse test, under the hold loop)'),
-    ParamSpec(name='shaping.damping_ratios', default=[0.006, 0.014, 0.019], low=0.0,
-              high=0.99, runtime=True, description='their damping ratios'),
-    ParamSpec(name='startup.impulse', default=False, runtime=True,
+              field='shaping_frequencies_rad_s',
+              description='modes to shape for (default: the chain under the inner loop)'),
+    ParamSpec(name='shaping.damping_ratios', default=[0.0059, 0.0149, 0.0190], low=0.0,
+              high=0.99, runtime=True, field='shaping_damping_ratios',
+              description='their damping ratios (default: the chain under the inner loop)'),
+    ParamSpec(name='startup.impulse', default=False, runtime=True, field='startup_impulse',
               description='hold, launch the start-up pulse, ring, then run the mode'),
     ParamSpec(name='startup.hold_s', default=0.5, unit='s', low=0.0, high=1.0e4,
-              description='hold before the start-up pulse'),
+              field='startup_hold_s', description='hold before the start-up pulse'),
     ParamSpec(name='startup.ring_s', default=2.5, unit='s', low=0.0, high=1.0e4,
+              field='startup_ring_s',
               description='hold after the pulse before the mode starts'),
     *HOLD_PARAMS,
 )
+_HOLD_NAMES = frozenset(spec.name for spec in HOLD_PARAMS)
+
+
+def controller_derived(chain: ChainModel, values: Mapping[str, Any]) -> list[Derived]:
+    """What the controller takes from the chain model (given values are checked against it).
+
+    The chain and nominal crank/motor are the model (a different value is refused); the wave
+    impedance ``√(k_1 m_1)`` and the shaper's modes (the chain held by the inner loop) are
+    warned about when given otherwise.
+    """
+    derived = model_parameters(chain, strict=True,
+                               names={spec.name for spec in CONTROLLER_PARAMS})
+    derived.append(Derived('wave.impedance_n_s_m', chain.wave_impedance_n_s_m()))
+    inner = resolve([s for s in CONTROLLER_PARAMS if s.name.startswith('inner.')],
+                    {k: v for k, v in values.items() if k.startswith('inner.')})
+    modes, ratios = chain.held_modes(inner['inner.stiffness_n_m_rad'],
+                                     inner['inner.damping_n_m_s_rad'])
+    derived.append(Derived('shaping.frequencies_rad_s', [round(float(w), 4) for w in modes]))
+    derived.append(Derived('shaping.damping_ratios',
+                           [round(min(max(float(z), 0.0), 0.99), 4) for z in ratios]))
+    return derived
 
 
 @dataclass(frozen=True, kw_only=True)
-class ControllerConfig:
-    """Validated controller parameters (flat names kept in ``values``)."""
+class ControllerConfig(SampledChain):
+    """Validated controller parameters (SI units; see :data:`CONTROLLER_PARAMS`)."""
 
-    values: Mapping[str, Any]
+    rate_hz: float
+    mode: str
+    target_mass: int
+    torque_constant_n_m_a: float
+    torque_limit_n_m: float
+    masses_kg: tuple[float, ...]
+    stiffness_n_m: tuple[float, ...]
+    damping_n_s_m: tuple[float, ...]
+    crank_radius_m: float
+    inertia_kg_m2: float
+    motor_damping_n_m_s_rad: float
+    pid_p: float
+    pid_i: float
+    pid_d: float
+    pid_i_clamp_a: float
+    pid_output_clamp_a: float
+    pid_antiwindup: str
+    pid_tracking_time_s: float
+    pid_deadband_m: float
+    pid_derivative_filter_s: float
+    pid_derivative_on: str
+    wave_impedance_n_s_m: float
+    wave_correction: str
+    wave_leak_time_s: float
+    wave_launch_filter_s: float
+    inner_stiffness_n_m_rad: float
+    inner_damping_n_m_s_rad: float
+    inner_reflected_feedforward: bool
+    shaping_kind: str
+    shaping_frequencies_rad_s: tuple[float, ...]
+    shaping_damping_ratios: tuple[float, ...]
+    startup_impulse: bool
+    startup_hold_s: float
+    startup_ring_s: float
+    hold: HoldConfig
 
     @classmethod
-    def from_params(cls, values: Mapping[str, Any] | None = None) -> ControllerConfig:
-        """Check every value against :data:`CONTROLLER_PARAMS`."""
-        p = resolve(CONTROLLER_PARAMS, values or {})
+    def complete(cls, values: Mapping[str, Any] | None = None, chain: ChainModel | None = None,
+                 source: str = 'the chain model') -> dict[str, Any]:
+        """Flat values completed from ``chain`` (see :func:`controller_derived`); without a
+        chain the ``chain.*`` values given are the model."""
+        return complete(CONTROLLER_PARAMS, controller_derived, values or {}, chain, source)
+
+    @classmethod
+    def from_params(cls, values: Mapping[str, Any] | None = None,
+                    chain: ChainModel | None = None, source: str = 'the chain model',
+                    ) -> ControllerConfig:
+        """Values completed from the chain model (:meth:`complete`), then checked."""
+        return cls.from_values(cls.complete(values, chain, source))
+
+    @classmethod
+    def from_values(cls, values: Mapping[str, Any]) -> ControllerConfig:
+        """Check complete flat values against :data:`CONTROLLER_PARAMS` (no derivation)."""
+        p = resolve(CONTROLLER_PARAMS, values)
         if len(p['shaping.frequencies_rad_s']) != len(p['shaping.damping_ratios']):
             raise ParameterError("parameter 'shaping.damping_ratios' needs one entry per "
                                  "'shaping.frequencies_rad_s'")
-        return cls(values=p)
+        n = len(p['chain.masses_kg'])
+        for name in ('chain.stiffness_n_m', 'chain.damping_n_s_m'):
+            require_length(name, p[name], n, 'chain.masses_kg')
+        if p['target_mass'] > n:
+            raise ParameterError(f"parameter 'target_mass' = {p['target_mass']} is out of range: "
+                                 f'the chain has {n} masses (allowed [1, {n}])')
+        hold = HoldConfig.from_params({k: v for k, v in p.items() if k in _HOLD_NAMES})
+        return build(cls, [s for s in CONTROLLER_PARAMS if s.name not in _HOLD_NAMES],
+                     {k: v for k, v in p.items() if k not in _HOLD_NAMES}, hold=hold)
 
-    def __getitem__(self, name: str) -> Any:
-        return self.values[name]
+    def chain(self) -> ChainModel:
+        """The chain model this configuration holds."""
+        return ChainModel(masses_kg=self.masses_kg, stiffness_n_m=self.stiffness_n_m,
+                          damping_n_s_m=self.damping_n_s_m,
+                          nominal=NominalMotor(crank_radius_m=self.crank_radius_m,
+                                               inertia_kg_m2=self.inertia_kg_m2,
+                                               damping_n_m_s_rad=self.motor_damping_n_m_s_rad))
 
     def pid_gains(self) -> PidGains:
         """The PID's gains and limits."""
-        v = self.values
-        return PidGains(p=v['pid.p'], i=v['pid.i'], d=v['pid.d'],
-                        i_min=-v['pid.i_clamp_a'], i_max=v['pid.i_clamp_a'],
-                        u_min=-v['pid.output_clamp_a'], u_max=v['pid.output_clamp_a'],
-                        antiwindup=v['pid.antiwindup'], tracking_time_s=v['pid.tracking_time_s'],
-                        deadband=v['pid.deadband_m'],
-                        derivative_filter_s=v['pid.derivative_filter_s'])
+        return PidGains(p=self.pid_p, i=self.pid_i, d=self.pid_d,
+                        i_min=-self.pid_i_clamp_a, i_max=self.pid_i_clamp_a,
+                        u_min=-self.pid_output_clamp_a, u_max=self.pid_output_clamp_a,
+                        antiwindup=self.pid_antiwindup, tracking_time_s=self.pid_tracking_time_s,
+                        deadband=self.pid_deadband_m,
+                        derivative_filter_s=self.pid_derivative_filter_s)
 
 
 class ControlInput(NamedTuple):
@@ -164,34 +269,31 @@ class Controller:
         previous = getattr(self, 'config', None)
         self.config = config
         # What every sample reads, looked up once (the per-sample path is plain attributes).
-        self._mode = config['mode']
-        self._period_s = 1.0 / config['rate_hz']
-        self._radius_m = config['crank.radius_m']
-        self._torque_limit = config['torque_limit_n_m']
-        self._torque_constant = config['torque_constant_n_m_a']
-        self._target_index = config['target_mass'] - 1
-        self._derivative_on = config['pid.derivative_on']
+        self._mode = config.mode
+        self._period_s = config.period_s
+        self._radius_m = config.crank_radius_m
+        self._torque_limit = config.torque_limit_n_m
+        self._torque_constant = config.torque_constant_n_m_a
+        self._target_index = config.target_mass - 1
+        self._derivative_on = config.pid_derivative_on
         self.pid.set_gains(config.pid_gains())
         reference = getattr(getattr(self, 'hold', None), 'reference_rad', None)
-        self.hold = HoldLoop(HoldConfig.from_params(
-            {k: config[k] for k in config.values if k.startswith(('hold.', 'pulse.'))}),
-            reference)
-        period = 1.0 / config['rate_hz']
-        wave = WaveConfig(impedance_n_s_m=config['wave.impedance_n_s_m'],
-                          leak_time_s=config['wave.leak_time_s'],
-                          launch_filter_s=config['wave.launch_filter_s'], period_s=period,
-                          correction=config['wave.correction'])
+        self.hold = HoldLoop(config.hold, reference)
+        wave = WaveConfig(impedance_n_s_m=config.wave_impedance_n_s_m,
+                          leak_time_s=config.wave_leak_time_s,
+                          launch_filter_s=config.wave_launch_filter_s, period_s=config.period_s,
+                          correction=config.wave_correction)
         if previous is None or getattr(self, 'wave', None) is None:
             self.wave = WaveController(wave)
             self._wave_started = False
         else:
             self.wave.config = wave
-        shaping = (config['shaping.kind'], tuple(config['shaping.frequencies_rad_s']),
-                   tuple(config['shaping.damping_ratios']))
+        shaping = (config.shaping_kind, config.shaping_frequencies_rad_s,
+                   config.shaping_damping_ratios)
         if previous is None or shaping != self._shaping:
             self._shaping = shaping
             self.shaper = ReferenceShaper(shaper_taps(shaping[1], shaping[2], shaping[0],
-                                                      config['rate_hz']),
+                                                      config.rate_hz),
                                           getattr(self, '_last_reference', 0.0))
 
     def _phase(self, time_s: float) -> str:
@@ -200,15 +302,15 @@ class Controller:
             self.start_time_s = time_s
         if self._mode == 'hold':
             return 'hold'
-        if not c['startup.impulse']:
+        if not c.startup_impulse:
             return 'closed_loop'
         elapsed = time_s - self.start_time_s
-        pulse_end = c['startup.hold_s'] + c['pulse.width_s']
-        if elapsed < c['startup.hold_s']:
+        pulse_end = c.startup_hold_s + c.hold.pulse_width_s
+        if elapsed < c.startup_hold_s:
             return 'hold'
         if elapsed < pulse_end:
             return 'impulse'
-        if elapsed < pulse_end + c['startup.ring_s']:
+        if elapsed < pulse_end + c.startup_ring_s:
             return 'hold'
         return 'closed_loop'
 
@@ -235,10 +337,10 @@ class Controller:
                 self.hold.reference_rad = sample.motor_position_rad
             elapsed = sample.time_s - (self.start_time_s or 0.0)
             # In mode hold the pulse comes at pulse.start_s; otherwise in the impulse phase.
-            torque = self.hold.torque_n_m(elapsed if c['mode'] == 'hold' else -1.0,
+            torque = self.hold.torque_n_m(elapsed if c.mode == 'hold' else -1.0,
                                           sample.motor_position_rad, sample.motor_velocity_rad_s)
             if self.phase == 'impulse':
-                torque += c['pulse.amplitude_n_m']
+                torque += c.hold.pulse_amplitude_n_m
             return self._limit(torque)
         mode = self._mode
         if mode == 'pid':
@@ -248,15 +350,15 @@ class Controller:
             if not self._wave_started:
                 self.wave.reset(actuator)
                 self._wave_started = True
-            momentum = sum(m * v for m, v in zip(c['wave.masses_kg'], sample.velocities_m_s,
+            momentum = sum(m * v for m, v in zip(c.masses_kg, sample.velocities_m_s,
                                                  strict=False))
             target = self.wave.update(reference, actuator, sample.reflected_torque_n_m / r,
                                       momentum)
         else:
             target = reference
-        torque = (c['inner.stiffness_n_m_rad'] * (target / r - sample.motor_position_rad)
-                  - c['inner.damping_n_m_s_rad'] * sample.motor_velocity_rad_s)
-        if c['inner.reflected_feedforward']:
+        torque = (c.inner_stiffness_n_m_rad * (target / r - sample.motor_position_rad)
+                  - c.inner_damping_n_m_s_rad * sample.motor_velocity_rad_s)
+        if c.inner_reflected_feedforward:
             torque += sample.reflected_torque_n_m
         return self._limit(torque)
 

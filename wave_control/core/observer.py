@@ -25,47 +25,46 @@ Inputs per sample: the drive's effort ``τ_m = k_drive i_meas`` [N m] (the contr
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
 import scipy.signal
 from numpy.typing import NDArray
 
+from wave_control.core.chain_model import (
+    DRIVE_TORQUE_CONSTANT_SPEC,
+    ChainModel,
+    Derived,
+    model_parameters,
+    nominal_specs,
+    reconcile,
+)
 from wave_control.core.filters import FirstOrderSection
-from wave_control.core.params import ParamSpec, resolve
+from wave_control.core.params import RATE_SPEC, ParamSpec, build, canonical
 
 DISCRETISATIONS = ('backward_euler', 'tustin')
 _SCIPY_METHOD = {'backward_euler': 'backward_diff', 'tustin': 'bilinear'}
 
 OBSERVER_PARAMS: tuple[ParamSpec, ...] = (
-    ParamSpec(name='rate_hz', default=1000.0, unit='Hz', low=1.0, high=20000.0,
-              description='sample rate of motor/joint_states'),
+    RATE_SPEC,
     ParamSpec(name='g_dist_rad_s', default=100.0, unit='rad/s', low=0.0, low_exclusive=True,
-              high=1.0e5, runtime=True, source='the paper (g_dist = 100)',
+              high=1.0e5, runtime=True, source='the paper (g_dist = 100)', field='g_dist_rad_s',
               description='observer cut-off g_dist of g/(s+g)'),
     ParamSpec(name='discretisation', default='tustin', choices=DISCRETISATIONS, runtime=True,
-              description='discretisation of g/(s+g)'),
-    ParamSpec(name='nominal.inertia_kg_m2', default=6.42e-6, unit='kg m^2', low=0.0,
-              low_exclusive=True, high=1.0, runtime=True, source='the paper',
-              description='nominal rotor inertia J_mn'),
-    ParamSpec(name='nominal.damping_n_m_s_rad', default=1.0e-5, unit='N m s/rad', low=0.0,
-              high=1.0, runtime=True, description='nominal viscous friction B_mn'),
-    ParamSpec(name='nominal.torque_constant_n_m_a', default=0.105, unit='N m/A', low=0.0,
-              low_exclusive=True, high=100.0, runtime=True, source='the paper',
-              description='nominal torque constant k_tn of the observer'),
-    ParamSpec(name='drive_torque_constant_n_m_a', default=0.105, unit='N m/A', low=0.0,
-              low_exclusive=True, high=100.0, runtime=True,
-              description="the drive's k_tn that its effort was computed with"),
-    ParamSpec(name='crank_radius_m', default=0.01, unit='m', low=0.0, low_exclusive=True,
-              high=10.0, runtime=True,
-              description='crank radius r: reflected force f = tau / r'),
+              field='discretisation', description='discretisation of g/(s+g)'),
+    *nominal_specs('inertia_kg_m2', 'damping_n_m_s_rad', 'torque_constant_n_m_a',
+                   fields={'damping_n_m_s_rad': 'damping_n_m_s_rad'}, aliases={}),
+    replace(DRIVE_TORQUE_CONSTANT_SPEC, runtime=True, field='drive_torque_constant_n_m_a',
+            aliases=('drive_torque_constant_n_m_a',)),
+    replace(nominal_specs('crank_radius_m', aliases={'crank_radius_m': ('crank_radius_m',)})[0],
+            runtime=True),
 )
 
 
 @dataclass(frozen=True, kw_only=True)
 class ObserverConfig:
-    """Validated observer parameters (SI units)."""
+    """Validated observer parameters (SI units; see :data:`OBSERVER_PARAMS`)."""
 
     rate_hz: float
     g_dist_rad_s: float
@@ -77,19 +76,29 @@ class ObserverConfig:
     crank_radius_m: float
 
     @classmethod
-    def from_params(cls, values: Mapping[str, Any] | None = None) -> ObserverConfig:
-        """Build from flat parameter names (see :data:`OBSERVER_PARAMS`)."""
-        p = resolve(OBSERVER_PARAMS, values or {})
-        return cls(
-            rate_hz=p['rate_hz'],
-            g_dist_rad_s=p['g_dist_rad_s'],
-            discretisation=p['discretisation'],
-            inertia_kg_m2=p['nominal.inertia_kg_m2'],
-            damping_n_m_s_rad=p['nominal.damping_n_m_s_rad'],
-            torque_constant_n_m_a=p['nominal.torque_constant_n_m_a'],
-            drive_torque_constant_n_m_a=p['drive_torque_constant_n_m_a'],
-            crank_radius_m=p['crank_radius_m'],
-        )
+    def complete(cls, values: Mapping[str, Any] | None = None, chain: ChainModel | None = None,
+                 source: str = 'the chain model') -> dict[str, Any]:
+        """Flat values completed from ``chain``'s nominal motor (those not given)."""
+        values = canonical(OBSERVER_PARAMS, values or {})
+        return reconcile(observer_derived(chain), values, source) if chain else values
+
+    @classmethod
+    def from_params(cls, values: Mapping[str, Any] | None = None,
+                    chain: ChainModel | None = None, source: str = 'the chain model',
+                    ) -> ObserverConfig:
+        """Build from flat parameter names; ``chain`` gives the ``nominal.*`` not given."""
+        return cls.from_values(cls.complete(values, chain, source))
+
+    @classmethod
+    def from_values(cls, values: Mapping[str, Any]) -> ObserverConfig:
+        """Check flat values against :data:`OBSERVER_PARAMS` (no derivation)."""
+        return build(cls, OBSERVER_PARAMS, values)
+
+
+def observer_derived(chain: ChainModel, _values: Mapping[str, Any] | None = None,
+                     ) -> list[Derived]:
+    """What the observer takes from the chain model: the nominal motor and crank."""
+    return model_parameters(chain, strict=False, names={spec.name for spec in OBSERVER_PARAMS})
 
 
 def lowpass_coefficients(g_rad_s: float, rate_hz: float,

@@ -23,66 +23,84 @@ import scipy.linalg
 from numpy.typing import NDArray
 
 from wave_control.core.chain import chain_matrices
-from wave_control.core.params import ParamSpec, SampledChain, require_length, resolve
-
-PAPER = 'the paper (Khalil & Sabanovic)'
+from wave_control.core.chain_model import DRIVE_TORQUE_CONSTANT_SPEC, PAPER
+from wave_control.core.params import RATE_SPEC, ParamSpec, SampledChain, build, require_length
 
 RIG_PARAMS: tuple[ParamSpec, ...] = (
-    ParamSpec(name='rate_hz', default=1000.0, unit='Hz', low=1.0, high=20000.0,
-              description='sample rate of the drive: one motor sample per period'),
-    ParamSpec(name='motor.inertia_kg_m2', default=6.42e-6, unit='kg m^2', low=0.0,
-              low_exclusive=True, high=1.0, source=PAPER,
+    RATE_SPEC,
+    ParamSpec(name='plant.motor.inertia_kg_m2', default=6.42e-6, unit='kg m^2', low=0.0,
+              low_exclusive=True, high=1.0, source=PAPER, field='inertia_kg_m2',
+              aliases=('motor.inertia_kg_m2',),
               description='true rotor inertia J_m (paper: 64.2 g cm^2)'),
-    ParamSpec(name='motor.damping_n_m_s_rad', default=1.0e-5, unit='N m s/rad', low=0.0,
-              high=1.0, description='true viscous friction B_m of the motor'),
-    ParamSpec(name='motor.torque_constant_n_m_a', default=0.105, unit='N m/A', low=0.0,
-              low_exclusive=True, high=100.0, source=PAPER,
+    ParamSpec(name='plant.motor.damping_n_m_s_rad', default=1.0e-5, unit='N m s/rad', low=0.0,
+              high=1.0, field='motor_damping_n_m_s_rad', aliases=('motor.damping_n_m_s_rad',),
+              description='true viscous friction B_m of the motor'),
+    ParamSpec(name='plant.motor.torque_constant_n_m_a', default=0.105, unit='N m/A', low=0.0,
+              low_exclusive=True, high=100.0, source=PAPER, field='torque_constant_n_m_a',
+              aliases=('motor.torque_constant_n_m_a',),
               description='true torque constant k_t (paper: 105 mN m/A)'),
-    ParamSpec(name='motor.back_emf_rpm_v', default=90.9, unit='rpm/V', low=0.0,
-              low_exclusive=True, high=1.0e6, source=PAPER,
+    ParamSpec(name='plant.motor.back_emf_rpm_v', default=90.9, unit='rpm/V', low=0.0,
+              low_exclusive=True, high=1.0e6, source=PAPER, field='back_emf_rpm_v',
+              aliases=('motor.back_emf_rpm_v',),
               description='speed constant k_b; informational with a current-driven motor'),
-    ParamSpec(name='motor.inductance_h', default=1.68e-3, unit='H', low=0.0, high=10.0,
-              source=PAPER,
+    ParamSpec(name='plant.motor.inductance_h', default=1.68e-3, unit='H', low=0.0, high=10.0,
+              source=PAPER, field='inductance_h', aliases=('motor.inductance_h',),
               description='armature inductance L; informational (see current_loop_bandwidth)'),
-    ParamSpec(name='motor.current_limit_a', default=3.0, unit='A', low=0.0, low_exclusive=True,
-              high=1000.0, description='current limit of the drive'),
-    ParamSpec(name='motor.current_loop_bandwidth_rad_s', default=0.0, unit='rad/s', low=0.0,
-              high=1.0e6,
+    ParamSpec(name='plant.motor.current_limit_a', default=3.0, unit='A', low=0.0,
+              low_exclusive=True, high=1000.0, field='current_limit_a',
+              aliases=('motor.current_limit_a',), description='current limit of the drive'),
+    ParamSpec(name='plant.motor.current_loop_bandwidth_rad_s', default=0.0, unit='rad/s',
+              low=0.0, high=1.0e6, field='current_loop_bandwidth_rad_s',
+              aliases=('motor.current_loop_bandwidth_rad_s',),
               description='first-order current-loop bandwidth; 0 = ideal current loop'),
-    ParamSpec(name='drive.nominal_torque_constant_n_m_a', default=0.105, unit='N m/A',
-              low=0.0, low_exclusive=True, high=100.0, source=PAPER,
-              description="the drive's nominal k_tn: effort = k_tn i_meas, i_ref = tau / k_tn"),
+    replace(DRIVE_TORQUE_CONSTANT_SPEC, field='nominal_torque_constant_n_m_a',
+            aliases=('drive.nominal_torque_constant_n_m_a',)),
     ParamSpec(name='drive.torque_limit_n_m', default=0.3, unit='N m', low=0.0, high=1000.0,
-              runtime=True, description='commanded torque is clipped to +-this value'),
+              runtime=True, field='torque_limit_n_m',
+              description='commanded torque is clipped to +-this value'),
     ParamSpec(name='drive.position_limit_rad', default=50.0, unit='rad', low=0.0, high=1.0e9,
-              runtime=True,
+              runtime=True, field='position_limit_rad',
               description='soft limit: beyond +-this motor angle the drive brakes at the torque '
                           'limit while the motor moves outwards, then passes only torque back '
                           'inwards; 0 = off'),
-    ParamSpec(name='crank.radius_m', default=0.01, unit='m', low=0.0, low_exclusive=True,
-              high=10.0, description='crank radius r of the linear map x_0 = r theta (eq 12)'),
-    ParamSpec(name='chain.masses_kg', default=[0.5, 0.5, 0.5], unit='kg', low=0.0,
-              low_exclusive=True, high=1.0e4,
-              description='lumped masses m_1..m_n (the length sets n)'),
-    ParamSpec(name='chain.stiffness_n_m', default=[200.0, 200.0, 200.0], unit='N/m', low=0.0,
-              low_exclusive=True, high=1.0e9,
-              description='springs k_1..k_n; k_1 joins the crank and mass 1'),
-    ParamSpec(name='chain.damping_n_s_m', default=[0.2, 0.2, 0.2], unit='N s/m', low=0.0,
-              high=1.0e6, description='dampers c_1..c_n, parallel to the springs'),
-    ParamSpec(name='chain.coulomb_friction_n', default=[0.0, 0.0, 0.0], unit='N', low=0.0,
-              high=1.0e6, description='Coulomb friction of each mass (0 = none)'),
-    ParamSpec(name='chain.load_masses_kg', default=[0.0, 0.0, 0.0], unit='kg', low=0.0,
-              high=1.0e4, runtime=True,
+    ParamSpec(name='plant.crank_radius_m', default=0.01, unit='m', low=0.0, low_exclusive=True,
+              high=10.0, field='crank_radius_m', aliases=('crank.radius_m',),
+              description='true crank radius r of the linear map x_0 = r theta (eq 12)'),
+    ParamSpec(name='plant.chain.masses_kg', default=[0.5, 0.5, 0.5], unit='kg', low=0.0,
+              low_exclusive=True, high=1.0e4, field='masses_kg', aliases=('chain.masses_kg',),
+              description='true lumped masses m_1..m_n (the length sets n)'),
+    ParamSpec(name='plant.chain.stiffness_n_m', default=[200.0, 200.0, 200.0], unit='N/m',
+              low=0.0, low_exclusive=True, high=1.0e9, field='stiffness_n_m',
+              aliases=('chain.stiffness_n_m',),
+              description='true springs k_1..k_n; k_1 joins the crank and mass 1'),
+    ParamSpec(name='plant.chain.damping_n_s_m', default=[0.2, 0.2, 0.2], unit='N s/m', low=0.0,
+              high=1.0e6, field='damping_n_s_m', aliases=('chain.damping_n_s_m',),
+              description='true dampers c_1..c_n, parallel to the springs'),
+    ParamSpec(name='plant.chain.coulomb_friction_n', default=[0.0, 0.0, 0.0], unit='N',
+              low=0.0, high=1.0e6, field='coulomb_friction_n',
+              aliases=('chain.coulomb_friction_n',),
+              description='Coulomb friction of each mass (0 = none)'),
+    ParamSpec(name='plant.chain.load_masses_kg', default=[0.0, 0.0, 0.0], unit='kg', low=0.0,
+              high=1.0e4, runtime=True, field='load_masses_kg',
+              aliases=('chain.load_masses_kg',),
               description='extra load on each mass (paper: 1 or 2 kg on the middle and last)'),
-    ParamSpec(name='sensors.encoder_counts_per_rev', default=4096, unit='counts/rev', low=1,
-              high=2**31 - 1, description='motor encoder resolution (angle is quantised)'),
-    ParamSpec(name='sensors.current_noise_a', default=0.005, unit='A', low=0.0, high=100.0,
-              runtime=True, description='standard deviation of the current-measurement noise'),
-    ParamSpec(name='sensors.seed', default=0, low=0, high=2**31 - 1,
+    ParamSpec(name='plant.sensors.encoder_counts_per_rev', default=4096, unit='counts/rev',
+              low=1, high=2**31 - 1, field='encoder_counts_per_rev',
+              aliases=('sensors.encoder_counts_per_rev',),
+              description='motor encoder resolution (angle is quantised)'),
+    ParamSpec(name='plant.sensors.current_noise_a', default=0.005, unit='A', low=0.0,
+              high=100.0, runtime=True, field='current_noise_a',
+              aliases=('sensors.current_noise_a',),
+              description='standard deviation of the current-measurement noise'),
+    ParamSpec(name='plant.sensors.seed', default=0, low=0, high=2**31 - 1, field='seed',
+              aliases=('sensors.seed',),
               description='seed of the measurement-noise generator (repeatable runs)'),
-    ParamSpec(name='sensors.linear_encoder_resolution_m', default=0.0, unit='m', low=0.0,
-              high=1.0, description='resolution of the verification encoders (0 = exact)'),
+    ParamSpec(name='plant.sensors.linear_encoder_resolution_m', default=0.0, unit='m', low=0.0,
+              high=1.0, field='linear_encoder_resolution_m',
+              aliases=('sensors.linear_encoder_resolution_m',),
+              description='resolution of the verification encoders (0 = exact)'),
 )
+"""The simulated rig (the plant: ``plant.*`` are its true values) and the drive's settings."""
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -124,34 +142,11 @@ class RigConfig(SampledChain):
     @classmethod
     def from_params(cls, values: Mapping[str, Any] | None = None) -> RigConfig:
         """Build from flat dotted parameter names; raises ParameterError naming the culprit."""
-        p = resolve(RIG_PARAMS, values or {})
-        n = len(p['chain.masses_kg'])
-        for name in ('chain.stiffness_n_m', 'chain.damping_n_s_m', 'chain.coulomb_friction_n',
-                     'chain.load_masses_kg'):
-            require_length(name, p[name], n, 'chain.masses_kg')
-        return cls(
-            rate_hz=p['rate_hz'],
-            inertia_kg_m2=p['motor.inertia_kg_m2'],
-            motor_damping_n_m_s_rad=p['motor.damping_n_m_s_rad'],
-            torque_constant_n_m_a=p['motor.torque_constant_n_m_a'],
-            back_emf_rpm_v=p['motor.back_emf_rpm_v'],
-            inductance_h=p['motor.inductance_h'],
-            current_limit_a=p['motor.current_limit_a'],
-            current_loop_bandwidth_rad_s=p['motor.current_loop_bandwidth_rad_s'],
-            nominal_torque_constant_n_m_a=p['drive.nominal_torque_constant_n_m_a'],
-            torque_limit_n_m=p['drive.torque_limit_n_m'],
-            position_limit_rad=p['drive.position_limit_rad'],
-            crank_radius_m=p['crank.radius_m'],
-            masses_kg=tuple(p['chain.masses_kg']),
-            stiffness_n_m=tuple(p['chain.stiffness_n_m']),
-            damping_n_s_m=tuple(p['chain.damping_n_s_m']),
-            coulomb_friction_n=tuple(p['chain.coulomb_friction_n']),
-            load_masses_kg=tuple(p['chain.load_masses_kg']),
-            encoder_counts_per_rev=p['sensors.encoder_counts_per_rev'],
-            current_noise_a=p['sensors.current_noise_a'],
-            seed=p['sensors.seed'],
-            linear_encoder_resolution_m=p['sensors.linear_encoder_resolution_m'],
-        )
+        config = build(cls, RIG_PARAMS, values or {})
+        for name in ('stiffness_n_m', 'damping_n_s_m', 'coulomb_friction_n', 'load_masses_kg'):
+            require_length(f'plant.chain.{name}', getattr(config, name), config.n,
+                           'plant.chain.masses_kg')
+        return config
 
 
 def continuous_model(config: RigConfig) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -256,8 +251,8 @@ class Rig:
         """Change run-time parameters (loads, limits, noise) keeping the mechanical state."""
         config = replace(self.config, **changes)
         if len(config.load_masses_kg) != config.n:
-            require_length('chain.load_masses_kg', config.load_masses_kg, config.n,
-                           'chain.masses_kg')
+            require_length('plant.chain.load_masses_kg', config.load_masses_kg, config.n,
+                           'plant.chain.masses_kg')
         self.config = config
         self._build()
 

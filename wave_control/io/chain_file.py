@@ -33,7 +33,6 @@ import yaml
 
 from wave_control.core.chain_model import (
     CHAIN_PARAMS,
-    DEFAULT_CHAIN,
     NOMINAL_PARAMS,
     ChainModel,
     NominalMotor,
@@ -97,9 +96,6 @@ def _legacy(document: Mapping[str, Any]) -> Mapping[str, Any] | None:
         section, _, rest = key.partition('.')
         if section in ('chain', 'identification') and rest:
             tree[section][rest] = value
-    if 'damping_n_s_m' not in tree['chain'] and 'masses_kg' in tree['chain']:
-        tree['chain']['damping_n_s_m'] = [DEFAULT_CHAIN.damping_n_s_m[0]] * len(
-            tree['chain']['masses_kg'])
     return tree
 
 
@@ -124,6 +120,10 @@ def chain_from_mapping(document: Mapping[str, Any], path: Path | str = '<chain>'
             raise _fail(path, f"unknown key(s) {', '.join(f'{section}.{k}' for k in extra)}: "
                               f"allowed {', '.join(f'{section}.{k}' for k in known)}")
     missing = [f'chain.{key}' for key in _CHAIN_KEYS if key not in chain]
+    if missing and legacy is not None:
+        raise _fail(path, f"a position_estimator parameter file (written by identify before "
+                          f"chain files) without {', '.join(missing)}: add it, or identify "
+                          'again (identify now writes chain files)')
     if missing:
         raise _fail(path, f"missing key(s) {', '.join(missing)}: a chain needs masses_kg, "
                           'stiffness_n_m and damping_n_s_m (one entry per mass)')

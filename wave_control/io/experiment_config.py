@@ -5,6 +5,7 @@ An experiment YAML looks like::
     name: recommended
     mode: lockstep                  # lockstep (repeatable) | realtime (wall clock)
     storage: mcap                   # the recorder's storage
+    chain_file: chains/paper_1kg.yaml   # the model of estimator, controller and observer
     params:                         # overrides of the package's config/<node>.yaml
       position_estimator: {method: kalman}
       controller: {mode: pid, pid: {derivative_on: actuator_velocity}}
@@ -29,11 +30,13 @@ from pathlib import Path
 from typing import Any
 
 from wave_control.config import config_file
-from wave_control.core.errors import ConfigFileError
+from wave_control.core.errors import ConfigFileError, WaveControlError
 from wave_control.core.params import flatten
 from wave_control.io.yaml_params import load_yaml, node_parameters
 
 NODES = ('motor_driver', 'torque_observer', 'position_estimator', 'controller', 'bag_recorder')
+MODEL_NODES = ('torque_observer', 'position_estimator', 'controller')
+"""The nodes that hold a chain model (``chain_file``)."""
 PHASES = ('impulse_test', 'identify', 'closed_loop')
 
 
@@ -62,6 +65,11 @@ class ExperimentConfig:
         """Flat parameters of ``node`` (package defaults overlaid with the experiment's)."""
         return dict(self.params.get(node, {}))
 
+    def model_values(self) -> dict[str, dict[str, Any]]:
+        """Complete values of the model nodes (``torque_observer``, ``position_estimator``,
+        ``controller``), each completed from its chain file as the node completes them."""
+        return complete_model_values(self.params, self.source.parent if self.source else None)
+
 
 def _defaults(node: str) -> dict[str, Any]:
     try:
@@ -73,20 +81,36 @@ def _defaults(node: str) -> dict[str, Any]:
 def experiment_from_mapping(document: Mapping[str, Any], source: Path | None = None,
                             ) -> ExperimentConfig:
     """Parse an experiment document (see the module text)."""
-    unknown = sorted(set(document) - {'name', 'mode', 'storage', 'params', 'phases'})
+    unknown = sorted(set(document) - {'name', 'mode', 'storage', 'params', 'phases',
+                                      'chain_file'})
     if unknown:
-        raise ConfigFileError(f'unknown experiment key(s): {", ".join(unknown)}')
+        raise ConfigFileError(f'unknown experiment key(s): {", ".join(unknown)}; allowed: '
+                              'name, mode, storage, chain_file, params, phases')
     mode = document.get('mode', 'lockstep')
     if mode not in ('lockstep', 'realtime'):
         raise ConfigFileError(f"experiment 'mode' = {mode!r}: allowed lockstep, realtime")
     params: dict[str, dict[str, Any]] = {}
     overrides = document.get('params') or {}
+    if not isinstance(overrides, Mapping):
+        raise ConfigFileError(f"experiment 'params' must be a mapping of node names, got "
+                              f'{overrides!r}')
     for node in NODES:
         params[node] = _defaults(node)
-        params[node].update(flatten(overrides.get(node) or {}))
+        if document.get('chain_file') and node in MODEL_NODES:
+            params[node]['chain_file'] = document['chain_file']
+        section = overrides.get(node) or {}
+        if not isinstance(section, Mapping):
+            raise ConfigFileError(f"experiment params for '{node}' must be a mapping, got "
+                                  f'{section!r}')
+        params[node].update(flatten(section))
     for node in overrides:
         if node not in NODES:
             raise ConfigFileError(f"experiment params for unknown node '{node}'")
+    base = source.parent if source is not None else None
+    for node in MODEL_NODES:  # a chain file next to the experiment file, as a full path
+        name = params[node].get('chain_file')
+        if isinstance(name, str) and name and base is not None and (base / name).is_file():
+            params[node]['chain_file'] = str((base / name).resolve())
     events: list[Event] = []
     clock = 0.0
     phases = document.get('phases') or []
@@ -130,10 +154,64 @@ def experiment_from_mapping(document: Mapping[str, Any], source: Path | None = N
                             events=tuple(ordered), duration_s=clock, source=source)
 
 
+def complete_model_values(params: Mapping[str, Mapping[str, Any]], base: Path | None,
+                          ) -> dict[str, dict[str, Any]]:
+    """Complete flat values of each model node (its chain file applied, as the node does)."""
+    from wave_control.core.chain_model import CHAIN_FILE_SPEC
+    from wave_control.core.controller import CONTROLLER_PARAMS, ControllerConfig
+    from wave_control.core.errors import ParameterError
+    from wave_control.core.estimators import ESTIMATOR_PARAMS, EstimatorConfig
+    from wave_control.core.observer import OBSERVER_PARAMS, ObserverConfig
+    from wave_control.core.params import subset
+    from wave_control.io.scenario import model_chain
+
+    out = {}
+    for node, cls, specs in (('torque_observer', ObserverConfig, OBSERVER_PARAMS),
+                             ('position_estimator', EstimatorConfig, ESTIMATOR_PARAMS),
+                             ('controller', ControllerConfig, CONTROLLER_PARAMS)):
+        values = subset(params.get(node, {}), (CHAIN_FILE_SPEC, *specs))
+        rest, chain, source = model_chain(values, base)
+        try:
+            out[node] = cls.complete(rest, chain, source)
+            cls.from_values(out[node])
+        except ParameterError as exc:
+            raise ConfigFileError(f'{node}: {exc}') from exc
+    return out
+
+
+def validate_experiment(config: ExperimentConfig) -> None:
+    """Check every node's parameters before anything starts; raise :class:`ConfigFileError`
+    naming the node and the parameter (and both chain models when they differ)."""
+    from wave_control.core.controller import ControllerConfig
+    from wave_control.core.errors import ParameterError
+    from wave_control.core.estimators import EstimatorConfig
+    from wave_control.core.params import subset
+    from wave_control.core.rig import RIG_PARAMS, RigConfig
+    from wave_control.io.scenario import check_models_agree, check_plant_size
+
+    try:
+        rig = RigConfig.from_params(subset(config.node_params('motor_driver'), RIG_PARAMS))
+    except ParameterError as exc:
+        raise ConfigFileError(f'motor_driver: {exc}') from exc
+    values = config.model_values()
+    estimator = EstimatorConfig.from_values(values['position_estimator'])
+    controller = ControllerConfig.from_values(values['controller'])
+    check_models_agree(estimator, controller)
+    check_plant_size(rig, estimator)
+
+
 def load_experiment(path: Path | str) -> ExperimentConfig:
-    """Read an experiment file (a path, or a name in the package's config folder)."""
+    """Read and check an experiment file (a path, or a name in the package's config folder).
+
+    Every error (:class:`ConfigFileError`) names the file and the key.
+    """
     resolved = config_file(path)
-    return experiment_from_mapping(load_yaml(resolved), resolved)
+    try:
+        config = experiment_from_mapping(load_yaml(resolved), resolved)
+        validate_experiment(config)
+    except WaveControlError as exc:
+        raise ConfigFileError(f"experiment '{resolved}': {exc}") from exc
+    return config
 
 
 def is_experiment(document: Mapping[str, Any]) -> bool:

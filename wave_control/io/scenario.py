@@ -17,8 +17,12 @@ A scenario YAML looks like::
       feedback: estimate                      # closed_loop: estimate | encoder (baseline)
       reference: [[0.5, 0.05]]                # closed_loop: steps of (time s, x_ref m)
       load_changes: [{time_s: 5.0, rig_loads_kg: [0, 1, 1], estimator_masses_kg: [0.5, 1.5, 1.5]}]
+    chain_file: chains/paper_1kg.yaml         # the model of the estimator, controller, observer
     estimator: {method: kalman}               # position_estimator parameters (+ _params_file)
     controller: {mode: pid}                   # controller parameters (+ _params_file)
+
+The rig (the plant) keeps its own true chain (``rig: {plant: {chain: …}}``); ``chain_file``
+(top level, or per section) is what the model nodes assume.
 
 Relative paths are looked up next to the scenario file, then in the package's config folder.
 """
@@ -31,15 +35,17 @@ from pathlib import Path
 from typing import Any
 
 from wave_control.config import config_file
+from wave_control.core.chain_model import CHAIN_FILE_SPEC, ChainModel
 from wave_control.core.controller import CONTROLLER_PARAMS, ControllerConfig
-from wave_control.core.errors import ConfigFileError
+from wave_control.core.errors import ConfigFileError, ParameterError, WaveControlError
 from wave_control.core.estimators import ESTIMATOR_PARAMS, EstimatorConfig
 from wave_control.core.excitation import Excitation
 from wave_control.core.hold import HoldConfig
 from wave_control.core.observer import OBSERVER_PARAMS, ObserverConfig
-from wave_control.core.params import ParamSpec, flatten, resolve
+from wave_control.core.params import ParamSpec, canonical, flatten, resolve, subset
 from wave_control.core.pipeline import LoadChange
 from wave_control.core.rig import RIG_PARAMS, RigConfig
+from wave_control.io.chain_file import load_chain
 from wave_control.io.yaml_params import load_yaml, node_parameters
 
 SIMULATE_PARAMS: tuple[ParamSpec, ...] = (
@@ -53,8 +59,12 @@ SIMULATE_PARAMS: tuple[ParamSpec, ...] = (
     ParamSpec(name='feedback', default='estimate', choices=('estimate', 'encoder'),
               description='closed loop: the estimate, or (a baseline only here) the encoders'),
 )
+_ESTIMATOR_SPECS = (CHAIN_FILE_SPEC, *ESTIMATOR_PARAMS)
+_CONTROLLER_SPECS = (CHAIN_FILE_SPEC, *CONTROLLER_PARAMS)
+_OBSERVER_SPECS = (CHAIN_FILE_SPEC, *OBSERVER_PARAMS)
 _SECTIONS = {'rig', 'rig_params_file', 'observer', 'observer_params_file', 'estimator',
-             'estimator_params_file', 'controller', 'controller_params_file', 'simulate'}
+             'estimator_params_file', 'controller', 'controller_params_file', 'simulate',
+             'chain_file'}
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -92,10 +102,9 @@ def _resolve_relative(name: str, base: Path | None) -> Path:
 
 
 def params_from_file(path: Path, node_name: str, specs: tuple[ParamSpec, ...]) -> dict[str, Any]:
-    """The parameters named in ``specs`` that a ROS params file gives ``node_name``."""
-    known = {spec.name for spec in specs}
-    values = node_parameters(load_yaml(path), node_name)
-    return {key: value for key, value in values.items() if key in known}
+    """The parameters named in ``specs`` (or by a former name) that a ROS params file gives
+    ``node_name``."""
+    return subset(node_parameters(load_yaml(path), node_name), specs)
 
 
 def _section(document: Mapping[str, Any], name: str, node: str, specs: tuple[ParamSpec, ...],
@@ -104,8 +113,74 @@ def _section(document: Mapping[str, Any], name: str, node: str, specs: tuple[Par
     file_name = document.get(f'{name}_params_file', default_file)
     if file_name:
         values.update(params_from_file(_resolve_relative(str(file_name), base), node, specs))
-    values.update(flatten(document.get(name) or {}))
+    if 'chain_file' in document and any(spec.name == 'chain_file' for spec in specs):
+        values['chain_file'] = document['chain_file']
+    section = document.get(name) or {}
+    if not isinstance(section, Mapping):
+        raise ConfigFileError(f"section '{name}' must be a mapping, got {section!r}")
+    values.update(flatten(section))
     return values
+
+
+def model_chain(values: Mapping[str, Any], base: Path | None,
+                ) -> tuple[dict[str, Any], ChainModel | None, str]:
+    """A model node's values without ``chain_file``, the chain it names (or None) and how it
+    is named in messages."""
+    values = canonical((CHAIN_FILE_SPEC,), values)
+    name = values.pop('chain_file', '')
+    if not name:
+        return values, None, 'the chain.* parameters'
+    if not isinstance(name, str):
+        raise ConfigFileError(f"'chain_file' must be a file name, got {name!r}")
+    return values, load_chain(_resolve_relative(name, base)), f"chain_file '{name}'"
+
+
+def observer_from_file(name: str | Path) -> ObserverConfig:
+    """The observer configuration a torque_observer parameter file gives (with its chain)."""
+    path = config_file(name)
+    values = params_from_file(path, 'torque_observer', _OBSERVER_SPECS)
+    rest, chain, source = model_chain(values, path.parent)
+    return ObserverConfig.from_params(rest, chain, source)
+
+
+def model_configs(estimator: Mapping[str, Any], controller: Mapping[str, Any],
+                  observer: Mapping[str, Any], base: Path | None,
+                  ) -> tuple[EstimatorConfig, ControllerConfig, ObserverConfig]:
+    """The three model nodes' configs, each completed from its chain file; their chain
+    models must agree (a :class:`ConfigFileError` names both)."""
+    configs = []
+    for section, cls, values in (('estimator', EstimatorConfig, estimator),
+                                 ('controller', ControllerConfig, controller),
+                                 ('observer', ObserverConfig, observer)):
+        try:
+            rest, chain, source = model_chain(values, base)
+            configs.append(cls.from_params(rest, chain, source))
+        except ParameterError as exc:
+            raise ConfigFileError(f'section {section!r}: {exc}') from exc
+    estimator_config, controller_config, observer_config = configs
+    check_models_agree(estimator_config, controller_config)
+    return estimator_config, controller_config, observer_config
+
+
+def check_models_agree(estimator: EstimatorConfig, controller: ControllerConfig) -> None:
+    """Raise :class:`ConfigFileError` when the estimator's and controller's chains differ."""
+    ours, theirs = estimator.chain(), controller.chain()
+    if ours.fingerprint() != theirs.fingerprint():
+        raise ConfigFileError(
+            f'the estimator and the controller assume different chain models: estimator '
+            f'masses {list(ours.masses_kg)} kg, stiffness {list(ours.stiffness_n_m)} N/m '
+            f'(fingerprint {ours.fingerprint()}); controller masses {list(theirs.masses_kg)} kg, '
+            f'stiffness {list(theirs.stiffness_n_m)} N/m (fingerprint {theirs.fingerprint()}): '
+            'give both the same chain_file')
+
+
+def check_plant_size(rig: RigConfig, estimator: EstimatorConfig) -> None:
+    """Raise :class:`ConfigFileError` when the model's chain has another size than the rig's."""
+    if rig.n != estimator.n:
+        raise ConfigFileError(
+            f"the estimator's chain model has {estimator.n} masses but the rig "
+            f"('plant.chain.masses_kg') has {rig.n}: give a chain_file with {rig.n} masses "
+            'or another rig')
 
 
 def scenario_from_mapping(document: Mapping[str, Any], base: Path | None = None) -> Scenario:
@@ -114,30 +189,44 @@ def scenario_from_mapping(document: Mapping[str, Any], base: Path | None = None)
     if unknown:
         raise ConfigFileError(f'unknown scenario section(s): {", ".join(unknown)}; '
                               f'known: {", ".join(sorted(_SECTIONS))}')
-    rig = RigConfig.from_params(_section(document, 'rig', 'motor_driver', RIG_PARAMS, base))
-    observer_values = _section(document, 'observer', 'torque_observer', OBSERVER_PARAMS, base,
+    try:
+        rig = RigConfig.from_params(_section(document, 'rig', 'motor_driver', RIG_PARAMS, base))
+    except ParameterError as exc:
+        raise ConfigFileError(f"section 'rig': {exc}") from exc
+    observer_values = _section(document, 'observer', 'torque_observer', _OBSERVER_SPECS, base,
                                'torque_observer.yaml')
     observer_values.setdefault('rate_hz', rig.rate_hz)
-    section = dict(document.get('simulate') or {})
-    excitation = dict(section.pop('excitation', None) or {'kind': 'none'})
-    if excitation.get('csv_path'):
-        excitation['csv_path'] = str(_resolve_relative(str(excitation['csv_path']), base))
-    hold_values = flatten({'hold': section.pop('hold', None) or {},
-                           'pulse': section.pop('pulse', None) or {}})
-    steps = tuple((float(t), float(x)) for t, x in section.pop('reference', None) or ())
-    changes = tuple(_load_change(c, rig.n) for c in section.pop('load_changes', None) or ())
-    sim = resolve(SIMULATE_PARAMS, section)
-    estimator_values = _section(document, 'estimator', 'position_estimator', ESTIMATOR_PARAMS,
+    section = document.get('simulate') or {}
+    if not isinstance(section, Mapping):
+        raise ConfigFileError(f"section 'simulate' must be a mapping, got {section!r}")
+    section = dict(section)
+    try:
+        excitation = dict(section.pop('excitation', None) or {'kind': 'none'})
+        if excitation.get('csv_path'):
+            excitation['csv_path'] = str(_resolve_relative(str(excitation['csv_path']), base))
+        hold_values = flatten({'hold': section.pop('hold', None) or {},
+                               'pulse': section.pop('pulse', None) or {}})
+        steps = tuple((float(t), float(x)) for t, x in section.pop('reference', None) or ())
+        changes = tuple(_load_change(c, rig.n) for c in section.pop('load_changes', None) or ())
+        sim = resolve(SIMULATE_PARAMS, section)
+        excitation_config = Excitation.from_params(excitation)
+        hold = HoldConfig.from_params(hold_values)
+    except (ParameterError, TypeError, ValueError, AttributeError) as exc:
+        raise ConfigFileError(f"section 'simulate': {exc}") from exc
+    estimator_values = _section(document, 'estimator', 'position_estimator', _ESTIMATOR_SPECS,
                                 base, 'position_estimator.yaml')
-    controller_values = _section(document, 'controller', 'controller', CONTROLLER_PARAMS, base,
+    controller_values = _section(document, 'controller', 'controller', _CONTROLLER_SPECS, base,
                                  'controller.yaml')
+    estimator, controller, observer = model_configs(estimator_values, controller_values,
+                                                    observer_values, base)
+    check_plant_size(rig, estimator)
     return Scenario(
         rig=rig,
-        observer=ObserverConfig.from_params(observer_values),
-        estimator=EstimatorConfig.from_params(estimator_values),
-        controller=ControllerConfig.from_params(controller_values),
-        excitation=Excitation.from_params(excitation),
-        hold=HoldConfig.from_params(hold_values),
+        observer=observer,
+        estimator=estimator,
+        controller=controller,
+        excitation=excitation_config,
+        hold=hold,
         control=str(sim['control']),
         feedback=str(sim['feedback']),
         duration_s=float(sim['duration_s']),
@@ -163,6 +252,12 @@ def _load_change(entry: Mapping[str, Any], n: int) -> LoadChange:
 
 
 def load_scenario(path: Path | str) -> Scenario:
-    """Read a scenario file (a path, or a name inside the package's config folder)."""
+    """Read a scenario file (a path, or a name inside the package's config folder).
+
+    Every error (:class:`ConfigFileError`) names the file, the section and the key.
+    """
     resolved = config_file(path)
-    return scenario_from_mapping(load_yaml(resolved), resolved.parent)
+    try:
+        return scenario_from_mapping(load_yaml(resolved), resolved.parent)
+    except WaveControlError as exc:
+        raise ConfigFileError(f"scenario '{resolved}': {exc}") from exc

@@ -85,6 +85,10 @@ class SimBackend:
         """Apply a torque command over one period."""
         self.rig.advance(torque_n_m)
 
+    runtime_fields = frozenset({'torque_limit_n_m', 'position_limit_rad', 'load_masses_kg',
+                                'current_noise_a'})
+    """Rig fields a run-time change may set."""
+
     def reconfigure(self, **changes: Any) -> None:
         """Run-time rig changes."""
         self.rig.reconfigure(**changes)
@@ -193,15 +197,13 @@ class CanopenBackend:
         limit = self.config.torque_limit_n_m
         self._exchange(min(max(torque_n_m, -limit), limit))
 
+    runtime_fields = frozenset({'torque_limit_n_m'})
+    """Rig fields a run-time change may set: only the torque limit applies to a real drive."""
+
     def reconfigure(self, **changes: Any) -> None:
-        """Run-time changes: only the torque limit applies to a real drive."""
+        """Run-time changes (checked against :attr:`runtime_fields` before)."""
         from dataclasses import replace
 
-        from wave_control.core.errors import ParameterError
-
-        other = sorted(set(changes) - {'torque_limit_n_m'})
-        if other:
-            raise ParameterError(f'the canopen backend cannot change {other} at run time')
         self.config = replace(self.config, **changes)
 
     def inject(self, fault: str) -> None:

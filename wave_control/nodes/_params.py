@@ -22,15 +22,13 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from wave_control.core.errors import ParameterError
-from wave_control.core.params import ParamSpec
+from wave_control.core.params import DIAGNOSTICS_PERIOD_SPEC, MAX_GAP_SPEC, ParamSpec
 
 PAIRING_PARAMS: tuple[ParamSpec, ...] = (
-    ParamSpec(name='max_gap_s', default=0.05, unit='s', low=0.0, low_exclusive=True,
-              high=60.0, runtime=True, description='a longer gap between samples is reported'),
+    MAX_GAP_SPEC,
     ParamSpec(name='pairing_window', default=50, low=1, high=100000,
               description='unpaired samples kept while waiting for their partner'),
-    ParamSpec(name='diagnostics_period_s', default=1.0, unit='s', low=0.01, high=3600.0,
-              description='period of /diagnostics'),
+    DIAGNOSTICS_PERIOD_SPEC,
 )
 """Parameters of the nodes that pair two input topics by stamp."""
 
@@ -70,16 +68,47 @@ def _default(spec: ParamSpec) -> Any:
     return list(spec.default) if isinstance(spec.default, list) else spec.default
 
 
-def declare(node: Node, specs: Iterable[ParamSpec]) -> dict[str, Any]:
+def _declare_aliases(node: Node, spec: ParamSpec) -> tuple[str, Any] | None:
+    """Declare ``spec``'s former names (no value); the one a file or ``-p`` gives, if any."""
+    given = None
+    for old in spec.aliases:
+        if node.has_parameter(old):
+            continue
+        param = node.declare_parameter(old, None, ParameterDescriptor(
+            name=old, dynamic_typing=True,
+            description=f'deprecated: the former name of {spec.name}'))
+        if param.value is not None:
+            node.get_logger().warn(f"parameter '{old}' is deprecated: use '{spec.name}'")
+            given = (old, param.value)
+    return given
+
+
+def _checked(spec: ParamSpec, value: Any) -> Any:
+    if isinstance(value, int) and spec.kind is float and not isinstance(value, bool):
+        value = float(value)
+    return spec.check(list(value) if spec.kind is list and value is not None else value)
+
+
+def declare(node: Node, specs: Iterable[ParamSpec], *, defaults: Mapping[str, Any] | None = None,
+            refuse: bool = True) -> dict[str, Any]:
     """Declare every spec on ``node``; return the checked values (flat names).
 
-    Raises :class:`ParameterError` naming the parameter and its allowed range or type when a
-    parameter file or ``-p`` override gives a bad value.
+    ``defaults`` replaces spec defaults (values derived from the chain model). A former name
+    (``spec.aliases``) still works, with a WARN naming the new one. Raises
+    :class:`ParameterError` naming the parameter and its allowed range or type when a
+    parameter file or ``-p`` override gives a bad value; with ``refuse``, also for a parameter
+    the node does not declare.
     """
     values: dict[str, Any] = {}
     for spec in specs:
+        default = _default(spec) if defaults is None or spec.name not in defaults else (
+            list(defaults[spec.name]) if isinstance(defaults[spec.name], tuple | list)
+            else defaults[spec.name])
+        former = _declare_aliases(node, spec)
+        if former is not None:
+            default = _checked(spec, former[1])
         try:
-            param = node.declare_parameter(spec.name, _default(spec), descriptor(spec))
+            param = node.declare_parameter(spec.name, default, descriptor(spec))
             value = param.value
         except InvalidParameterTypeException as exc:
             raise ParameterError(
@@ -90,10 +119,13 @@ def declare(node: Node, specs: Iterable[ParamSpec]) -> dict[str, Any]:
                 f"parameter '{spec.name}' is out of range: allowed {spec.range_text()} "
                 f'({exc})'
             ) from exc
-        if isinstance(value, int) and spec.kind is float and not isinstance(value, bool):
-            value = float(value)
-        values[spec.name] = spec.check(list(value) if spec.kind is list else value)
-    refuse_unknown(node)
+        values[spec.name] = _checked(spec, value)
+        if former is not None and values[spec.name] != default:
+            raise ParameterError(
+                f"parameter '{former[0]}' (deprecated) = {former[1]!r} and '{spec.name}' = "
+                f'{value!r} are both given and differ: give only {spec.name!r}')
+    if refuse:
+        refuse_unknown(node)
     return values
 
 
@@ -116,35 +148,43 @@ def refuse_unknown(node: Node) -> None:
                          'see its parameter descriptors for the names it takes')
 
 
-def guard_changes(
-    node: Node,
-    specs: Iterable[ParamSpec],
-    apply: Callable[[Mapping[str, Any]], None],
-) -> None:
-    """Refuse bad run-time ``set_parameters`` with a reason; hand accepted ones to ``apply``.
+Prepare = Callable[[Mapping[str, Any]], Callable[[], None] | None]
+"""Checks run-time changes (raises :class:`ParameterError` to refuse them) and returns what
+applies them, or None."""
 
-    ``apply`` gets the checked new values and may raise :class:`ParameterError` to refuse a
-    combination (the reason is returned to the caller).
+
+def guard_changes(node: Node, specs: Iterable[ParamSpec], prepare: Prepare) -> None:
+    """Refuse bad run-time ``set_parameters`` with a reason; apply accepted ones after the set.
+
+    The on-set callback checks every value against its spec and calls ``prepare`` with the
+    checked changes (current names; a former name is mapped), which validates the combination
+    (raising :class:`ParameterError` refuses it, the reason goes back to the caller) and returns
+    the side effects; the post-set callback runs them once the parameters are set.
     """
-    table = {spec.name: spec for spec in specs}
+    table: dict[str, ParamSpec] = {}
+    for spec in specs:
+        table[spec.name] = spec
+        table.update(dict.fromkeys(spec.aliases, spec))
+    pending: list[Callable[[], None]] = []
 
-    def callback(params: list[Parameter]) -> SetParametersResult:
+    def on_set(params: list[Parameter]) -> SetParametersResult:
         changes: dict[str, Any] = {}
         try:
             for param in params:
                 spec = table.get(param.name)
                 if spec is None:
                     continue
-                value = param.value
-                if spec.kind is list and value is not None:
-                    value = list(value)
-                if spec.kind is float and isinstance(value, int) and not isinstance(value, bool):
-                    value = float(value)
-                changes[spec.name] = spec.check(value)
-            if changes:
-                apply(changes)
+                changes[spec.name] = _checked(spec, param.value)
+            effect = prepare(changes) if changes else None
         except ParameterError as exc:
             return SetParametersResult(successful=False, reason=str(exc))
+        if effect is not None:
+            pending.append(effect)
         return SetParametersResult(successful=True)
 
-    node.add_on_set_parameters_callback(callback)
+    def post_set(_params: list[Parameter]) -> None:
+        while pending:
+            pending.pop(0)()
+
+    node.add_on_set_parameters_callback(on_set)
+    node.add_post_set_parameters_callback(post_set)

@@ -10,28 +10,37 @@ Non-finite estimates or samples → zero torque and an ERROR (counted); a bad re
 rejected (non-finite, wrong length or outside ``reference_m``'s range) and the last
 good one kept. ``mode``, ``target_mass``, gains and shaping change at
 run time (bumpless: the PID integral and the wave state are kept).
+
+The chain model (masses for the wave's momentum, the crank, the chain the impedance and the
+shaper's modes are derived from) comes from ``chain_file``, like the estimator's; the
+controller reports its ``chain_fingerprint`` on ``/diagnostics`` and warns when the
+estimator's (read from ``/diagnostics``) differs.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from typing import Any
 
+from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
+from wave_control.core.chain_model import CHAIN_FILE_SPEC, rederive
 from wave_control.core.controller import (
     CONTROLLER_PARAMS,
     ControlInput,
     Controller,
     ControllerConfig,
+    controller_derived,
 )
 from wave_control.core.errors import ParameterError
 from wave_control.core.pairing import StampPairer
 from wave_control.core.params import ParamSpec
 from wave_control.io.topics import (
+    DIAGNOSTICS,
     EFFORT_COMMAND,
     ESTIMATOR_STATES,
     MOTOR_JOINT,
@@ -39,10 +48,16 @@ from wave_control.io.topics import (
     REFERENCE,
     mass_names,
 )
+from wave_control.nodes._chain import (
+    ChainSource,
+    declare_with_chain,
+    load_chain_parameter,
+    log_warnings,
+)
 from wave_control.nodes._diagnostics import ERROR, OK, WARN, Diagnostics
 from wave_control.nodes._joint_input import JointInput, stamp_ns
 from wave_control.nodes._local_bus import BusNode
-from wave_control.nodes._params import PAIRING_PARAMS, declare, guard_changes
+from wave_control.nodes._params import PAIRING_PARAMS, guard_changes
 from wave_control.nodes._realtime import REALTIME_PARAMS
 from wave_control.nodes._runner import run_node
 
@@ -50,8 +65,9 @@ REFERENCE_SPEC = ParamSpec(
     name='reference_m', default=0.0, unit='m', low=-100.0, high=100.0, runtime=True,
     description='the reference [m]; a controller/reference message in this range also sets it')
 NODE_PARAMS: tuple[ParamSpec, ...] = (
-    ParamSpec(name='n_masses', default=3, low=1, high=1000,
-              description='number of masses in estimator/joint_states'),
+    ParamSpec(name='n_masses', default=0, low=0, high=1000,
+              description='deprecated: the chain model gives the number of masses (0 = from '
+                          'the chain; another value must agree with it)'),
     REFERENCE_SPEC,
     ParamSpec(name='hold_needs_estimate', default=True,
               description='in mode hold also wait for the estimate (keeps the estimator in '
@@ -59,6 +75,8 @@ NODE_PARAMS: tuple[ParamSpec, ...] = (
     *PAIRING_PARAMS,
 )
 _CONTROLLER_NAMES = {spec.name for spec in CONTROLLER_PARAMS}
+ESTIMATOR_STATUS = 'position_estimator'
+"""The node whose chain fingerprint the controller compares with its own."""
 
 
 class ControllerNode(BusNode):
@@ -66,15 +84,23 @@ class ControllerNode(BusNode):
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__('controller', **kwargs)
-        values = declare(self, CONTROLLER_PARAMS + NODE_PARAMS + REALTIME_PARAMS)
-        self._n_masses = values['n_masses']
-        self._check_target(values['target_mass'])
+        values, self._chain = declare_with_chain(
+            self, CONTROLLER_PARAMS + NODE_PARAMS + REALTIME_PARAMS, controller_derived)
         self._values = {k: v for k, v in values.items() if k in _CONTROLLER_NAMES}
-        self.controller = Controller(ControllerConfig.from_params(self._values))
+        config = log_warnings(self, lambda: ControllerConfig.from_params(
+            self._values, self._chain.chain, self._chain.source))
+        if values['n_masses'] not in (0, config.n):
+            raise ParameterError(f"parameter 'n_masses' = {values['n_masses']} contradicts "
+                                 f'{self._chain.source}, which has {config.n} masses: remove '
+                                 "'n_masses' (deprecated)")
+        self._n_masses = config.n
+        self.controller = Controller(config)
+        self._estimator_fingerprint: str | None = None
+        self._fingerprint_warned = ''
         self.done = False
         self.reference_m = values['reference_m']
         self._hold_needs_estimate = values['hold_needs_estimate']
-        n = values['n_masses']
+        n = config.n
         self._pairs = StampPairer(values['pairing_window'])
         self.counters = dict.fromkeys(('commands', 'zero_torque_nonfinite', 'rejected_reference'),
                                       0)
@@ -88,33 +114,72 @@ class ControllerNode(BusNode):
         self.create_subscription(JointState, OBSERVER_STATES, self._on_observer, qos)
         self.create_subscription(JointState, ESTIMATOR_STATES, self._on_estimate, qos)
         self.create_subscription(Float64MultiArray, REFERENCE, self._on_reference, qos)
+        namespace = self.get_namespace().rstrip('/')
+        self._estimator_name = f'{namespace}/{ESTIMATOR_STATUS}'
+        self.create_subscription(DiagnosticArray, DIAGNOSTICS, self._on_diagnostics, 10)
         self._command = Float64MultiArray(data=[0.0])
         self._command.layout.dim = [MultiArrayDimension(label='', size=1, stride=1)]
         self._diagnostics = Diagnostics(self)
         self._error_text = ''
         self._seen = (0, 0)  # (observer samples, commands) at the last diagnostics
-        guard_changes(self, CONTROLLER_PARAMS + NODE_PARAMS + REALTIME_PARAMS, self._apply_changes)
+        guard_changes(self, (CHAIN_FILE_SPEC, *CONTROLLER_PARAMS, *NODE_PARAMS,
+                            *REALTIME_PARAMS), self._prepare)
         self.create_timer(values['diagnostics_period_s'], self._publish_diagnostics)
-        self.get_logger().info(f"mode {self._values['mode']}, target mass_"
-                               f"{self._values['target_mass']}")
+        self.get_logger().info(f'mode {config.mode}, target mass_{config.target_mass}, '
+                               f'{config.n} masses ({self._chain.source})')
 
-    def _check_target(self, target: int) -> None:
-        if target > self._n_masses:
-            raise ParameterError(f"parameter 'target_mass' = {target} is out of range: the chain "
-                                 f'has n_masses = {self._n_masses} (allowed [1, {self._n_masses}])')
-
-    def _apply_changes(self, changes: Mapping[str, Any]) -> None:
-        if 'target_mass' in changes:
-            self._check_target(changes['target_mass'])
+    def _prepare(self, changes: Mapping[str, Any]) -> Callable[[], None]:
+        """Check run-time changes (a new ``chain_file`` is loaded here); return their effect."""
         values = dict(self._values)
         values.update({k: v for k, v in changes.items() if k in _CONTROLLER_NAMES})
-        self.controller.configure(ControllerConfig.from_params(values))
-        self._values = values
-        if 'max_gap_s' in changes:
-            self._observer_in.max_gap_s = self._estimator_in.max_gap_s = changes['max_gap_s']
-        if 'reference_m' in changes:
-            self.reference_m = changes['reference_m']
-        self.get_logger().info(f'controller changed at run time: {sorted(changes)}')
+        source = self._chain
+        if changes.get('chain_file'):
+            chain, text = load_chain_parameter(changes['chain_file'])
+            values = rederive(values, chain, controller_derived, source.explicit)
+            config = log_warnings(self, lambda: ControllerConfig.from_params(values, chain, text))
+            source = ChainSource(chain, text, source.explicit)
+        else:
+            config = ControllerConfig.from_values(values)
+        if config.n != self._n_masses:
+            raise ParameterError(
+                f"parameter 'chain.masses_kg' must keep {self._n_masses} entries at run time "
+                '(restart the node for another chain)')
+
+        def apply() -> None:
+            self.controller.configure(config)
+            self._values = values
+            self._chain = source
+            if 'max_gap_s' in changes:
+                self._observer_in.max_gap_s = self._estimator_in.max_gap_s = changes['max_gap_s']
+            if 'reference_m' in changes:
+                self.reference_m = changes['reference_m']
+            self.get_logger().info(f'controller changed at run time: {sorted(changes)}')
+
+        return apply
+
+    def _on_diagnostics(self, msg: DiagnosticArray) -> None:
+        """Note the estimator's chain fingerprint (same namespace) to compare with ours."""
+        wanted = f'wave_control{self._estimator_name}'
+        for status in msg.status:
+            if status.name != wanted:
+                continue
+            for item in status.values:
+                if item.key == 'chain_fingerprint':
+                    self._estimator_fingerprint = item.value
+
+    def _model_agreement(self) -> str:
+        """A warning text when the estimator's chain model differs from ours, else ''."""
+        ours = self.controller.config.chain().fingerprint()
+        theirs = self._estimator_fingerprint
+        if theirs is None or theirs == ours:
+            return ''
+        text = (f'chain model differs from {ESTIMATOR_STATUS}: ours {ours} (masses '
+                f'{list(self.controller.config.masses_kg)} kg, {self._chain.source}), theirs '
+                f'{theirs}: give both the same chain_file')
+        if text != self._fingerprint_warned:
+            self.get_logger().warn(text)
+            self._fingerprint_warned = text
+        return text
 
     def _reset(self) -> None:
         self.controller = Controller(self.controller.config)
@@ -133,7 +198,7 @@ class ControllerNode(BusNode):
         row = self._observer_in.accept(msg)
         if row is None:
             return
-        if self._values['mode'] == 'hold' and not self._hold_needs_estimate:
+        if self.controller.config.mode == 'hold' and not self._hold_needs_estimate:
             n = len(self._estimator_in.expected)
             self._answer(stamp_ns(msg), row[0], ([0.0] * n, [0.0] * n))
             return
@@ -164,7 +229,7 @@ class ControllerNode(BusNode):
                                     throttle_duration_sec=1.0)
         else:
             position, velocity, tau_hat = observed
-            if self._values['mode'] == 'hold':  # the hold loop uses the motor alone
+            if self.controller.config.mode == 'hold':  # the hold loop uses the motor alone
                 positions, velocities = [0.0] * len(positions), [0.0] * len(velocities)
             torque = self.controller.update(ControlInput(
                 stamp * 1e-9, position, velocity, tau_hat, positions, velocities,
@@ -179,10 +244,13 @@ class ControllerNode(BusNode):
         values['unpaired_dropped'] = self._pairs.dropped
         values.update({f'observer_{k}': v for k, v in self._observer_in.counters.items()})
         values.update({f'estimator_{k}': v for k, v in self._estimator_in.counters.items()})
-        values['mode'] = self._values['mode']
+        values['mode'] = self.controller.config.mode
         values['phase'] = self.controller.phase
         values['reference_m'] = self.reference_m
         values['torque_command_n_m'] = self._command.data[0]
+        values['chain_fingerprint'] = self.controller.config.chain().fingerprint()
+        values['chain_source'] = self._chain.source
+        mismatch = self._model_agreement()
         seen = (self._observer_in.counters['accepted'], self.counters['commands'])
         if seen[0] > self._seen[0] and seen[1] == self._seen[1]:
             self._error_text = ('estimates stale: motor samples arrive but no estimate pairs with '
@@ -195,6 +263,8 @@ class ControllerNode(BusNode):
         elif self._observer_in.rejected or self._estimator_in.rejected or \
                 self.counters['rejected_reference']:
             level, text = WARN, 'inputs rejected'
+        elif mismatch:
+            level, text = WARN, mismatch
         else:
             level, text = OK, f'{values["mode"]}: {values["phase"]}'
         self._diagnostics.publish(level, text, values)

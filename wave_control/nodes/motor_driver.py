@@ -25,7 +25,7 @@ import itertools
 import math
 import time
 from collections import OrderedDict
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from typing import Any
 
 from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -36,7 +36,7 @@ from std_srvs.srv import Trigger
 
 from wave_control.core.errors import ParameterError
 from wave_control.core.metrics import LatencyHistogram
-from wave_control.core.params import ParamSpec
+from wave_control.core.params import DIAGNOSTICS_PERIOD_SPEC, ParamSpec, require_length, subset
 from wave_control.core.rig import RIG_PARAMS, RigConfig
 from wave_control.io.topics import (
     CLOCK,
@@ -78,16 +78,11 @@ DRIVER_PARAMS: tuple[ParamSpec, ...] = (
               description='stop after this much simulated time (0 = until stopped)'),
     ParamSpec(name='publish_encoders', default=True,
               description='publish verification data on encoders/joint_states'),
-    ParamSpec(name='diagnostics_period_s', default=1.0, unit='s', low=0.01, high=3600.0,
-              description='period of /diagnostics'),
+    DIAGNOSTICS_PERIOD_SPEC,
 )
 
-_RUNTIME_RIG = {
-    'drive.torque_limit_n_m': 'torque_limit_n_m',
-    'drive.position_limit_rad': 'position_limit_rad',
-    'chain.load_masses_kg': 'load_masses_kg',
-    'sensors.current_noise_a': 'current_noise_a',
-}
+_RUNTIME_RIG = {spec.name: spec.field for spec in RIG_PARAMS if spec.runtime}
+"""Run-time rig parameters → the RigConfig field each changes."""
 
 
 def parse_stamp_label(message: Float64MultiArray) -> int | None:
@@ -114,8 +109,7 @@ class MotorDriverNode(BusNode):
         super().__init__('motor_driver', **kwargs)
         specs = DRIVER_PARAMS + RIG_PARAMS + CANOPEN_PARAMS + REALTIME_PARAMS
         values = declare(self, specs)
-        rig_names = {spec.name for spec in RIG_PARAMS}
-        rig_config = RigConfig.from_params({k: v for k, v in values.items() if k in rig_names})
+        rig_config = RigConfig.from_params(subset(values, RIG_PARAMS))
         self.backend = (CanopenBackend(rig_config, values) if values['backend'] == 'canopen'
                         else SimBackend(rig_config))
         self._sample_index = 0
@@ -174,7 +168,7 @@ class MotorDriverNode(BusNode):
         self._encoder_msg = JointState(name=mass_names(config.n))
         self._diagnostics = Diagnostics(self, hardware_id=self.backend.name)
         self.create_service(Trigger, '~/reset', self._on_reset)
-        guard_changes(self, specs, self._apply_changes)
+        guard_changes(self, specs, self._prepare)
         self.create_timer(values['diagnostics_period_s'], self._publish_diagnostics)
         if self.mode == 'realtime':
             self._timer = self.create_timer(config.period_s, self._on_tick)
@@ -186,23 +180,39 @@ class MotorDriverNode(BusNode):
         )
 
     # ----------------------------------------------------------------- parameters
-    def _apply_changes(self, changes: Mapping[str, Any]) -> None:
-        if 'pause_at_s' in changes:
-            self.pause_at_ns = round(changes['pause_at_s'] * 1e9)
-            self._resume_timer = self._resume_timer or self.create_timer(0.001, self._resume)
-        if 'command_timeout_periods' in changes:
-            self.command_timeout_periods = changes['command_timeout_periods']
+    def _prepare(self, changes: Mapping[str, Any]) -> Callable[[], None]:
+        """Check run-time changes; return their effect (applied after the set)."""
+        fault = changes.get('canopen.emulator_fault', 'none')
+        if fault != 'none' and (not isinstance(self.backend, CanopenBackend)
+                                or self.backend.emulator is None):
+            raise ParameterError("parameter 'canopen.emulator_fault' needs backend canopen "
+                                 'with canopen.emulate')
         rig_changes = {_RUNTIME_RIG[k]: (tuple(v) if isinstance(v, list) else v)
                        for k, v in changes.items() if k in _RUNTIME_RIG}
-        if rig_changes:
-            self.backend.reconfigure(**rig_changes)
-            self.get_logger().info(f'rig changed at run time: {rig_changes}')
-        if changes.get('canopen.emulator_fault', 'none') != 'none':
-            if not isinstance(self.backend, CanopenBackend) or self.backend.emulator is None:
-                raise ParameterError("parameter 'canopen.emulator_fault' needs backend canopen "
-                                     'with canopen.emulate')
-            self.backend.inject(changes['canopen.emulator_fault'])
-            self.get_logger().warn(f"emulated drive: injected {changes['canopen.emulator_fault']}")
+        refused = sorted(set(rig_changes) - self.backend.runtime_fields)
+        if refused:
+            raise ParameterError(f'the {self.backend.name} backend cannot change '
+                                 f'{", ".join(refused)} at run time')
+        if 'load_masses_kg' in rig_changes and len(rig_changes['load_masses_kg']) != \
+                self.backend.config.n:
+            require_length('plant.chain.load_masses_kg', rig_changes['load_masses_kg'],
+                           self.backend.config.n, 'plant.chain.masses_kg')
+
+        def apply() -> None:
+            if 'pause_at_s' in changes:
+                self.pause_at_ns = round(changes['pause_at_s'] * 1e9)
+                self._resume_timer = self._resume_timer or self.create_timer(0.001,
+                                                                             self._resume)
+            if 'command_timeout_periods' in changes:
+                self.command_timeout_periods = changes['command_timeout_periods']
+            if rig_changes:
+                self.backend.reconfigure(**rig_changes)
+                self.get_logger().info(f'rig changed at run time: {rig_changes}')
+            if fault != 'none':
+                self.backend.inject(fault)
+                self.get_logger().warn(f'emulated drive: injected {fault}')
+
+        return apply
 
     def _on_reset(self, _request: Trigger.Request, response: Trigger.Response
                   ) -> Trigger.Response:

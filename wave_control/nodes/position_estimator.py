@@ -5,23 +5,26 @@ pairs them by stamp; publishes ``estimator/joint_states`` (``mass_1..mass_n``: x
 ẋ̂ [m/s], the pair's stamp), ``estimator/modal_torques`` (the factoriser's band components
 [N m], labelled) and ``/diagnostics``. It never subscribes to ``encoders/…``.
 
-Load the impulse test's result by adding its YAML (``identify --out``) as a second
-``--params-file``, or name it in ``identification_file`` (also at run time: it is re-read).
-``method``, the masses (a load change), the stiffnesses and the noise levels change at run
-time, effective from the next sample.
+The chain model comes from ``chain_file`` (a chain YAML; ``wave-control identify`` writes
+one; also at run time: it is re-read); everything the estimator derives from it (the
+factoriser's frequencies and band map) follows unless given by hand. ``method``, the masses
+(a load change), the stiffnesses and the noise levels change at run time, effective from the
+next sample. ``/diagnostics`` carries the model's ``chain_fingerprint``.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from typing import Any
 
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
-from wave_control.core.errors import ParameterError, WaveControlError
+from wave_control.core.chain_model import CHAIN_FILE_SPEC, rederive
+from wave_control.core.errors import ParameterError
 from wave_control.core.estimators import ESTIMATOR_PARAMS, EstimatorConfig, PositionEstimator
+from wave_control.core.estimators.config import estimator_derived
 from wave_control.core.pairing import StampPairer
 from wave_control.core.params import ParamSpec
 from wave_control.io.topics import (
@@ -32,19 +35,20 @@ from wave_control.io.topics import (
     OBSERVER_STATES,
     mass_names,
 )
-from wave_control.io.yaml_params import identification_values
+from wave_control.nodes._chain import (
+    ChainSource,
+    declare_with_chain,
+    load_chain_parameter,
+    log_warnings,
+)
 from wave_control.nodes._diagnostics import OK, WARN, Diagnostics
 from wave_control.nodes._joint_input import JointInput, stamp_ns
 from wave_control.nodes._local_bus import BusNode
-from wave_control.nodes._params import PAIRING_PARAMS, declare, guard_changes
+from wave_control.nodes._params import PAIRING_PARAMS, guard_changes
 from wave_control.nodes._realtime import REALTIME_PARAMS
 from wave_control.nodes._runner import run_node
 
-NODE_PARAMS: tuple[ParamSpec, ...] = (
-    ParamSpec(name='identification_file', default='', runtime=True,
-              description='YAML written by `wave-control identify` (empty: use the parameters)'),
-    *PAIRING_PARAMS,
-)
+NODE_PARAMS: tuple[ParamSpec, ...] = PAIRING_PARAMS
 _ESTIMATOR_NAMES = {spec.name for spec in ESTIMATOR_PARAMS}
 
 
@@ -53,11 +57,11 @@ class PositionEstimatorNode(BusNode):
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__('position_estimator', **kwargs)
-        values = declare(self, ESTIMATOR_PARAMS + NODE_PARAMS + REALTIME_PARAMS)
+        values, self._chain = declare_with_chain(
+            self, ESTIMATOR_PARAMS + NODE_PARAMS + REALTIME_PARAMS, estimator_derived)
         self._values = {k: v for k, v in values.items() if k in _ESTIMATOR_NAMES}
-        if values['identification_file']:
-            self._values.update(identification_values(values['identification_file']))
-        config = EstimatorConfig.from_params(self._values)
+        config = log_warnings(self, lambda: EstimatorConfig.from_params(
+            self._values, self._chain.chain, self._chain.source))
         self.estimator = PositionEstimator(config)
         self.done = False
         self._pairs = StampPairer(values['pairing_window'])
@@ -78,31 +82,40 @@ class PositionEstimatorNode(BusNode):
         self._modal.layout.dim = [MultiArrayDimension(
             label=','.join(self.estimator.labels), size=bands, stride=bands)]
         self._diagnostics = Diagnostics(self)
-        guard_changes(self, ESTIMATOR_PARAMS + NODE_PARAMS + REALTIME_PARAMS, self._apply_changes)
+        guard_changes(self, (CHAIN_FILE_SPEC, *ESTIMATOR_PARAMS, *NODE_PARAMS,
+                            *REALTIME_PARAMS), self._prepare)
         self.create_timer(values['diagnostics_period_s'], self._publish_diagnostics)
         self.get_logger().info(
             f'method {config.method}, masses {list(config.masses_kg)} kg, modes '
             f'{[round(w, 3) for w in config.frequencies_rad_s]} rad/s')
 
     # ----------------------------------------------------------------- parameters
-    def _apply_changes(self, changes: Mapping[str, Any]) -> None:
+    def _prepare(self, changes: Mapping[str, Any]) -> Callable[[], None]:
+        """Check run-time changes (a new ``chain_file`` is loaded here); return their effect."""
         values = dict(self._values)
         values.update({k: v for k, v in changes.items() if k in _ESTIMATOR_NAMES})
-        if changes.get('identification_file'):
-            try:
-                values.update(identification_values(changes['identification_file']))
-            except WaveControlError as exc:
-                raise ParameterError(f"parameter 'identification_file': {exc}") from exc
-        if 'max_gap_s' in changes:
-            self._motor_in.max_gap_s = self._observer_in.max_gap_s = changes['max_gap_s']
-        config = EstimatorConfig.from_params(values)
+        source = self._chain
+        if changes.get('chain_file'):
+            chain, text = load_chain_parameter(changes['chain_file'])
+            values = rederive(values, chain, estimator_derived, source.explicit)
+            config = log_warnings(self, lambda: EstimatorConfig.from_params(values, chain, text))
+            source = ChainSource(chain, text, source.explicit)
+        else:
+            config = EstimatorConfig.from_values(values)
         if config.n != self.estimator.config.n:
             raise ParameterError(
                 f"parameter 'chain.masses_kg' must keep {self.estimator.config.n} entries at "
                 'run time (restart the node for another chain)')
-        self.estimator.reconfigure(config)
-        self._values = values
-        self.get_logger().info(f'estimator changed at run time: {sorted(changes)}')
+
+        def apply() -> None:
+            if 'max_gap_s' in changes:
+                self._motor_in.max_gap_s = self._observer_in.max_gap_s = changes['max_gap_s']
+            self.estimator.reconfigure(config)
+            self._values = values
+            self._chain = source
+            self.get_logger().info(f'estimator changed at run time: {sorted(changes)}')
+
+        return apply
 
     def _reset(self) -> None:
         self.estimator = PositionEstimator(self.estimator.config)
@@ -143,6 +156,8 @@ class PositionEstimatorNode(BusNode):
         config = self.estimator.config
         values['method'] = config.method
         values['masses_kg'] = list(config.masses_kg)
+        values['chain_fingerprint'] = config.chain().fingerprint()
+        values['chain_source'] = self._chain.source
         values['frequencies_rad_s'] = [round(w, 4) for w in config.frequencies_rad_s]
         bad = self._motor_in.rejected + self._observer_in.rejected
         level = WARN if bad or self._pairs.dropped else OK

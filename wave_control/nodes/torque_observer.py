@@ -4,43 +4,42 @@ Subscribes ``motor/joint_states``; publishes ``observer/joint_states`` (name ``[
 θ and ω as received, effort = τ̂_ref [N m], the motor sample's stamp) and ``/diagnostics``.
 Rejects (and counts) non-finite values, wrong array lengths, unknown joint names and repeated
 stamps; a stamp that goes backwards, or a gap longer than ``max_gap_s``, resets the observer
-with a WARN. ``g_dist_rad_s``, ``discretisation`` and the nominal values change at run time
+with a WARN. The nominal motor and crank (``nominal.*``) come from ``chain_file`` when one is
+given. ``g_dist_rad_s``, ``discretisation`` and the nominal values change at run time
 (bumpless).
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import replace
 from typing import Any
 
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 
-from wave_control.core.observer import OBSERVER_PARAMS, ObserverConfig, TorqueObserver
-from wave_control.core.params import ParamSpec
+from wave_control.core.chain_model import CHAIN_FILE_SPEC
+from wave_control.core.observer import (
+    OBSERVER_PARAMS,
+    ObserverConfig,
+    TorqueObserver,
+    observer_derived,
+)
+from wave_control.core.params import DIAGNOSTICS_PERIOD_SPEC, MAX_GAP_SPEC, ParamSpec
 from wave_control.io.topics import MOTOR_JOINT, MOTOR_STATES, OBSERVER_STATES
+from wave_control.nodes._chain import declare_with_chain, load_chain_parameter, log_warnings
 from wave_control.nodes._diagnostics import OK, WARN, Diagnostics
 from wave_control.nodes._joint_input import JointInput
 from wave_control.nodes._local_bus import BusNode
-from wave_control.nodes._params import declare, guard_changes
+from wave_control.nodes._params import guard_changes
 from wave_control.nodes._realtime import REALTIME_PARAMS
 from wave_control.nodes._runner import run_node
 
 NODE_PARAMS: tuple[ParamSpec, ...] = (
-    ParamSpec(name='max_gap_s', default=0.05, unit='s', low=0.0, low_exclusive=True,
-              high=60.0, runtime=True,
-              description='a longer gap between motor samples resets the observer'),
-    ParamSpec(name='diagnostics_period_s', default=1.0, unit='s', low=0.01, high=3600.0,
-              description='period of /diagnostics'),
+    replace(MAX_GAP_SPEC, description='a longer gap between motor samples resets the observer'),
+    DIAGNOSTICS_PERIOD_SPEC,
 )
-_FIELDS = {
-    'rate_hz': 'rate_hz', 'g_dist_rad_s': 'g_dist_rad_s', 'discretisation': 'discretisation',
-    'nominal.inertia_kg_m2': 'inertia_kg_m2', 'nominal.damping_n_m_s_rad': 'damping_n_m_s_rad',
-    'nominal.torque_constant_n_m_a': 'torque_constant_n_m_a',
-    'drive_torque_constant_n_m_a': 'drive_torque_constant_n_m_a',
-    'crank_radius_m': 'crank_radius_m',
-}
+_OBSERVER_NAMES = {spec.name for spec in OBSERVER_PARAMS}
 
 
 class TorqueObserverNode(BusNode):
@@ -48,9 +47,11 @@ class TorqueObserverNode(BusNode):
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__('torque_observer', **kwargs)
-        values = declare(self, OBSERVER_PARAMS + NODE_PARAMS + REALTIME_PARAMS)
-        self.observer = TorqueObserver(ObserverConfig.from_params(
-            {k: v for k, v in values.items() if k in _FIELDS}))
+        values, chain = declare_with_chain(self, OBSERVER_PARAMS + NODE_PARAMS + REALTIME_PARAMS,
+                                           observer_derived)
+        self._values = {k: v for k, v in values.items() if k in _OBSERVER_NAMES}
+        self.observer = TorqueObserver(log_warnings(self, lambda: ObserverConfig.from_params(
+            self._values, chain.chain, chain.source)))
         self.done = False
         qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
         self._input = JointInput(self, MOTOR_STATES, [MOTOR_JOINT],
@@ -59,16 +60,29 @@ class TorqueObserverNode(BusNode):
         self.create_subscription(JointState, MOTOR_STATES, self._on_motor, qos)
         self._out = JointState(name=[MOTOR_JOINT])
         self._diagnostics = Diagnostics(self)
-        guard_changes(self, OBSERVER_PARAMS + NODE_PARAMS + REALTIME_PARAMS, self._apply_changes)
+        guard_changes(self, (CHAIN_FILE_SPEC, *OBSERVER_PARAMS, *NODE_PARAMS, *REALTIME_PARAMS),
+                      self._prepare)
         self.create_timer(values['diagnostics_period_s'], self._publish_diagnostics)
 
-    def _apply_changes(self, changes: Mapping[str, Any]) -> None:
-        if 'max_gap_s' in changes:
-            self._input.max_gap_s = changes['max_gap_s']
-        fields = {_FIELDS[k]: v for k, v in changes.items() if k in _FIELDS}
-        if fields:
-            self.observer.reconfigure(replace(self.observer.config, **fields))
-            self.get_logger().info(f'observer changed at run time: {fields}')
+    def _prepare(self, changes: Mapping[str, Any]) -> Callable[[], None]:
+        values = dict(self._values)
+        values.update({k: v for k, v in changes.items() if k in _OBSERVER_NAMES})
+        if changes.get('chain_file'):
+            chain, text = load_chain_parameter(changes['chain_file'])
+            values.update(chain.parameters_for(_OBSERVER_NAMES))
+            config = log_warnings(self, lambda: ObserverConfig.from_params(values, chain, text))
+        else:
+            config = ObserverConfig.from_values(values)
+
+        def apply() -> None:
+            if 'max_gap_s' in changes:
+                self._input.max_gap_s = changes['max_gap_s']
+            if config != self.observer.config:
+                self.observer.reconfigure(config)
+                self.get_logger().info(f'observer changed at run time: {sorted(changes)}')
+            self._values = values
+
+        return apply
 
     def _on_motor(self, msg: JointState) -> None:
         row = self._input.accept(msg)

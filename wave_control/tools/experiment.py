@@ -236,12 +236,9 @@ def _progress(now_s: float, total_s: float, label: str, *, force: bool = False) 
 
 def apply_event(event: Event, conductor: Conductor, config: ExperimentConfig, out: Path) -> str:
     """Carry one event out on the running graph; returns a label for the progress bar."""
-    from wave_control.core.estimators import ESTIMATOR_PARAMS
-    from wave_control.tools.experiment_batch import (
-        impulse_identification,
-        subset,
-        write_identification,
-    )
+    from wave_control.core.estimators import EstimatorConfig
+    from wave_control.core.observer import ObserverConfig
+    from wave_control.tools.experiment_batch import impulse_identification, write_identification
 
     if event.kind == 'mode':
         conductor.set_parameters('controller', {'mode': event.data['mode']})
@@ -252,22 +249,22 @@ def apply_event(event: Event, conductor: Conductor, config: ExperimentConfig, ou
         return f"reference {event.data['reference_m']:g} m"
     if event.kind == 'load':
         conductor.set_parameters('motor_driver',
-                                 {'chain.load_masses_kg': event.data['rig_loads_kg']})
+                                 {'plant.chain.load_masses_kg': event.data['rig_loads_kg']})
         masses = event.data['estimator_masses_kg']
         if masses is not None:
             conductor.set_parameters('position_estimator', {'chain.masses_kg': masses})
-            conductor.set_parameters('controller', {'wave.masses_kg': masses})
+            conductor.set_parameters('controller', {'chain.masses_kg': masses})
         return 'load change'
     if event.kind == 'identify':
         tau = conductor.impulse_record(event.time_s, exact=config.mode == 'lockstep')
-        values = config.node_params('position_estimator')
-        from wave_control.core.estimators import ESTIMATOR_PARAMS
-        from wave_control.tools.experiment_batch import subset
-
-        result = impulse_identification(config, tau, event, subset(values, ESTIMATOR_PARAMS))
-        path = write_identification(result, out)
-        conductor.set_parameters('position_estimator', {'identification_file': str(path)})
-        return 'identified, estimator reloaded'
+        model = config.model_values()
+        estimator = EstimatorConfig.from_values(model['position_estimator'])
+        result = impulse_identification(config, tau, event, model['position_estimator'])
+        path = write_identification(result, out, estimator,
+                                    ObserverConfig.from_values(model['torque_observer']))
+        conductor.set_parameters('position_estimator', {'chain_file': str(path)})
+        conductor.set_parameters('controller', {'chain_file': str(path)})
+        return 'identified, estimator and controller reloaded'
     return event.kind
 
 

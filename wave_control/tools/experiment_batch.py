@@ -12,42 +12,38 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 
+from wave_control.core.chain_model import hand_written, rederive
 from wave_control.core.controller import (
-    CONTROLLER_PARAMS,
     ControlInput,
     Controller,
     ControllerConfig,
+    controller_derived,
 )
-from wave_control.core.estimators import ESTIMATOR_PARAMS, EstimatorConfig, PositionEstimator
+from wave_control.core.estimators import EstimatorConfig, PositionEstimator
+from wave_control.core.estimators.config import estimator_derived
 from wave_control.core.identification import ChainIdentification, identify_chain
-from wave_control.core.observer import OBSERVER_PARAMS, ObserverConfig, TorqueObserver
+from wave_control.core.observer import ObserverConfig, TorqueObserver
+from wave_control.core.params import subset
 from wave_control.core.pipeline import ClosedLoopRecord
 from wave_control.core.record import RunRecord
 from wave_control.core.rig import RIG_PARAMS, Rig, RigConfig
+from wave_control.io.chain_file import load_chain, write_chain
 from wave_control.io.experiment_config import Event, ExperimentConfig
-from wave_control.io.yaml_params import identification_values
-
-
-def subset(values: dict[str, Any], specs) -> dict[str, Any]:
-    """The entries of ``values`` named by ``specs``."""
-    names = {spec.name for spec in specs}
-    return {k: v for k, v in values.items() if k in names}
 
 
 def impulse_identification(config: ExperimentConfig, tau_hat: np.ndarray, event: Event,
                            estimator_values: dict[str, Any]) -> ChainIdentification:
-    """Identify the chain from the impulse phase's τ̂ (the pulse timing from the controller)."""
+    """Identify the chain from the impulse phase's τ̂ (the pulse timing from the controller);
+    ``estimator_values`` are the estimator's complete values (its masses are the known ones)."""
     controller = config.node_params('controller')
-    observer = ObserverConfig.from_params(subset(config.node_params('torque_observer'),
-                                                 OBSERVER_PARAMS))
+    observer = ObserverConfig.from_values(config.model_values()['torque_observer'])
     rate = float(config.node_params('motor_driver').get('rate_hz', 1000.0))
     pulse_end = float(controller.get('pulse.start_s', 0.5)) + float(
         controller.get('pulse.width_s', 0.08))
     start = round((pulse_end + event.data['settle_s']) * rate)
     window = min(event.data['window_s'], len(tau_hat) / rate - pulse_end - event.data['settle_s'])
-    masses = EstimatorConfig.from_params(estimator_values).masses_kg
+    masses = EstimatorConfig.from_values(estimator_values).masses_kg
     return identify_chain(
         tau_hat, rate, start_index=start, window_s=window, masses_kg=np.asarray(masses),
         boundary='closed_loop', motor_inertia_kg_m2=observer.inertia_kg_m2,
@@ -56,20 +52,35 @@ def impulse_identification(config: ExperimentConfig, tau_hat: np.ndarray, event:
         band_rad_s=(1.0, 2.0 * observer.g_dist_rad_s))
 
 
-def write_identification(result: ChainIdentification, out_dir: Path) -> Path:
-    """``identified.yaml`` (+ .json, .png) as ``identify`` writes them; returns the YAML path."""
+def write_identification(result: ChainIdentification, out_dir: Path,
+                         estimator: EstimatorConfig, observer: ObserverConfig) -> Path:
+    """``identified.yaml`` (a chain file, + .json, .png) as ``identify`` writes them; the
+    dampers are the estimator's (an impulse test does not fit them); returns the YAML path."""
     import json
 
-    from wave_control.tools.identify import estimator_parameters, metrics, plot_spectrum
+    from wave_control.tools.identify import (
+        chain_header,
+        identified_chain,
+        metrics,
+        nominal_of,
+        plot_spectrum,
+    )
 
-    out_dir.mkdir(parents=True, exist_ok=True)
-    path = out_dir / 'identified.yaml'
-    path.write_text(yaml.safe_dump(estimator_parameters(result), sort_keys=False),
-                    encoding='utf-8')
+    path = write_chain(out_dir / 'identified.yaml', identified_chain(
+        result, nominal=nominal_of(observer), damping_n_s_m=estimator.damping_n_s_m),
+        header=chain_header(result))
     path.with_suffix('.json').write_text(json.dumps({'identification': metrics(result)},
                                                     indent=2) + '\n', encoding='utf-8')
     plot_spectrum(result, path.with_suffix('.png'))
     return path
+
+
+def reload_chain(values: dict[str, Any], path: Path, derive: Any,
+                 explicit: frozenset[str]) -> tuple[dict[str, Any], Any]:
+    """A model node's complete values after ``chain_file`` is set to ``path`` at run time
+    (what the node's parameter callback computes), and the chain."""
+    chain = load_chain(path)
+    return rederive(values, chain, derive, explicit), chain
 
 
 @dataclass
@@ -85,12 +96,18 @@ def run_experiment_batch(config: ExperimentConfig, out_dir: Path) -> BatchExperi
     driver = config.node_params('motor_driver')
     rig = Rig(RigConfig.from_params(subset(driver, RIG_PARAMS)))
     period_ns = rig.config.period_ns
-    observer = TorqueObserver(ObserverConfig.from_params(
-        subset(config.node_params('torque_observer'), OBSERVER_PARAMS)))
-    estimator_values = subset(config.node_params('position_estimator'), ESTIMATOR_PARAMS)
-    estimator = PositionEstimator(EstimatorConfig.from_params(estimator_values))
-    controller_values = subset(config.node_params('controller'), CONTROLLER_PARAMS)
-    controller = Controller(ControllerConfig.from_params(controller_values))
+    model = config.model_values()
+    observer_config = ObserverConfig.from_values(model['torque_observer'])
+    observer = TorqueObserver(observer_config)
+    estimator_values = model['position_estimator']
+    estimator = PositionEstimator(EstimatorConfig.from_values(estimator_values))
+    controller_values = model['controller']
+    controller = Controller(ControllerConfig.from_values(controller_values))
+    # Derived values given by hand stay when a new chain is loaded (as in the nodes).
+    kept = {'estimator': hand_written(estimator_derived(estimator.config.chain(),
+                                                        estimator_values), estimator_values),
+            'controller': hand_written(controller_derived(controller.config.chain(),
+                                                          controller_values), controller_values)}
     reference = float(config.node_params('controller').get('reference_m', 0.0))
     count = round(config.duration_s * 1e9) // period_ns
     n = rig.config.n
@@ -107,21 +124,26 @@ def run_experiment_batch(config: ExperimentConfig, out_dir: Path) -> BatchExperi
             event = pending.pop(0)
             if event.kind == 'mode':
                 controller_values['mode'] = event.data['mode']
-                controller.configure(ControllerConfig.from_params(controller_values))
+                controller.configure(ControllerConfig.from_values(controller_values))
             elif event.kind == 'reference':
                 reference = event.data['reference_m']
             elif event.kind == 'load':
                 rig.reconfigure(load_masses_kg=tuple(event.data['rig_loads_kg']))
                 if event.data['estimator_masses_kg'] is not None:
                     estimator_values['chain.masses_kg'] = list(event.data['estimator_masses_kg'])
-                    estimator.reconfigure(EstimatorConfig.from_params(estimator_values))
-                    controller_values['wave.masses_kg'] = list(event.data['estimator_masses_kg'])
-                    controller.configure(ControllerConfig.from_params(controller_values))
+                    estimator.reconfigure(EstimatorConfig.from_values(estimator_values))
+                    controller_values['chain.masses_kg'] = list(event.data['estimator_masses_kg'])
+                    controller.configure(ControllerConfig.from_values(controller_values))
             elif event.kind == 'identify':
                 result = impulse_identification(config, rows[:k, 6], event, estimator_values)
-                identified = write_identification(result, out_dir)
-                estimator_values.update(identification_values(str(identified)))
-                estimator.reconfigure(EstimatorConfig.from_params(estimator_values))
+                identified = write_identification(result, out_dir, estimator.config,
+                                                  observer_config)
+                estimator_values, _ = reload_chain(estimator_values, identified,
+                                                   estimator_derived, kept['estimator'])
+                estimator.reconfigure(EstimatorConfig.from_values(estimator_values))
+                controller_values, _ = reload_chain(controller_values, identified,
+                                                    controller_derived, kept['controller'])
+                controller.configure(ControllerConfig.from_values(controller_values))
         t = stamp * 1e-9
         motor, truth = rig.sample()
         tau_hat = observer.update(motor.effort_n_m, motor.velocity_rad_s)

@@ -4,7 +4,8 @@ Uses ``observer/joint_states`` (τ̂_ref) when the bag has it, else runs the obs
 ``motor/joint_states``. The pulse is found in ``motor/effort_command`` (or taken from the bag's
 metadata); the ring after it gives the natural frequencies (ESPRIT, with an FFT cross-check),
 the stiffnesses are fitted for the known masses under the boundary the test was run in, and a
-parameter file for ``position_estimator`` is written, with a spectrum plot beside it.
+chain file (``io/chain_file.py``: what every model node reads as ``chain_file``) is written,
+with a spectrum plot and a JSON summary beside it.
 """
 
 from __future__ import annotations
@@ -15,9 +16,9 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 
 from wave_control.config import config_file
+from wave_control.core.chain_model import ChainModel, NominalMotor
 from wave_control.core.errors import ConfigFileError
 from wave_control.core.identification import (
     ChainIdentification,
@@ -25,10 +26,11 @@ from wave_control.core.identification import (
     identify_chain,
     pulse_interval,
 )
-from wave_control.core.observer import OBSERVER_PARAMS, ObserverConfig, TorqueObserver
+from wave_control.core.observer import ObserverConfig, TorqueObserver
 from wave_control.core.rig import RIG_PARAMS, RigConfig
 from wave_control.io.bag import read_bag, read_custom_data
-from wave_control.io.scenario import params_from_file
+from wave_control.io.chain_file import write_chain
+from wave_control.io.scenario import observer_from_file, params_from_file
 from wave_control.io.topics import EFFORT_COMMAND, MOTOR_STATES, OBSERVER_STATES, absolute
 
 
@@ -63,9 +65,7 @@ def identify_bag(bag: Path | str, options: IdentifyOptions) -> ChainIdentificati
         raise ConfigFileError('boundary closed_loop needs --hold-stiffness (N m/rad)')
     rig = RigConfig.from_params(params_from_file(config_file(options.rig_params),
                                                  'motor_driver', RIG_PARAMS))
-    observer_values = params_from_file(config_file(options.observer_params), 'torque_observer',
-                                       OBSERVER_PARAMS)
-    observer_config = ObserverConfig.from_params(observer_values)
+    observer_config = observer_from_file(options.observer_params)
 
     topics = read_bag(bag)
     motor = _find(topics, MOTOR_STATES, options.namespace)
@@ -106,19 +106,35 @@ def _floats(values: np.ndarray) -> list[float]:
     return [float(v) for v in values]
 
 
-def estimator_parameters(result: ChainIdentification) -> dict[str, Any]:
-    """The ``position_estimator`` parameter document for an identification."""
-    return {'/**/position_estimator': {'ros__parameters': {
-        'chain': {'masses_kg': _floats(result.masses_kg),
-                  'stiffness_n_m': _floats(result.stiffness_n_m)},
-        'identification': {
+def identified_chain(result: ChainIdentification, *, nominal: NominalMotor,
+                     damping_n_s_m: tuple[float, ...]) -> ChainModel:
+    """The chain model of an identification: the known masses, the fitted stiffnesses, the
+    model's dampers (an impulse test does not fit them) and the modes found."""
+    return ChainModel(
+        masses_kg=tuple(_floats(result.masses_kg)),
+        stiffness_n_m=tuple(_floats(result.stiffness_n_m)),
+        damping_n_s_m=tuple(float(c) for c in damping_n_s_m), nominal=nominal,
+        identification={
             'natural_frequencies_rad_s': _floats(result.fixed_base_rad_s),
             'measured_frequencies_rad_s': _floats(result.measured_rad_s),
             'fft_frequencies_rad_s': _floats(result.fft_rad_s),
             'damping_ratios': _floats(result.damping_ratio),
             'boundary': result.boundary,
-        },
-    }}}
+        })
+
+
+def nominal_of(observer: ObserverConfig) -> NominalMotor:
+    """The nominal motor and crank an observer configuration assumes."""
+    return NominalMotor(crank_radius_m=observer.crank_radius_m,
+                        inertia_kg_m2=observer.inertia_kg_m2,
+                        damping_n_m_s_rad=observer.damping_n_m_s_rad,
+                        torque_constant_n_m_a=observer.torque_constant_n_m_a)
+
+
+def chain_header(result: ChainIdentification) -> str:
+    """The comment line of an identified chain file."""
+    return (f'chain model from `wave-control identify` (boundary {result.boundary}; a_i = '
+            + ', '.join(f'{a:.5f}' for a in result.coefficients) + ')')
 
 
 def metrics(result: ChainIdentification) -> dict[str, Any]:
@@ -162,15 +178,14 @@ def plot_spectrum(result: ChainIdentification, path: Path) -> Path:
 
 
 def identify(bag: Path | str, out: Path | str, options: IdentifyOptions) -> dict[str, Any]:
-    """Identify, write the estimator YAML, the spectrum PNG and a JSON summary beside it."""
+    """Identify, write the chain file, the spectrum PNG and a JSON summary beside it."""
     result = identify_bag(bag, options)
-    out_path = Path(out)
-    out_path.parent.mkdir(parents=True, exist_ok=True)
-    header = ('# position_estimator parameters from `wave-control identify` '
-              f'(boundary {result.boundary}; a_i = '
-              + ', '.join(f'{a:.5f}' for a in result.coefficients) + ')\n')
-    out_path.write_text(header + yaml.safe_dump(estimator_parameters(result), sort_keys=False),
-                        encoding='utf-8')
+    rig = RigConfig.from_params(params_from_file(config_file(options.rig_params),
+                                                 'motor_driver', RIG_PARAMS))
+    observer = observer_from_file(options.observer_params)
+    out_path = write_chain(out, identified_chain(result, nominal=nominal_of(observer),
+                                                 damping_n_s_m=rig.damping_n_s_m),
+                           header=chain_header(result))
     plot_spectrum(result, out_path.with_suffix('.png'))
     summary = {'identification': metrics(result)}
     out_path.with_suffix('.json').write_text(json.dumps(summary, indent=2) + '\n',

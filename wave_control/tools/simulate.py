@@ -154,7 +154,7 @@ def closed_loop_metrics(scenario: Scenario, closed: ClosedLoopRecord) -> dict[st
         closed.estimate_positions_m, closed.run.mass_positions_m, names)}
     steps = [s for s in scenario.reference_steps if s[1] != 0.0]
     if steps:
-        target = int(scenario.controller['target_mass'])
+        target = scenario.controller.target_mass
         step_time, final = steps[0]
         until = steps[1][0] if len(steps) > 1 else closed.run.time_s[-1] + 1.0
         window = closed.run.time_s < until

@@ -3,38 +3,47 @@
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
-import numpy as np
-
 from wave_control.core.chain import natural_frequencies
+from wave_control.core.chain_model import (
+    CHAIN_PARAMS,
+    DRIVE_TORQUE_CONSTANT_SPEC,
+    ChainModel,
+    Derived,
+    NominalMotor,
+    complete,
+    model_parameters,
+    nominal_specs,
+)
 from wave_control.core.errors import ParameterError
-from wave_control.core.params import ParamSpec, SampledChain, require_length, resolve
+from wave_control.core.params import (
+    RATE_SPEC,
+    ParamSpec,
+    SampledChain,
+    build,
+    require_length,
+    resolve,
+)
 
 METHODS = ('rigid', 'modal_factoriser', 'kalman')
 _DEFAULT_FREQUENCIES = [float(w) for w in natural_frequencies([0.5] * 3, [200.0] * 3)]
 
 ESTIMATOR_PARAMS: tuple[ParamSpec, ...] = (
-    ParamSpec(name='rate_hz', default=1000.0, unit='Hz', low=1.0, high=20000.0,
-              description='sample rate of the motor samples'),
-    ParamSpec(name='method', default='kalman', choices=METHODS, runtime=True,
+    RATE_SPEC,
+    ParamSpec(name='method', default='kalman', choices=METHODS, runtime=True, field='method',
               description='which estimate is published on estimator/joint_states'),
-    ParamSpec(name='all_methods', default=True, runtime=True,
+    ParamSpec(name='all_methods', default=True, runtime=True, field='all_methods',
               description='run every method on every sample, so that a change of method at '
                           'run time is seamless; false: only the chosen one (less CPU per '
                           'sample; a method chosen later starts from zero)'),
-    ParamSpec(name='chain.masses_kg', default=[0.5, 0.5, 0.5], unit='kg', low=0.0,
-              low_exclusive=True, high=1.0e4, runtime=True,
-              description='known masses m_i including loads (change them when the load changes)'),
-    ParamSpec(name='chain.stiffness_n_m', default=[200.0, 200.0, 200.0], unit='N/m', low=0.0,
-              low_exclusive=True, high=1.0e9, runtime=True,
-              description='stiffnesses k_i (from identification)'),
-    ParamSpec(name='chain.damping_n_s_m', default=[0.2, 0.2, 0.2], unit='N s/m', low=0.0,
-              high=1.0e6, runtime=True, description='dampers c_i of the model (assumed)'),
+    *CHAIN_PARAMS,
     ParamSpec(name='identification.natural_frequencies_rad_s', default=_DEFAULT_FREQUENCIES,
               unit='rad/s', low=0.0, low_exclusive=True, high=1.0e5, runtime=True,
-              description='fixed-base natural frequencies the factoriser filters are built at'),
+              field='frequencies_rad_s',
+              description='fixed-base natural frequencies the factoriser filters are built at '
+                          '(default: the chain file\'s identified ones, else computed)'),
     ParamSpec(name='identification.measured_frequencies_rad_s', default=_DEFAULT_FREQUENCIES,
               unit='rad/s', low=0.0, high=1.0e5,
               description='frequencies measured by the impulse test (informational)'),
@@ -46,48 +55,68 @@ ESTIMATOR_PARAMS: tuple[ParamSpec, ...] = (
     ParamSpec(name='identification.boundary', default='fixed',
               choices=('fixed', 'free', 'closed_loop'),
               description='boundary the impulse test was run under (informational)'),
-    ParamSpec(name='motor.inertia_kg_m2', default=6.42e-6, unit='kg m^2', low=0.0,
-              low_exclusive=True, high=1.0, runtime=True, description='nominal J_mn'),
-    ParamSpec(name='motor.damping_n_m_s_rad', default=1.0e-5, unit='N m s/rad', low=0.0,
-              high=1.0, runtime=True, description='nominal B_mn'),
-    ParamSpec(name='crank.radius_m', default=0.01, unit='m', low=0.0, low_exclusive=True,
-              high=10.0, description='crank radius r'),
+    *nominal_specs('inertia_kg_m2', 'damping_n_m_s_rad', 'crank_radius_m'),
     ParamSpec(name='encoder_counts_per_rev', default=4096, unit='counts/rev', low=1,
-              high=2**31 - 1, description='motor encoder resolution (angle noise of the KF)'),
+              high=2**31 - 1, field='encoder_counts_per_rev',
+              description='motor encoder resolution (angle noise of the KF)'),
     ParamSpec(name='factoriser.filter_order', default=2, low=1, high=8, runtime=True,
+              field='filter_order',
               description='Butterworth order of each low/band/high-pass filter'),
     ParamSpec(name='factoriser.band_edges', default='geometric',
-              choices=('geometric', 'arithmetic'), runtime=True,
+              choices=('geometric', 'arithmetic'), runtime=True, field='band_edges',
               description='band edge between two modes: geometric or arithmetic mean'),
     ParamSpec(name='factoriser.band_to_mass', default=[1.0, 2.0, 3.0], low=1.0, high=1.0e4,
-              runtime=True, description='mass (1-based) that each band (low to high) goes to'),
+              runtime=True, field='band_to_mass',
+              description='mass (1-based) that each band (low to high) goes to (default 1..n)'),
     ParamSpec(name='factoriser.drift_control', default='none', choices=('none', 'leak'),
-              runtime=True,
+              runtime=True, field='drift_control',
               description='none: pure double integrals (eq 30); leak: leaky integrators'),
     ParamSpec(name='factoriser.leak_time_s', default=10.0, unit='s', low=0.0,
-              low_exclusive=True, high=1.0e6, runtime=True,
+              low_exclusive=True, high=1.0e6, runtime=True, field='leak_time_s',
               description='time constant of the leaky integrators'),
     ParamSpec(name='kalman.current_noise_a', default=0.005, unit='A', low=0.0,
-              low_exclusive=True, high=100.0, runtime=True,
+              low_exclusive=True, high=100.0, runtime=True, field='current_noise_a',
               description='current-measurement noise (enters as torque-input noise)'),
-    ParamSpec(name='kalman.torque_constant_n_m_a', default=0.105, unit='N m/A', low=0.0,
-              low_exclusive=True, high=100.0, runtime=True,
-              description="the drive's k_tn (to convert current noise to torque)"),
+    replace(DRIVE_TORQUE_CONSTANT_SPEC, runtime=True, field='torque_constant_n_m_a',
+            aliases=('kalman.torque_constant_n_m_a',)),
     ParamSpec(name='kalman.process_force_noise_n', default=0.01, unit='N', low=0.0,
-              high=1.0e6, runtime=True,
+              high=1.0e6, runtime=True, field='process_force_noise_n',
               description='unmodelled force on each mass (model error, friction)'),
     ParamSpec(name='kalman.angle_noise_rad', default=0.0, unit='rad', low=0.0, high=10.0,
-              runtime=True,
+              runtime=True, field='angle_noise_rad',
               description='encoder angle noise; 0 = quantisation, step / sqrt(12)'),
     ParamSpec(name='kalman.use_reflected_torque', default=False, runtime=True,
+              field='use_reflected_torque',
               description='also measure tau_hat (model augmented with the observer filter)'),
     ParamSpec(name='kalman.reflected_torque_noise_n_m', default=1.0e-3, unit='N m', low=0.0,
-              low_exclusive=True, high=100.0, runtime=True,
+              low_exclusive=True, high=100.0, runtime=True, field='reflected_torque_noise_n_m',
               description='noise of tau_hat as a measurement'),
-    ParamSpec(name='kalman.g_dist_rad_s', default=100.0, unit='rad/s', low=0.0,
-              low_exclusive=True, high=1.0e5, runtime=True,
-              description="the observer's g_dist (for the augmented model)"),
+    ParamSpec(name='g_dist_rad_s', default=100.0, unit='rad/s', low=0.0,
+              low_exclusive=True, high=1.0e5, runtime=True, field='g_dist_rad_s',
+              aliases=('kalman.g_dist_rad_s',),
+              description="the observer's g_dist (for the augmented Kalman model)"),
 )
+
+
+def estimator_derived(chain: ChainModel, _values: Mapping[str, Any] | None = None,
+                      ) -> list[Derived]:
+    """What the estimator takes from the chain model (given values are checked against it).
+
+    The chain and nominal motor are the model itself (a different value is refused); the
+    factoriser's frequencies (identified, else computed) and band map (1..n) are warned about.
+    """
+    derived = model_parameters(chain, strict=True,
+                               names={spec.name for spec in ESTIMATOR_PARAMS})
+    frequencies = [float(w) for w in chain.natural_frequencies_rad_s()]
+    derived.append(Derived('identification.natural_frequencies_rad_s', frequencies))
+    found = chain.identification
+    for key in ('measured_frequencies_rad_s', 'fft_frequencies_rad_s', 'damping_ratios',
+                'boundary'):
+        default = frequencies if key.endswith('rad_s') else (
+            [0.0] * chain.n if key == 'damping_ratios' else 'fixed')
+        derived.append(Derived(f'identification.{key}', found.get(key, default), strict=False))
+    derived.append(Derived('factoriser.band_to_mass', [float(i + 1) for i in range(chain.n)]))
+    return derived
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -119,9 +148,23 @@ class EstimatorConfig(SampledChain):
     g_dist_rad_s: float
 
     @classmethod
-    def from_params(cls, values: Mapping[str, Any] | None = None) -> EstimatorConfig:
-        """Build from flat parameter names; unknown ``identification.*`` keys are informational."""
-        p = resolve(ESTIMATOR_PARAMS, values or {})
+    def complete(cls, values: Mapping[str, Any] | None = None, chain: ChainModel | None = None,
+                 source: str = 'the chain model') -> dict[str, Any]:
+        """Flat values completed from ``chain`` (see :func:`estimator_derived`); without a chain the
+        ``chain.*`` values given are the model."""
+        return complete(ESTIMATOR_PARAMS, estimator_derived, values or {}, chain, source)
+
+    @classmethod
+    def from_params(cls, values: Mapping[str, Any] | None = None,
+                    chain: ChainModel | None = None, source: str = 'the chain model',
+                    ) -> EstimatorConfig:
+        """Values completed from the chain model (:meth:`complete`), then checked."""
+        return cls.from_values(cls.complete(values, chain, source))
+
+    @classmethod
+    def from_values(cls, values: Mapping[str, Any]) -> EstimatorConfig:
+        """Check complete flat values against :data:`ESTIMATOR_PARAMS` (no derivation)."""
+        p = resolve(ESTIMATOR_PARAMS, values)
         n = len(p['chain.masses_kg'])
         for name in ('chain.stiffness_n_m', 'chain.damping_n_s_m',
                      'identification.natural_frequencies_rad_s', 'factoriser.band_to_mass'):
@@ -130,29 +173,16 @@ class EstimatorConfig(SampledChain):
         if any(m < 1 or m > n for m in mapping):
             raise ParameterError(
                 f"parameter 'factoriser.band_to_mass' = {list(mapping)}: allowed masses 1..{n}")
-        frequencies = np.sort(np.asarray(p['identification.natural_frequencies_rad_s']))
-        return cls(
-            rate_hz=p['rate_hz'],
-            method=p['method'],
-            all_methods=p['all_methods'],
-            masses_kg=tuple(p['chain.masses_kg']),
-            stiffness_n_m=tuple(p['chain.stiffness_n_m']),
-            damping_n_s_m=tuple(p['chain.damping_n_s_m']),
-            frequencies_rad_s=tuple(float(w) for w in frequencies),
-            inertia_kg_m2=p['motor.inertia_kg_m2'],
-            motor_damping_n_m_s_rad=p['motor.damping_n_m_s_rad'],
-            crank_radius_m=p['crank.radius_m'],
-            encoder_counts_per_rev=p['encoder_counts_per_rev'],
-            filter_order=p['factoriser.filter_order'],
-            band_edges=p['factoriser.band_edges'],
-            band_to_mass=mapping,
-            drift_control=p['factoriser.drift_control'],
-            leak_time_s=p['factoriser.leak_time_s'],
-            current_noise_a=p['kalman.current_noise_a'],
-            torque_constant_n_m_a=p['kalman.torque_constant_n_m_a'],
-            process_force_noise_n=p['kalman.process_force_noise_n'],
-            angle_noise_rad=p['kalman.angle_noise_rad'],
-            use_reflected_torque=p['kalman.use_reflected_torque'],
-            reflected_torque_noise_n_m=p['kalman.reflected_torque_noise_n_m'],
-            g_dist_rad_s=p['kalman.g_dist_rad_s'],
-        )
+        p['factoriser.band_to_mass'] = list(mapping)
+        p['identification.natural_frequencies_rad_s'] = sorted(
+            p['identification.natural_frequencies_rad_s'])
+        config = build(cls, ESTIMATOR_PARAMS, p)
+        return replace(config, band_to_mass=mapping)
+
+    def chain(self) -> ChainModel:
+        """The chain model this configuration holds."""
+        return ChainModel(masses_kg=self.masses_kg, stiffness_n_m=self.stiffness_n_m,
+                          damping_n_s_m=self.damping_n_s_m,
+                          nominal=NominalMotor(crank_radius_m=self.crank_radius_m,
+                                               inertia_kg_m2=self.inertia_kg_m2,
+                                               damping_n_m_s_rad=self.motor_damping_n_m_s_rad))

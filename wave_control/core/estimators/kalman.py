@@ -25,15 +25,15 @@ def model_matrices(config: EstimatorConfig) -> tuple[NDArray[np.float64], NDArra
     """Continuous ``A``, ``B`` (inputs: motor torque, force on each mass) and output ``C``."""
     n = config.n
     rig = RigConfig.from_params({
-        'motor.inertia_kg_m2': config.inertia_kg_m2,
-        'motor.damping_n_m_s_rad': config.motor_damping_n_m_s_rad,
-        'motor.torque_constant_n_m_a': 1.0,  # the input is the torque itself
-        'crank.radius_m': config.crank_radius_m,
-        'chain.masses_kg': list(config.masses_kg),
-        'chain.stiffness_n_m': list(config.stiffness_n_m),
-        'chain.damping_n_s_m': list(config.damping_n_s_m),
-        'chain.coulomb_friction_n': [0.0] * n,
-        'chain.load_masses_kg': [0.0] * n,
+        'plant.motor.inertia_kg_m2': config.inertia_kg_m2,
+        'plant.motor.damping_n_m_s_rad': config.motor_damping_n_m_s_rad,
+        'plant.motor.torque_constant_n_m_a': 1.0,  # the input is the torque itself
+        'plant.crank_radius_m': config.crank_radius_m,
+        'plant.chain.masses_kg': list(config.masses_kg),
+        'plant.chain.stiffness_n_m': list(config.stiffness_n_m),
+        'plant.chain.damping_n_s_m': list(config.damping_n_s_m),
+        'plant.chain.coulomb_friction_n': [0.0] * n,
+        'plant.chain.load_masses_kg': [0.0] * n,
         'rate_hz': config.rate_hz,
     })
     a, b = continuous_model(rig)
