@@ -42,6 +42,14 @@ def _identify(args: argparse.Namespace) -> int:
     return 0
 
 
+def _check(args: argparse.Namespace) -> int:
+    from wave_control.tools.check import check
+
+    for path in args.files:
+        print(check(path))
+    return 0
+
+
 def _recover(args: argparse.Namespace) -> int:
     from wave_control.io.recording import recover
 
@@ -200,6 +208,9 @@ def build_parser() -> argparse.ArgumentParser:
     can_.add_argument('--node-id', type=int, default=1, help="the drive's node id")
     can_.add_argument('--eds', default='canopen/cia402_drive.eds', help="the drive's EDS")
     can_.set_defaults(run=_canopen_check)
+    chk = commands.add_parser('check', help='check configuration files without running them')
+    chk.add_argument('files', nargs='+', help='experiment, scenario, chain or parameter files')
+    chk.set_defaults(run=_check)
     rec = commands.add_parser('recover', help='make a bag whose writer was killed readable')
     rec.add_argument('bag', help='the damaged rosbag2 folder')
     rec.add_argument('--out', default=None, help='new bag folder (default BAG_recovered)')
@@ -213,7 +224,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return args.run(args)
     except WaveControlError as exc:
-        print(f'wave-control {args.command}: error: {exc}', file=sys.stderr)
+        text = ' '.join(str(exc).split())  # one line, whatever the message held
+        print(f'wave-control {args.command}: error: {text}', file=sys.stderr)
         return 2
 
 

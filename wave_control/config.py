@@ -1,12 +1,15 @@
 """Find the package's configuration files in every kind of install.
 
-Order: the ament index (``colcon build`` / a ROS install: ``share/wave_control/config``), the
-copy a pip install carries inside the package (``wave_control/_config``), then the source tree
-(an editable install or a checkout: ``<repo>/config``).
+Order: the folders in ``WAVE_CONTROL_CONFIG_PATH`` (``:``-separated: your own configuration
+folders, searched first), the ament index (``colcon build`` / a ROS install:
+``share/wave_control/config``), the copy a pip install carries inside the package
+(``wave_control/_config``), then the source tree (an editable install or a checkout:
+``<repo>/config``).
 """
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 from wave_control.core.errors import ConfigFileError
@@ -31,7 +34,8 @@ def _ament_config_dir() -> Path | None:
 def config_dirs() -> list[Path]:
     """Candidate configuration folders, most specific install first."""
     here = Path(__file__).resolve().parent
-    candidates = [_ament_config_dir(), here / '_config', here.parent / 'config']
+    own = [Path(p) for p in os.environ.get('WAVE_CONTROL_CONFIG_PATH', '').split(os.pathsep) if p]
+    candidates = [*own, _ament_config_dir(), here / '_config', here.parent / 'config']
     return [path for path in candidates if path is not None and path.is_dir()]
 
 

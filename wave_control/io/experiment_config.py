@@ -30,8 +30,8 @@ from pathlib import Path
 from typing import Any
 
 from wave_control.config import config_file
-from wave_control.core.errors import ConfigFileError, WaveControlError
-from wave_control.core.params import flatten
+from wave_control.core.errors import ConfigFileError, ParameterError, WaveControlError
+from wave_control.core.params import ParamSpec, flatten, resolve
 from wave_control.io.yaml_params import load_yaml, node_parameters
 
 NODES = ('motor_driver', 'torque_observer', 'position_estimator', 'controller', 'bag_recorder')
@@ -87,6 +87,12 @@ def experiment_from_mapping(document: Mapping[str, Any], source: Path | None = N
         raise ConfigFileError(f'unknown experiment key(s): {", ".join(unknown)}; allowed: '
                               'name, mode, storage, chain_file, params, phases')
     mode = document.get('mode', 'lockstep')
+    for key in ('name', 'storage', 'chain_file'):
+        if key in document and not isinstance(document[key], str):
+            raise ConfigFileError(f"experiment '{key}' = {document[key]!r}: allowed a string")
+    if document.get('storage', 'mcap') not in ('mcap', 'sqlite3'):
+        raise ConfigFileError(f"experiment 'storage' = {document['storage']!r}: allowed mcap, "
+                              'sqlite3')
     if mode not in ('lockstep', 'realtime'):
         raise ConfigFileError(f"experiment 'mode' = {mode!r}: allowed lockstep, realtime")
     params: dict[str, dict[str, Any]] = {}
@@ -115,36 +121,40 @@ def experiment_from_mapping(document: Mapping[str, Any], source: Path | None = N
     clock = 0.0
     phases = document.get('phases') or []
     if not phases:
-        raise ConfigFileError('an experiment needs at least one phase')
+        raise ConfigFileError("missing key 'phases': an experiment needs at least one phase "
+                              '(impulse_test, identify, closed_loop)')
+    if not isinstance(phases, list):
+        raise ConfigFileError(f"'phases' must be a list of one-key mappings, got {phases!r}")
     first_mode = None
-    for entry in phases:
+    for index, entry in enumerate(phases):
         if not isinstance(entry, Mapping) or len(entry) != 1:
-            raise ConfigFileError(f'each phase is a one-key mapping, got {entry!r}')
+            raise ConfigFileError(f'phases[{index}]: each phase is a one-key mapping, got '
+                                  f'{entry!r}')
         (kind, spec), = entry.items()
-        spec = dict(spec or {})
         if kind not in PHASES:
-            raise ConfigFileError(f"phase '{kind}': allowed {', '.join(PHASES)}")
+            raise ConfigFileError(f"phases[{index}]: phase '{kind}': allowed "
+                                  f"{', '.join(PHASES)}")
+        p = _phase_values(index, kind, spec)
         if kind == 'impulse_test':
             first_mode = first_mode or 'hold'
             events.append(Event(clock, 'mode', {'mode': 'hold', 'phase_start_s': clock}))
-            clock += float(spec.get('duration_s', 3.0))
+            clock += p['duration_s']
         elif kind == 'identify':
-            events.append(Event(clock, 'identify', {'window_s': float(spec.get('window_s', 2.0)),
-                                                    'settle_s': float(spec.get('settle_s', 0.02))}))
+            events.append(Event(clock, 'identify', {'window_s': p['window_s'],
+                                                    'settle_s': p['settle_s']}))
         else:
             start = clock
-            mode_name = spec.get('mode', params['controller'].get('mode', 'pid'))
+            mode_name = p.get('mode') or params['controller'].get('mode', 'pid')
             first_mode = first_mode or mode_name
             events.append(Event(start, 'mode', {'mode': mode_name, 'phase_start_s': start}))
-            for at, value in spec.get('reference') or []:
-                events.append(Event(start + float(at), 'reference', {'reference_m': float(value)}))
-            change = spec.get('load_change')
+            for at, value in p['reference']:
+                events.append(Event(start + at, 'reference', {'reference_m': value}))
+            change = p['load_change']
             if change:
-                events.append(Event(start + float(change['at_s']), 'load', {
-                    'rig_loads_kg': [float(v) for v in change['rig_loads_kg']],
-                    'estimator_masses_kg': [float(v) for v in change['estimator_masses_kg']]
-                    if change.get('estimator_masses_kg') else None}))
-            clock += float(spec.get('duration_s', 6.0))
+                events.append(Event(start + change['at_s'], 'load', {
+                    'rig_loads_kg': change['rig_loads_kg'],
+                    'estimator_masses_kg': change.get('estimator_masses_kg')}))
+            clock += p['duration_s']
     events.append(Event(clock, 'end'))
     params['controller']['mode'] = first_mode or params['controller'].get('mode', 'pid')
     ordered = sorted(events, key=lambda e: (e.time_s, ('end', 'identify', 'mode', 'load',
@@ -152,6 +162,72 @@ def experiment_from_mapping(document: Mapping[str, Any], source: Path | None = N
     return ExperimentConfig(name=str(document.get('name', 'experiment')), mode=mode,
                             storage=str(document.get('storage', 'mcap')), params=params,
                             events=tuple(ordered), duration_s=clock, source=source)
+
+
+_TIME = dict(unit='s', low=0.0, high=1.0e6)
+PHASE_SPECS: dict[str, tuple[ParamSpec, ...]] = {
+    'impulse_test': (ParamSpec(name='duration_s', default=3.0, low_exclusive=True,
+                               description='hold, pulse and ring', **_TIME),),
+    'identify': (ParamSpec(name='window_s', default=2.0, low_exclusive=True,
+                           description='ring used after the pulse', **_TIME),
+                 ParamSpec(name='settle_s', default=0.02, description='skipped after the pulse',
+                           **_TIME)),
+    'closed_loop': (ParamSpec(name='duration_s', default=6.0, low_exclusive=True,
+                              description='phase length', **_TIME),
+                    ParamSpec(name='mode', default='', choices=('', 'hold', 'pid', 'wave',
+                                                                'position'),
+                              description="the controller's mode ('' = its parameter)")),
+}
+"""Keys of each phase (``reference`` and ``load_change`` of closed_loop are checked apart)."""
+_LOAD_KEYS = ('at_s', 'rig_loads_kg', 'estimator_masses_kg')
+
+
+def _phase_values(index: int, kind: str, spec: Any) -> dict[str, Any]:
+    """A phase's checked values; errors name ``phases[i].<kind>.<key>``."""
+    where = f'phases[{index}].{kind}'
+    if spec is None:
+        spec = {}
+    if not isinstance(spec, Mapping):
+        raise ConfigFileError(f'{where} must be a mapping, got {spec!r}')
+    spec = dict(spec)
+    extra = {'reference', 'load_change'} if kind == 'closed_loop' else set()
+    specs = PHASE_SPECS[kind]
+    unknown = sorted(set(spec) - {s.name for s in specs} - extra)
+    if unknown:
+        raise ConfigFileError(f"{where}: unknown key(s) {', '.join(unknown)}: allowed "
+                              + ', '.join(sorted({s.name for s in specs} | extra)))
+    try:
+        values = resolve(specs, {k: v for k, v in spec.items() if k not in extra})
+    except ParameterError as exc:
+        raise ConfigFileError(f'{where}: {exc}') from exc
+    if kind != 'closed_loop':
+        return values
+    from wave_control.io.scenario import reference_steps
+
+    steps = list(reference_steps(spec.get('reference'), f'{where}.reference'))
+    values['reference'] = steps
+    change = spec.get('load_change')
+    if change is not None:
+        if not isinstance(change, Mapping) or 'at_s' not in change or \
+                'rig_loads_kg' not in change or set(change) - set(_LOAD_KEYS):
+            raise ConfigFileError(f'{where}.load_change = {change!r}: allowed a mapping of '
+                                  'at_s, rig_loads_kg and optionally estimator_masses_kg')
+        loads = ParamSpec(name=f'{where}.load_change.rig_loads_kg', default=[0.0], low=0.0,
+                          high=1.0e4, unit='kg', description='loads')
+        masses = ParamSpec(name=f'{where}.load_change.estimator_masses_kg', default=[1.0],
+                           low=0.0, low_exclusive=True, high=1.0e4, unit='kg',
+                           description='masses')
+        at = ParamSpec(name=f'{where}.load_change.at_s', default=0.0, description='time',
+                       **_TIME)
+        try:
+            change = {'at_s': at.check(change['at_s']),
+                      'rig_loads_kg': loads.check(change['rig_loads_kg']),
+                      'estimator_masses_kg': masses.check(change['estimator_masses_kg'])
+                      if change.get('estimator_masses_kg') is not None else None}
+        except ParameterError as exc:
+            raise ConfigFileError(str(exc)) from exc
+    values['load_change'] = change
+    return values
 
 
 def complete_model_values(params: Mapping[str, Mapping[str, Any]], base: Path | None,
@@ -185,10 +261,16 @@ def validate_experiment(config: ExperimentConfig) -> None:
     from wave_control.core.controller import ControllerConfig
     from wave_control.core.errors import ParameterError
     from wave_control.core.estimators import EstimatorConfig
-    from wave_control.core.params import subset
+    from wave_control.core.params import resolve, subset
     from wave_control.core.rig import RIG_PARAMS, RigConfig
     from wave_control.io.scenario import check_models_agree, check_plant_size
+    from wave_control.nodes.specs import NODE_SPECS
 
+    for node in NODES:
+        try:
+            resolve(NODE_SPECS[node], config.node_params(node))
+        except ParameterError as exc:
+            raise ConfigFileError(f'params of {node}: {exc}') from exc
     try:
         rig = RigConfig.from_params(subset(config.node_params('motor_driver'), RIG_PARAMS))
     except ParameterError as exc:
@@ -198,6 +280,13 @@ def validate_experiment(config: ExperimentConfig) -> None:
     controller = ControllerConfig.from_values(values['controller'])
     check_models_agree(estimator, controller)
     check_plant_size(rig, estimator)
+    for event in config.events:
+        for key in ('rig_loads_kg', 'estimator_masses_kg'):
+            given = event.data.get(key) if event.kind == 'load' else None
+            if given is not None and len(given) != rig.n:
+                raise ConfigFileError(f"phase closed_loop: load_change.{key} has {len(given)} "
+                                      f'entries but the chain has {rig.n} masses: allowed '
+                                      f'exactly {rig.n}')
 
 
 def load_experiment(path: Path | str) -> ExperimentConfig:

@@ -111,6 +111,8 @@ def _section(document: Mapping[str, Any], name: str, node: str, specs: tuple[Par
              base: Path | None, default_file: str | None = None) -> dict[str, Any]:
     values: dict[str, Any] = {}
     file_name = document.get(f'{name}_params_file', default_file)
+    if file_name and not isinstance(file_name, str):
+        raise ConfigFileError(f"'{name}_params_file' = {file_name!r}: allowed a file name")
     if file_name:
         values.update(params_from_file(_resolve_relative(str(file_name), base), node, specs))
     if 'chain_file' in document and any(spec.name == 'chain_file' for spec in specs):
@@ -206,8 +208,12 @@ def scenario_from_mapping(document: Mapping[str, Any], base: Path | None = None)
             excitation['csv_path'] = str(_resolve_relative(str(excitation['csv_path']), base))
         hold_values = flatten({'hold': section.pop('hold', None) or {},
                                'pulse': section.pop('pulse', None) or {}})
-        steps = tuple((float(t), float(x)) for t, x in section.pop('reference', None) or ())
-        changes = tuple(_load_change(c, rig.n) for c in section.pop('load_changes', None) or ())
+        steps = reference_steps(section.pop('reference', None), 'simulate.reference')
+        entries = section.pop('load_changes', None) or ()
+        if not isinstance(entries, list | tuple):
+            raise ConfigFileError(f'simulate.load_changes = {entries!r}: allowed a list of '
+                                  'mappings')
+        changes = tuple(_load_change(c, rig.n) for c in entries)
         sim = resolve(SIMULATE_PARAMS, section)
         excitation_config = Excitation.from_params(excitation)
         hold = HoldConfig.from_params(hold_values)
@@ -236,7 +242,27 @@ def scenario_from_mapping(document: Mapping[str, Any], base: Path | None = None)
     )
 
 
+def reference_steps(value: Any, where: str) -> tuple[tuple[float, float], ...]:
+    """Reference steps ``[[time_s, x_ref_m], …]``; errors name ``where``."""
+    if value is None:
+        return ()
+    if not isinstance(value, list | tuple):
+        raise ConfigFileError(f'{where} = {value!r}: allowed a list of [time_s, x_ref_m]')
+    steps = []
+    for i, step in enumerate(value):
+        if (not isinstance(step, list | tuple) or len(step) != 2
+                or not all(isinstance(v, int | float) and not isinstance(v, bool) for v in step)):
+            raise ConfigFileError(f'{where}[{i}] = {step!r}: allowed [time_s, x_ref_m] (two '
+                                  'numbers: seconds, metres)')
+        steps.append((float(step[0]), float(step[1])))
+    return tuple(steps)
+
+
 def _load_change(entry: Mapping[str, Any], n: int) -> LoadChange:
+    if not isinstance(entry, Mapping) or set(entry) - {'time_s', 'rig_loads_kg',
+                                                       'estimator_masses_kg'}:
+        raise ConfigFileError(f'simulate.load_changes entry {entry!r}: allowed a mapping of '
+                              'time_s, rig_loads_kg and optionally estimator_masses_kg')
     try:
         loads = tuple(float(v) for v in entry['rig_loads_kg'])
         masses = entry.get('estimator_masses_kg')

@@ -51,7 +51,7 @@ def load_chain_parameter(path: str) -> tuple[ChainModel, str]:
 def declare_with_chain(node: Node, specs: Iterable[ParamSpec], derive: Derive,
                        ) -> tuple[dict[str, Any], ChainSource]:
     """Declare ``chain_file`` and ``specs`` in the order above; return values and the chain."""
-    specs = tuple(specs)
+    specs = tuple(s for s in specs if s is not CHAIN_FILE_SPEC)
     values = declare(node, (CHAIN_FILE_SPEC,), refuse=False)
     path = values['chain_file']
     model_specs = [s for s in specs if s.name.startswith(('chain.', 'nominal.'))]

@@ -22,15 +22,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from wave_control.core.errors import ParameterError
-from wave_control.core.params import DIAGNOSTICS_PERIOD_SPEC, MAX_GAP_SPEC, ParamSpec
-
-PAIRING_PARAMS: tuple[ParamSpec, ...] = (
-    MAX_GAP_SPEC,
-    ParamSpec(name='pairing_window', default=50, low=1, high=100000,
-              description='unpaired samples kept while waiting for their partner'),
-    DIAGNOSTICS_PERIOD_SPEC,
-)
-"""Parameters of the nodes that pair two input topics by stamp."""
+from wave_control.core.params import ParamSpec
 
 _TYPES = {
     bool: ParameterType.PARAMETER_BOOL,

@@ -56,13 +56,29 @@ def run_node(factory: Callable[[], Node], args: Sequence[str] | None = None) -> 
     return run_nodes(lambda nodes: nodes.append(factory()), args)
 
 
+def parameter_files(args: Sequence[str] | None) -> list[str]:
+    """The ``--params-file`` arguments of a command line (``sys.argv`` when ``args`` is None)."""
+    argv = list(sys.argv if args is None else args)
+    return [argv[i + 1] for i, arg in enumerate(argv[:-1]) if arg == '--params-file']
+
+
+def _fatal(text: str, args: Sequence[str] | None) -> int:
+    files = parameter_files(args)
+    where = f" (parameter file{'s' if len(files) > 1 else ''} {', '.join(files)})" if files else ''
+    print(f"[FATAL] {' '.join(text.split())}{where}", file=sys.stderr, flush=True)
+    return 2
+
+
 def run_nodes(create: Callable[[list[Node]], None], args: Sequence[str] | None = None, *,
               finish: Callable[[], None] | None = None) -> int:
     """:func:`run_node` for several nodes on one executor; ``create`` appends them to a list.
 
     The run ends when any node sets ``done``; ``finish`` then runs before the nodes close.
     """
-    rclpy.init(args=args)
+    try:
+        rclpy.init(args=args)
+    except Exception as exc:  # rcl's parser: a malformed parameter file or argument
+        return _fatal(f'cannot start: {exc}', args)
     signal.signal(signal.SIGTERM, _interrupt)
     nodes: list[Node] = []
     code = 0
@@ -77,8 +93,7 @@ def run_nodes(create: Callable[[list[Node]], None], args: Sequence[str] | None =
         if finish is not None:
             finish()
     except WaveControlError as exc:
-        print(f'[FATAL] {exc}', file=sys.stderr, flush=True)
-        code = 2
+        code = _fatal(str(exc), args)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except RuntimeError:

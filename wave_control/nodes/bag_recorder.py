@@ -23,11 +23,11 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from wave_control.core.errors import WaveControlError
-from wave_control.core.params import ParamSpec
 from wave_control.io.recording import RecordingError, SafeBagWriter
 from wave_control.nodes._diagnostics import ERROR, OK, Diagnostics
 from wave_control.nodes._params import declare
 from wave_control.nodes._runner import make_executor
+from wave_control.nodes.specs import NODE_SPECS
 
 CONTRACT_TOPICS = {
     'motor/joint_states': 'sensor_msgs/msg/JointState',
@@ -40,28 +40,6 @@ CONTRACT_TOPICS = {
     '/diagnostics': 'diagnostic_msgs/msg/DiagnosticArray',
 }
 _STAMPED = {'sensor_msgs/msg/JointState', 'diagnostic_msgs/msg/DiagnosticArray'}
-
-RECORDER_PARAMS: tuple[ParamSpec, ...] = (
-    ParamSpec(name='output', default='', description='bag folder to create (required)'),
-    ParamSpec(name='storage', default='mcap', choices=('mcap', 'sqlite3'),
-              description='rosbag2 storage plugin'),
-    ParamSpec(name='compression', default='none', choices=('none', 'zstd'),
-              description='zstd compression (mcap: chunks; sqlite3: per message)'),
-    ParamSpec(name='topics', default='', description='comma-separated topics; empty = every '
-              'contract topic'),
-    ParamSpec(name='topic_regex', default='', description='also record topics matching this'),
-    ParamSpec(name='split_size_mb', default=0.0, unit='MiB', low=0.0, high=1.0e6,
-              description='start a new bag after this much data (0 = never)'),
-    ParamSpec(name='split_duration_s', default=0.0, unit='s', low=0.0, high=1.0e7,
-              description='start a new bag after this long (0 = never)'),
-    ParamSpec(name='flush_period_s', default=0.1, unit='s', low=0.001, high=60.0,
-              description='data older than this is on disk (what a SIGKILL can lose)'),
-    ParamSpec(name='rate_hz', default=1000.0, unit='Hz', low=1.0, high=20000.0,
-              description='expected sample rate: a stamp step over 1.5 periods is a gap'),
-    ParamSpec(name='queue_depth', default=1000, low=1, high=1000000,
-              description='subscription history depth (reliable)'),
-)
-
 
 def message_class(msgtype: str) -> type:
     """The rclpy message class of ``pkg/msg/Type``."""
@@ -80,7 +58,7 @@ class BagRecorderNode(Node):
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__('bag_recorder', **kwargs)
-        self.values = declare(self, RECORDER_PARAMS)
+        self.values = declare(self, NODE_SPECS['bag_recorder'])
         if not self.values['output']:
             raise RecordingError("parameter 'output' is required: the bag folder to create")
         self.done = False

@@ -28,7 +28,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
-from wave_control.core.chain_model import CHAIN_FILE_SPEC, rederive
+from wave_control.core.chain_model import rederive
 from wave_control.core.controller import (
     CONTROLLER_PARAMS,
     ControlInput,
@@ -38,7 +38,6 @@ from wave_control.core.controller import (
 )
 from wave_control.core.errors import ParameterError
 from wave_control.core.pairing import StampPairer
-from wave_control.core.params import ParamSpec
 from wave_control.io.topics import (
     DIAGNOSTICS,
     EFFORT_COMMAND,
@@ -57,23 +56,10 @@ from wave_control.nodes._chain import (
 from wave_control.nodes._diagnostics import ERROR, OK, WARN, Diagnostics
 from wave_control.nodes._joint_input import JointInput, stamp_ns
 from wave_control.nodes._local_bus import BusNode
-from wave_control.nodes._params import PAIRING_PARAMS, guard_changes
-from wave_control.nodes._realtime import REALTIME_PARAMS
+from wave_control.nodes._params import guard_changes
 from wave_control.nodes._runner import run_node
+from wave_control.nodes.specs import NODE_SPECS, REFERENCE_SPEC
 
-REFERENCE_SPEC = ParamSpec(
-    name='reference_m', default=0.0, unit='m', low=-100.0, high=100.0, runtime=True,
-    description='the reference [m]; a controller/reference message in this range also sets it')
-NODE_PARAMS: tuple[ParamSpec, ...] = (
-    ParamSpec(name='n_masses', default=0, low=0, high=1000,
-              description='deprecated: the chain model gives the number of masses (0 = from '
-                          'the chain; another value must agree with it)'),
-    REFERENCE_SPEC,
-    ParamSpec(name='hold_needs_estimate', default=True,
-              description='in mode hold also wait for the estimate (keeps the estimator in '
-                          'the lockstep loop); false: answer the observer alone'),
-    *PAIRING_PARAMS,
-)
 _CONTROLLER_NAMES = {spec.name for spec in CONTROLLER_PARAMS}
 ESTIMATOR_STATUS = 'position_estimator'
 """The node whose chain fingerprint the controller compares with its own."""
@@ -85,7 +71,7 @@ class ControllerNode(BusNode):
     def __init__(self, **kwargs: Any) -> None:
         super().__init__('controller', **kwargs)
         values, self._chain = declare_with_chain(
-            self, CONTROLLER_PARAMS + NODE_PARAMS + REALTIME_PARAMS, controller_derived)
+            self, NODE_SPECS['controller'], controller_derived)
         self._values = {k: v for k, v in values.items() if k in _CONTROLLER_NAMES}
         config = log_warnings(self, lambda: ControllerConfig.from_params(
             self._values, self._chain.chain, self._chain.source))
@@ -122,8 +108,7 @@ class ControllerNode(BusNode):
         self._diagnostics = Diagnostics(self)
         self._error_text = ''
         self._seen = (0, 0)  # (observer samples, commands) at the last diagnostics
-        guard_changes(self, (CHAIN_FILE_SPEC, *CONTROLLER_PARAMS, *NODE_PARAMS,
-                            *REALTIME_PARAMS), self._prepare)
+        guard_changes(self, NODE_SPECS['controller'], self._prepare)
         self.create_timer(values['diagnostics_period_s'], self._publish_diagnostics)
         self.get_logger().info(f'mode {config.mode}, target mass_{config.target_mass}, '
                                f'{config.n} masses ({self._chain.source})')

@@ -36,7 +36,7 @@ from std_srvs.srv import Trigger
 
 from wave_control.core.errors import ParameterError
 from wave_control.core.metrics import LatencyHistogram
-from wave_control.core.params import DIAGNOSTICS_PERIOD_SPEC, ParamSpec, require_length, subset
+from wave_control.core.params import require_length, subset
 from wave_control.core.rig import RIG_PARAMS, RigConfig
 from wave_control.io.topics import (
     CLOCK,
@@ -47,39 +47,11 @@ from wave_control.io.topics import (
     mass_names,
 )
 from wave_control.nodes._diagnostics import ERROR, OK, WARN, Diagnostics
-from wave_control.nodes._drive_backends import CANOPEN_PARAMS, CanopenBackend, SimBackend
+from wave_control.nodes._drive_backends import CanopenBackend, SimBackend
 from wave_control.nodes._local_bus import BusNode
 from wave_control.nodes._params import declare, guard_changes
-from wave_control.nodes._realtime import REALTIME_PARAMS
 from wave_control.nodes._runner import run_node
-
-DRIVER_PARAMS: tuple[ParamSpec, ...] = (
-    ParamSpec(name='backend', default='sim', choices=('sim', 'canopen'),
-              description='motor backend: sim (the simulated rig) or canopen (a CiA 402 drive '
-                          'in cyclic synchronous torque mode, see the canopen.* parameters)'),
-    ParamSpec(name='mode', default='realtime', choices=('realtime', 'lockstep'),
-              description='realtime wall-clock loop, or lockstep with /clock'),
-    ParamSpec(name='command_timeout_periods', default=3, low=1, high=1_000_000, runtime=True,
-              description='realtime: with no new command for more than this many sample '
-                          'periods the command is stale: zero torque and a WARN'),
-    ParamSpec(name='lockstep_timeout_s', default=1.0, unit='s', low=0.0, low_exclusive=True,
-              high=3600.0, description='lockstep: wall time to wait for a command'),
-    ParamSpec(name='start_min_subscribers', default=0, low=0, high=1000,
-              description='matched motor/joint_states subscriptions (and, in lockstep, a '
-                          'command publisher) before the first sample'),
-    ParamSpec(name='start_settle_s', default=0.25, unit='s', low=0.0, high=60.0,
-              description='wait this long after the subscribers matched before the first '
-                          'sample (matching is seen by the publisher first; the reader may '
-                          'still drop the first samples)'),
-    ParamSpec(name='pause_at_s', default=0.0, unit='s', low=0.0, high=1.0e7, runtime=True,
-              description='lockstep: hold before the first sample at or after this time until '
-                          'it is raised (0 = never); lets an experiment switch phases exactly'),
-    ParamSpec(name='duration_s', default=0.0, unit='s', low=0.0, high=1.0e7,
-              description='stop after this much simulated time (0 = until stopped)'),
-    ParamSpec(name='publish_encoders', default=True,
-              description='publish verification data on encoders/joint_states'),
-    DIAGNOSTICS_PERIOD_SPEC,
-)
+from wave_control.nodes.specs import NODE_SPECS
 
 _RUNTIME_RIG = {spec.name: spec.field for spec in RIG_PARAMS if spec.runtime}
 """Run-time rig parameters → the RigConfig field each changes."""
@@ -107,7 +79,7 @@ class MotorDriverNode(BusNode):
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__('motor_driver', **kwargs)
-        specs = DRIVER_PARAMS + RIG_PARAMS + CANOPEN_PARAMS + REALTIME_PARAMS
+        specs = NODE_SPECS['motor_driver']
         values = declare(self, specs)
         rig_config = RigConfig.from_params(subset(values, RIG_PARAMS))
         self.backend = (CanopenBackend(rig_config, values) if values['backend'] == 'canopen'

@@ -21,12 +21,11 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
-from wave_control.core.chain_model import CHAIN_FILE_SPEC, rederive
+from wave_control.core.chain_model import rederive
 from wave_control.core.errors import ParameterError
 from wave_control.core.estimators import ESTIMATOR_PARAMS, EstimatorConfig, PositionEstimator
 from wave_control.core.estimators.config import estimator_derived
 from wave_control.core.pairing import StampPairer
-from wave_control.core.params import ParamSpec
 from wave_control.io.topics import (
     ESTIMATOR_STATES,
     MODAL_TORQUES,
@@ -44,11 +43,10 @@ from wave_control.nodes._chain import (
 from wave_control.nodes._diagnostics import OK, WARN, Diagnostics
 from wave_control.nodes._joint_input import JointInput, stamp_ns
 from wave_control.nodes._local_bus import BusNode
-from wave_control.nodes._params import PAIRING_PARAMS, guard_changes
-from wave_control.nodes._realtime import REALTIME_PARAMS
+from wave_control.nodes._params import guard_changes
 from wave_control.nodes._runner import run_node
+from wave_control.nodes.specs import NODE_SPECS
 
-NODE_PARAMS: tuple[ParamSpec, ...] = PAIRING_PARAMS
 _ESTIMATOR_NAMES = {spec.name for spec in ESTIMATOR_PARAMS}
 
 
@@ -58,7 +56,7 @@ class PositionEstimatorNode(BusNode):
     def __init__(self, **kwargs: Any) -> None:
         super().__init__('position_estimator', **kwargs)
         values, self._chain = declare_with_chain(
-            self, ESTIMATOR_PARAMS + NODE_PARAMS + REALTIME_PARAMS, estimator_derived)
+            self, NODE_SPECS['position_estimator'], estimator_derived)
         self._values = {k: v for k, v in values.items() if k in _ESTIMATOR_NAMES}
         config = log_warnings(self, lambda: EstimatorConfig.from_params(
             self._values, self._chain.chain, self._chain.source))
@@ -82,8 +80,7 @@ class PositionEstimatorNode(BusNode):
         self._modal.layout.dim = [MultiArrayDimension(
             label=','.join(self.estimator.labels), size=bands, stride=bands)]
         self._diagnostics = Diagnostics(self)
-        guard_changes(self, (CHAIN_FILE_SPEC, *ESTIMATOR_PARAMS, *NODE_PARAMS,
-                            *REALTIME_PARAMS), self._prepare)
+        guard_changes(self, NODE_SPECS['position_estimator'], self._prepare)
         self.create_timer(values['diagnostics_period_s'], self._publish_diagnostics)
         self.get_logger().info(
             f'method {config.method}, masses {list(config.masses_kg)} kg, modes '

@@ -12,33 +12,26 @@ given. ``g_dist_rad_s``, ``discretisation`` and the nominal values change at run
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
-from dataclasses import replace
 from typing import Any
 
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 
-from wave_control.core.chain_model import CHAIN_FILE_SPEC
 from wave_control.core.observer import (
     OBSERVER_PARAMS,
     ObserverConfig,
     TorqueObserver,
     observer_derived,
 )
-from wave_control.core.params import DIAGNOSTICS_PERIOD_SPEC, MAX_GAP_SPEC, ParamSpec
 from wave_control.io.topics import MOTOR_JOINT, MOTOR_STATES, OBSERVER_STATES
 from wave_control.nodes._chain import declare_with_chain, load_chain_parameter, log_warnings
 from wave_control.nodes._diagnostics import OK, WARN, Diagnostics
 from wave_control.nodes._joint_input import JointInput
 from wave_control.nodes._local_bus import BusNode
 from wave_control.nodes._params import guard_changes
-from wave_control.nodes._realtime import REALTIME_PARAMS
 from wave_control.nodes._runner import run_node
+from wave_control.nodes.specs import NODE_SPECS
 
-NODE_PARAMS: tuple[ParamSpec, ...] = (
-    replace(MAX_GAP_SPEC, description='a longer gap between motor samples resets the observer'),
-    DIAGNOSTICS_PERIOD_SPEC,
-)
 _OBSERVER_NAMES = {spec.name for spec in OBSERVER_PARAMS}
 
 
@@ -47,7 +40,7 @@ class TorqueObserverNode(BusNode):
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__('torque_observer', **kwargs)
-        values, chain = declare_with_chain(self, OBSERVER_PARAMS + NODE_PARAMS + REALTIME_PARAMS,
+        values, chain = declare_with_chain(self, NODE_SPECS['torque_observer'],
                                            observer_derived)
         self._values = {k: v for k, v in values.items() if k in _OBSERVER_NAMES}
         self.observer = TorqueObserver(log_warnings(self, lambda: ObserverConfig.from_params(
@@ -60,8 +53,7 @@ class TorqueObserverNode(BusNode):
         self.create_subscription(JointState, MOTOR_STATES, self._on_motor, qos)
         self._out = JointState(name=[MOTOR_JOINT])
         self._diagnostics = Diagnostics(self)
-        guard_changes(self, (CHAIN_FILE_SPEC, *OBSERVER_PARAMS, *NODE_PARAMS, *REALTIME_PARAMS),
-                      self._prepare)
+        guard_changes(self, NODE_SPECS['torque_observer'], self._prepare)
         self.create_timer(values['diagnostics_period_s'], self._publish_diagnostics)
 
     def _prepare(self, changes: Mapping[str, Any]) -> Callable[[], None]:

@@ -1,0 +1,127 @@
+"""``wave-control check FILE…``: is a configuration file right, before anything runs?
+
+Tells the kind of each file — an experiment (``phases``), a scenario (``simulate``/``rig``…),
+a chain file (``chain``) or a ROS parameter file (``/**/<node>: ros__parameters``) — and
+checks it exactly as the tool or node that reads it would: every value against its
+parameter's spec, lengths against the chain, chain models that must agree, the rig's size.
+A bad file raises :class:`~wave_control.core.errors.ConfigFileError` naming the file, the key
+and what is allowed.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+from wave_control.config import config_file
+from wave_control.core.errors import ConfigFileError, ParameterError, WaveControlError
+from wave_control.core.params import ParamSpec, resolve, subset
+from wave_control.io.yaml_params import load_yaml, node_parameters
+
+
+def _node_specs() -> dict[str, tuple[ParamSpec, ...]]:
+    """Every node's declared parameters."""
+    from wave_control.nodes.specs import NODE_SPECS
+
+    return NODE_SPECS
+
+
+def _node_name(key: str) -> str:
+    return key.rstrip('/').rsplit('/', 1)[-1]
+
+
+def check_parameter_file(document: Mapping[str, Any], base: Path) -> list[str]:
+    """Check each node section of a ROS parameter file; return the node names checked."""
+    from wave_control.core.controller import ControllerConfig
+    from wave_control.core.estimators import EstimatorConfig
+    from wave_control.core.observer import ObserverConfig
+    from wave_control.core.rig import RIG_PARAMS, RigConfig
+    from wave_control.io.scenario import model_chain
+
+    specs = _node_specs()
+    configs = {'torque_observer': ObserverConfig, 'position_estimator': EstimatorConfig,
+               'controller': ControllerConfig}
+    checked = []
+    for key, section in document.items():
+        node = _node_name(str(key))
+        if not isinstance(section, Mapping) or 'ros__parameters' not in section:
+            raise ConfigFileError(f"key '{key}' needs a 'ros__parameters' mapping")
+        if set(section) != {'ros__parameters'}:
+            extra = sorted(set(section) - {'ros__parameters'})
+            raise ConfigFileError(f"key '{key}': unknown key(s) {extra}: allowed "
+                                  'ros__parameters')
+        if node not in specs and key != '/**':
+            raise ConfigFileError(f"key '{key}': no wave_control node is called {node!r}; "
+                                  f"known: {', '.join(specs)}")
+        names = [node] if node in specs else list(specs)
+        for name in names:
+            values = node_parameters({key: section}, name)
+            if key == '/**':  # shared: each node takes the keys it has
+                values = subset(values, specs[name])
+            try:
+                resolve(specs[name], values)
+                if name in configs:
+                    rest, chain, source = model_chain(values, base)
+                    configs[name].from_params(subset(rest, configs_specs(name)), chain, source)
+                elif name == 'motor_driver':
+                    RigConfig.from_params(subset(values, RIG_PARAMS))
+            except ParameterError as exc:
+                raise ConfigFileError(f'{name}: {exc}') from exc
+            checked.append(name)
+    return checked
+
+
+def configs_specs(node: str) -> tuple[ParamSpec, ...]:
+    """The config-dataclass parameters of a model node (without its node-level ones)."""
+    from wave_control.core.controller import CONTROLLER_PARAMS
+    from wave_control.core.estimators import ESTIMATOR_PARAMS
+    from wave_control.core.observer import OBSERVER_PARAMS
+
+    return {'torque_observer': OBSERVER_PARAMS, 'position_estimator': ESTIMATOR_PARAMS,
+            'controller': CONTROLLER_PARAMS}[node]
+
+
+def file_kind(document: Mapping[str, Any]) -> str:
+    """experiment | scenario | chain | parameters."""
+    from wave_control.io.experiment_config import is_experiment
+    from wave_control.io.scenario import _SECTIONS
+
+    if is_experiment(document) or set(document) & {'params', 'name', 'mode'}:
+        return 'experiment'
+    if any(isinstance(v, Mapping) and 'ros__parameters' in v for v in document.values()):
+        return 'parameters'
+    if 'chain' in document and not set(document) & _SECTIONS:
+        return 'chain'
+    if set(document) & _SECTIONS or not document:
+        return 'scenario'
+    raise ConfigFileError('not a wave_control file: an experiment has phases, a scenario '
+                          'simulate/rig/…, a chain file chain, a parameter file /**/<node>')
+
+
+def check(path: Path | str) -> str:
+    """Check one file; return a one-line verdict, or raise :class:`ConfigFileError`."""
+    from wave_control.io.chain_file import load_chain
+    from wave_control.io.experiment_config import load_experiment
+    from wave_control.io.scenario import load_scenario
+
+    resolved = config_file(path)
+    document = load_yaml(resolved)
+    try:
+        kind = file_kind(document)
+    except ConfigFileError as exc:
+        raise ConfigFileError(f"'{resolved}': {exc}") from exc
+    if kind == 'experiment':
+        config = load_experiment(resolved)
+        return f'{resolved}: experiment {config.name!r}, {len(config.events)} events: ok'
+    if kind == 'scenario':
+        scenario = load_scenario(resolved)
+        return f'{resolved}: scenario, {scenario.rig.n} masses, {scenario.control}: ok'
+    if kind == 'chain':
+        chain = load_chain(resolved)
+        return f'{resolved}: chain of {chain.n} masses (fingerprint {chain.fingerprint()}): ok'
+    try:
+        nodes = check_parameter_file(document, resolved.parent)
+    except WaveControlError as exc:
+        raise ConfigFileError(f"parameter file '{resolved}': {exc}") from exc
+    return f"{resolved}: parameters of {', '.join(nodes)}: ok"
