@@ -133,3 +133,35 @@ def test_mode_gains_and_shaping_change_at_run_time(start_node, probe):
     refused = set_one('pid.antiwindup', ParameterValue(type=text, string_value='magic'))
     assert not refused.successful and "parameter 'pid.antiwindup'" in refused.reason
     assert 'controller changed at run time' in node.output()
+
+
+def test_the_controller_warns_when_the_estimators_chain_model_differs(start_node, probe):
+    """Each model node reports its chain fingerprint; the controller compares with the
+    estimator's and goes to WARN naming both (here: the load announced to one of them)."""
+    from wave_control.io.chain_file import load_chain
+
+    statuses: dict[str, dict[str, str]] = {}
+
+    def note(msg: DiagnosticArray) -> None:
+        for status in msg.status:
+            values = {kv.key: kv.value for kv in status.values}
+            statuses[status.name.rsplit('/', 1)[-1]] = {**values, '_message': status.message,
+                                                        '_level': status.level}
+
+    probe.node.create_subscription(DiagnosticArray, '/diagnostics', note, 100)
+    start_node('position_estimator', {'diagnostics_period_s': 0.2})
+    controller = start_node('controller', {'chain_file': 'chains/paper_1kg.yaml',
+                                           'diagnostics_period_s': 0.2})
+    ours = load_chain('chains/paper_1kg.yaml').fingerprint()
+
+    def warned() -> bool:
+        status = statuses.get('controller', {})
+        return 'chain model differs' in status.get('_message', '')
+
+    assert probe.spin_until(warned, 30.0), controller.output()
+    theirs = statuses['position_estimator']['chain_fingerprint']
+    assert statuses['controller']['chain_fingerprint'] == ours != theirs
+    assert ours in statuses['controller']['_message'] and theirs in statuses['controller'][
+        '_message']
+    assert statuses['controller']['_level'] == b'\x01'  # WARN
+    assert 'chain model differs' in controller.output()
