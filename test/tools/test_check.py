@@ -159,3 +159,40 @@ def test_a_chain_size_in_one_file_but_not_the_others_is_named(
     code, err = _check(own_config / 'experiments/recommended.yaml', capsys)
     assert code == 2 and len(err) == 1  # its load change still gives 3 loads
     assert ('load_change' in err[0] if n >= 3 else 'target_mass' in err[0]), err[0]
+
+
+def test_estimator_and_controller_on_different_chains_do_not_start(
+        own_config: Path, capsys: pytest.CaptureFixture):
+    from wave_control.io.chain_file import load_chain
+
+    experiment = yaml.safe_load((own_config / 'experiments/recommended.yaml').read_text())
+    experiment['params']['controller']['chain_file'] = 'chains/paper_1kg.yaml'
+    path = own_config / 'mixed.yaml'
+    path.write_text(yaml.safe_dump(experiment, sort_keys=False))
+    code, err = _check(path, capsys)
+    assert code == 2 and len(err) == 1
+    assert 'different chain models' in err[0]
+    for name in ('chain.yaml', 'chains/paper_1kg.yaml'):
+        assert load_chain(name).fingerprint() in err[0]
+
+
+def test_an_impulse_scenario_on_a_five_mass_rig_with_the_default_model_is_one_line(
+        tmp_path: Path):
+    """Was a numpy broadcasting traceback."""
+    import subprocess
+    import sys
+
+    scenario = tmp_path / 'five.yaml'
+    scenario.write_text(yaml.safe_dump({
+        'rig_params_file': 'motor_driver.yaml',
+        'rig': {'plant': {'chain': {'masses_kg': [0.5] * 5, 'stiffness_n_m': [200.0] * 5,
+                                    'damping_n_s_m': [0.2] * 5, 'coulomb_friction_n': [0.0] * 5,
+                                    'load_masses_kg': [0.0] * 5}}},
+        'simulate': {'duration_s': 1.0, 'excitation': {'kind': 'impulse'}}}))
+    result = subprocess.run([sys.executable, '-m', 'wave_control', 'simulate', str(scenario),
+                             '--out', str(tmp_path / 'out')], capture_output=True, text=True,
+                            timeout=120, check=False)
+    assert result.returncode == 2
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and 'Traceback' not in result.stderr
+    assert str(scenario) in lines[0] and '3 masses' in lines[0] and '5' in lines[0]

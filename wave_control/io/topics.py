@@ -26,3 +26,22 @@ def absolute(topic: str, namespace: str = '/') -> str:
         return topic
     ns = namespace.rstrip('/')
     return f'{ns}/{topic}'
+
+
+STAMP_LABEL = 'stamp='
+"""``layout.dim[0].label`` prefix of a command naming the sample it answers."""
+
+
+def stamp_label(stamp_ns: int) -> str:
+    """``layout.dim[0].label`` of a command answering the sample stamped ``stamp_ns``."""
+    return f'{STAMP_LABEL}{stamp_ns}'
+
+
+def parse_stamp_label(label: str) -> int | None:
+    """The stamp [ns] a command's label names, or None (no or a malformed label)."""
+    if not label.startswith(STAMP_LABEL):
+        return None
+    try:
+        return int(label[len(STAMP_LABEL):])
+    except ValueError:
+        return None

@@ -8,7 +8,7 @@ current sample, or None when a real drive did not answer), :meth:`advance` (a to
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -63,10 +63,43 @@ CANOPEN_PARAMS: tuple[ParamSpec, ...] = (
 """Parameters of the ``canopen`` backend."""
 
 
+class DriveBackend(Protocol):
+    """What the driver node needs of a motor backend (the simulated rig or a real drive)."""
+
+    name: str
+    config: RigConfig
+    runtime_fields: frozenset[str]
+    can_inject: bool
+
+    @property
+    def applied_torque_n_m(self) -> float: ...
+    @property
+    def faulted(self) -> bool: ...
+    def sample(self) -> tuple[MotorSample, TruthSample | None] | None: ...
+    def advance(self, torque_n_m: float) -> None: ...
+    def reconfigure(self, **changes: Any) -> None: ...
+    def inject(self, fault: str) -> None: ...
+    def latch(self, reason: str) -> None: ...
+    def reset(self) -> tuple[bool, str]: ...
+    def diagnostics(self) -> dict[str, object]: ...
+    def close(self) -> None: ...
+
+
+def make_backend(config: RigConfig, values: dict[str, Any]) -> DriveBackend:
+    """The backend the ``backend`` parameter names, set up for the driver's ``mode``."""
+    if values['backend'] == 'canopen':
+        backend = CanopenBackend(config, values)
+        if values['mode'] == 'lockstep' and not values['canopen.sync_timeout_s']:
+            backend.sync_timeout_s = 0.1  # no deadline in lockstep: wait for the drive
+        return backend
+    return SimBackend(config)
+
+
 class SimBackend:
     """The simulated rig (exact, repeatable)."""
 
     name = 'sim'
+    can_inject = False
 
     def __init__(self, config: RigConfig) -> None:
         self.rig = Rig(config)
@@ -94,6 +127,9 @@ class SimBackend:
         self.rig.reconfigure(**changes)
         self.config = self.rig.config
 
+    def inject(self, fault: str) -> None:
+        """The simulated drive has no faults to inject."""
+
     def latch(self, reason: str) -> None:
         """The simulated drive latches nothing: the node's own timeout zeroes the torque."""
 
@@ -118,6 +154,11 @@ class CanopenBackend:
     """A CiA 402 drive in cyclic synchronous torque mode (see ``io/canopen_drive.py``)."""
 
     name = 'canopen'
+
+    @property
+    def can_inject(self) -> bool:
+        """Faults can be injected into the emulated drive only."""
+        return self.emulator is not None
 
     def __init__(self, config: RigConfig, values: dict[str, Any]) -> None:
         from wave_control.config import config_file

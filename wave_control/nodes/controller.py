@@ -46,6 +46,7 @@ from wave_control.io.topics import (
     OBSERVER_STATES,
     REFERENCE,
     mass_names,
+    stamp_label,
 )
 from wave_control.nodes._chain import (
     ChainSource,
@@ -220,7 +221,7 @@ class ControllerNode(BusNode):
                 stamp * 1e-9, position, velocity, tau_hat, positions, velocities,
                 self.reference_m))
         self._command.data = [torque]
-        self._command.layout.dim[0].label = f'stamp={stamp}'
+        self._command.layout.dim[0].label = stamp_label(stamp)
         self._command_pub.publish(self._command)
         self.counters['commands'] += 1
 

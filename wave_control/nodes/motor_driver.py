@@ -45,9 +45,10 @@ from wave_control.io.topics import (
     MOTOR_JOINT,
     MOTOR_STATES,
     mass_names,
+    parse_stamp_label,
 )
 from wave_control.nodes._diagnostics import ERROR, OK, WARN, Diagnostics
-from wave_control.nodes._drive_backends import CanopenBackend, SimBackend
+from wave_control.nodes._drive_backends import DriveBackend, make_backend
 from wave_control.nodes._local_bus import BusNode
 from wave_control.nodes._params import declare, guard_changes
 from wave_control.nodes._runner import run_node
@@ -57,17 +58,9 @@ _RUNTIME_RIG = {spec.name: spec.field for spec in RIG_PARAMS if spec.runtime}
 """Run-time rig parameters → the RigConfig field each changes."""
 
 
-def parse_stamp_label(message: Float64MultiArray) -> int | None:
+def command_stamp(message: Float64MultiArray) -> int | None:
     """Stamp [ns] of the sample a command answers, from ``layout.dim[0].label``, if given."""
-    if not message.layout.dim:
-        return None
-    label = message.layout.dim[0].label
-    if not label.startswith('stamp='):
-        return None
-    try:
-        return int(label[6:])
-    except ValueError:
-        return None
+    return parse_stamp_label(message.layout.dim[0].label) if message.layout.dim else None
 
 
 LATENCY_MEMORY = 1000
@@ -82,12 +75,8 @@ class MotorDriverNode(BusNode):
         specs = NODE_SPECS['motor_driver']
         values = declare(self, specs)
         rig_config = RigConfig.from_params(subset(values, RIG_PARAMS))
-        self.backend = (CanopenBackend(rig_config, values) if values['backend'] == 'canopen'
-                        else SimBackend(rig_config))
+        self.backend: DriveBackend = make_backend(rig_config, values)
         self._sample_index = 0
-        if (isinstance(self.backend, CanopenBackend) and values['mode'] == 'lockstep'
-                and not values['canopen.sync_timeout_s']):
-            self.backend.sync_timeout_s = 0.1  # no deadline in lockstep: wait for the drive
         self.mode = values['mode']
         self.command_timeout_periods = values['command_timeout_periods']
         self.lockstep_timeout_s = values['lockstep_timeout_s']
@@ -155,8 +144,7 @@ class MotorDriverNode(BusNode):
     def _prepare(self, changes: Mapping[str, Any]) -> Callable[[], None]:
         """Check run-time changes; return their effect (applied after the set)."""
         fault = changes.get('canopen.emulator_fault', 'none')
-        if fault != 'none' and (not isinstance(self.backend, CanopenBackend)
-                                or self.backend.emulator is None):
+        if fault != 'none' and not self.backend.can_inject:
             raise ParameterError("parameter 'canopen.emulator_fault' needs backend canopen "
                                  'with canopen.emulate')
         rig_changes = {_RUNTIME_RIG[k]: (tuple(v) if isinstance(v, list) else v)
@@ -207,7 +195,7 @@ class MotorDriverNode(BusNode):
                 throttle_duration_sec=1.0)
             return
         value = float(data[0])
-        answered = parse_stamp_label(message)
+        answered = command_stamp(message)
         if answered is not None:
             if answered > self._sample_stamp_ns or not self._started:
                 self.counters['rejected_future_stamp'] += 1

@@ -28,6 +28,7 @@ from wave_control.io.topics import (
     OBSERVER_STATES,
     REFERENCE,
     absolute,
+    parse_stamp_label,
 )
 
 
@@ -51,8 +52,9 @@ def loop_metrics(motor: JointSeries, commands: FloatSeries | None) -> dict[str, 
     if commands is not None:
         latencies = []
         for log_time, label in zip(commands.log_time_ns, commands.row_labels, strict=False):
-            if label.startswith('stamp='):
-                latencies.append((log_time - int(label[6:])) * 1e-9)
+            stamp = parse_stamp_label(label)
+            if stamp is not None:
+                latencies.append((log_time - stamp) * 1e-9)
         lat = np.asarray(latencies)
         # Only when the recorder's clock is the stamps' clock (not in lockstep with wall time).
         if latencies and abs(float(np.median(lat))) < 1.0:

@@ -44,13 +44,9 @@ from wave_control.io.topics import (
     REFERENCE,
     absolute,
     mass_names,
+    stamp_label,
 )
 from wave_control.io.yaml_params import load_yaml
-
-
-def stamp_label(stamp_ns: int) -> str:
-    """``layout.dim[0].label`` of a command answering the sample stamped ``stamp_ns``."""
-    return f'stamp={stamp_ns}'
 
 
 def open_loop_commands(scenario: Scenario) -> np.ndarray:
