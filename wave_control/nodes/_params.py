@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import difflib
+import sys
 from collections.abc import Callable, Iterable, Mapping
 from typing import Any
 
@@ -22,7 +23,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from wave_control.core.errors import ParameterError
-from wave_control.core.params import ParamSpec
+from wave_control.core.params import ParamSpec, flatten
 
 _TYPES = {
     bool: ParameterType.PARAMETER_BOOL,
@@ -121,20 +122,88 @@ def declare(node: Node, specs: Iterable[ParamSpec], *, defaults: Mapping[str, An
     return values
 
 
+COMMAND_LINE: list[str] | None = None
+"""The arguments rclpy was started with (set by ``_runner.run_nodes``; else ``sys.argv``)."""
+SHARED_KEY = '/**'
+
+
+def _ros_arguments(argv: list[str]) -> tuple[list[str], list[str]]:
+    """The ``--params-file`` paths and ``-p`` parameter names of a command line."""
+    files, names = [], []
+    for i, arg in enumerate(argv[:-1]):
+        if arg == '--params-file':
+            files.append(argv[i + 1])
+        elif arg in ('-p', '--param'):
+            name = argv[i + 1].split(':=', 1)[0]
+            names.append(name.split(':', 1)[-1])  # node:name:=value names one node
+    return files, names
+
+
+def _applies(key: str, node: Node) -> bool:
+    """Whether a parameter-file key (``/**``, ``/**/name``, ``/ns/name``, ``name``) is ours."""
+    name, namespace = node.get_name(), node.get_namespace().rstrip('/')
+    key = key.rstrip('/')
+    return key in {SHARED_KEY, f'/**/{name}', f'{namespace}/{name}',
+                   f'{namespace.lstrip("/")}/{name}'.lstrip('/')} or (
+        not namespace and key in (name, f'/{name}'))
+
+
+def given_parameters(node: Node, argv: list[str] | None = None) -> tuple[set[str], set[str]]:
+    """Names given to ``node`` by its command line: (for it alone, shared by ``/**``).
+
+    Read from the parameter files and ``-p`` arguments themselves, as rcl applies them.
+    """
+    from wave_control.core.errors import WaveControlError
+    from wave_control.io.yaml_params import load_yaml
+
+    argv = list(COMMAND_LINE if COMMAND_LINE is not None else (
+        argv if argv is not None else sys.argv))
+    files, names = _ros_arguments(argv)
+    own, shared = set(names), set()
+    for path in files:
+        try:
+            document = load_yaml(path)
+        except WaveControlError:
+            continue  # rcl has read it already; nothing to add here
+        for key, section in document.items():
+            if not isinstance(section, Mapping) or not _applies(str(key), node):
+                continue
+            found = flatten(section.get('ros__parameters') or {})
+            (shared if str(key).rstrip('/') == SHARED_KEY else own).update(found)
+    return own, shared
+
+
+def _known_anywhere() -> set[str]:
+    from wave_control.nodes.specs import NODE_SPECS
+
+    names = {'use_sim_time'}
+    for specs in NODE_SPECS.values():
+        for spec in specs:
+            names.add(spec.name)
+            names.update(spec.aliases)
+    return names
+
+
 def refuse_unknown(node: Node) -> None:
     """Raise :class:`ParameterError` for a parameter given to ``node`` that it does not have.
 
     ROS ignores undeclared parameters silently, so a misspelt gain would run with its default;
-    here it stops the node and names the closest parameter it does have.
+    here it stops the node and names the closest parameter it does have. A ``/**:`` block
+    shared by several nodes may hold keys this node lacks; only a key that no wave_control node
+    declares is refused then. QoS overrides (``qos_overrides.…``) are rclpy's own.
     """
-    overrides = getattr(node, '_parameter_overrides', {})
-    unknown = sorted(name for name in overrides if not node.has_parameter(name))
+    own, shared = given_parameters(node)
+    unknown = sorted(name for name in own if not node.has_parameter(name)
+                     and not name.startswith('qos_overrides.'))
+    known = _known_anywhere()
+    unknown += sorted(name for name in shared - own if not node.has_parameter(name)
+                      and name not in known and not name.startswith('qos_overrides.'))
     if not unknown:
         return
-    known = [name for name in node._parameters]
+    declared = [name for name in node.get_parameters_by_prefix('')]
     hints = []
     for name in unknown:
-        close = difflib.get_close_matches(name, known, n=1)
+        close = difflib.get_close_matches(name, declared, n=1)
         hints.append(f"'{name}'" + (f" (did you mean '{close[0]}'?)" if close else ''))
     raise ParameterError(f"{node.get_name()} has no parameter {', '.join(hints)}; "
                          'see its parameter descriptors for the names it takes')

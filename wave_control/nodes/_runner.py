@@ -75,6 +75,9 @@ def run_nodes(create: Callable[[list[Node]], None], args: Sequence[str] | None =
 
     The run ends when any node sets ``done``; ``finish`` then runs before the nodes close.
     """
+    from wave_control.nodes import _params
+
+    _params.COMMAND_LINE = list(sys.argv if args is None else args)
     try:
         rclpy.init(args=args)
     except Exception as exc:  # rcl's parser: a malformed parameter file or argument
