@@ -22,7 +22,7 @@ NON_UNIFORM_5 = {
 
 
 def _noise_free(**extra):
-    return RigConfig.from_params({'sensors.current_noise_a': 0.0, **extra})
+    return RigConfig.from_params({'plant.sensors.current_noise_a': 0.0, **extra})
 
 
 @pytest.mark.parametrize('params', [{}, NON_UNIFORM_5], ids=['n3_uniform', 'n5_non_uniform'])
@@ -63,7 +63,7 @@ def test_encoder_quantisation_and_drive_velocity():
 
 
 def test_current_noise_has_the_configured_level_and_is_seeded():
-    config = RigConfig.from_params({'sensors.seed': 7})
+    config = RigConfig.from_params({'plant.sensors.seed': 7})
     first = run_open_loop(Rig(config), np.zeros(20000)).motor_current_a
     second = run_open_loop(Rig(config), np.zeros(20000)).motor_current_a
     np.testing.assert_array_equal(first, second)

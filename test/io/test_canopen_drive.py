@@ -21,7 +21,7 @@ _CHANNELS = itertools.count()
 @pytest.fixture
 def bus():
     channel = f'wave_control_test_{next(_CHANNELS)}'
-    rig = Rig(RigConfig.from_params({'sensors.current_noise_a': 0.0}))
+    rig = Rig(RigConfig.from_params({'plant.sensors.current_noise_a': 0.0}))
     emulator = EmulatedDrive(rig=rig, units=UNITS, node_id=5,
                              eds=config_file('canopen/cia402_drive.eds'), channel=channel,
                              encoder_node_id=6,

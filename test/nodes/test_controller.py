@@ -156,7 +156,8 @@ def test_the_controller_warns_when_the_estimators_chain_model_differs(start_node
 
     def warned() -> bool:
         status = statuses.get('controller', {})
-        return 'chain model differs' in status.get('_message', '')
+        return ('chain model differs' in status.get('_message', '')
+                and 'position_estimator' in statuses)
 
     assert probe.spin_until(warned, 30.0), controller.output()
     theirs = statuses['position_estimator']['chain_fingerprint']

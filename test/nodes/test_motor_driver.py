@@ -33,7 +33,7 @@ def _diagnostic_values(messages: list[DiagnosticArray]) -> dict[str, str]:
 
 
 def test_lockstep_run_equals_simulate(start_node, probe):
-    rig_values = {'sensors.seed': 3, 'chain.load_masses_kg': [0.0, 0.2, 0.1]}
+    rig_values = {'plant.sensors.seed': 3, 'plant.chain.load_masses_kg': [0.0, 0.2, 0.1]}
     scenario = scenario_from_mapping(
         {'rig': rig_values, 'simulate': {'duration_s': 2.0, 'excitation': CHIRP}})
     expected = run(scenario)
@@ -55,8 +55,8 @@ def test_lockstep_run_equals_simulate(start_node, probe):
         JointState, 'encoders/joint_states',
         lambda m: encoders.__setitem__(_stamp_ns(m) // period_ns, list(m.position)), 10)
     driver = start_node('motor_driver', {
-        'mode': 'lockstep', 'duration_s': 2.0, 'sensors.seed': 3,
-        'chain.load_masses_kg': [0.0, 0.2, 0.1]})
+        'mode': 'lockstep', 'duration_s': 2.0, 'plant.sensors.seed': 3,
+        'plant.chain.load_masses_kg': [0.0, 0.2, 0.1]})
     assert probe.spin_until(lambda: len(encoders) >= scenario.samples, 60.0), driver.output()
     assert driver.wait(10.0) == 0, driver.output()
 
@@ -78,7 +78,7 @@ def test_realtime_limits_torque_and_rejects_bad_commands(start_node, probe):
         lambda m: (efforts.append(m.effort[0]), stamps.append(_stamp_ns(m))), 10)
     probe.node.create_subscription(DiagnosticArray, '/diagnostics', diagnostics.append, 10)
     driver = start_node('motor_driver', {'diagnostics_period_s': 0.2,
-                                         'sensors.current_noise_a': 0.0,
+                                         'plant.sensors.current_noise_a': 0.0,
                                          'drive.position_limit_rad': 0.0})  # no braking
     assert probe.spin_until(lambda: len(efforts) > 100, 20.0), driver.output()
 
@@ -132,7 +132,7 @@ def test_lost_commands_give_zero_torque_within_the_timeout(start_node, probe):
 
     probe.node.create_subscription(JointState, 'motor/joint_states', answer, 10)
     probe.node.create_subscription(DiagnosticArray, '/diagnostics', on_diagnostics, 100)
-    driver = start_node('motor_driver', {'sensors.current_noise_a': 0.0,
+    driver = start_node('motor_driver', {'plant.sensors.current_noise_a': 0.0,
                                          'command_timeout_periods': 3,
                                          'diagnostics_period_s': 0.1})
     assert probe.spin_until(lambda: sum(e == pytest.approx(0.1) for _, e in samples) > 200,
@@ -160,9 +160,9 @@ def test_runtime_parameter_changes_are_checked(start_node, probe):
     driver = start_node('motor_driver', {})
     bad_loads = ParameterValue(type=ParameterType.PARAMETER_DOUBLE_ARRAY,
                                double_array_value=[1.0, 1.0])
-    result = _set_parameter(probe, 'chain.load_masses_kg', bad_loads)
+    result = _set_parameter(probe, 'plant.chain.load_masses_kg', bad_loads)
     assert not result.successful
-    assert "'chain.load_masses_kg' has 2 entries" in result.reason
+    assert "'plant.chain.load_masses_kg' has 2 entries" in result.reason
     negative = ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=-1.0)
     result = _set_parameter(probe, 'drive.torque_limit_n_m', negative)
     assert not result.successful
@@ -171,17 +171,17 @@ def test_runtime_parameter_changes_are_checked(start_node, probe):
     assert not _set_parameter(probe, 'rate_hz', read_only).successful
     good = ParameterValue(type=ParameterType.PARAMETER_DOUBLE_ARRAY,
                           double_array_value=[0.0, 1.0, 1.0])
-    assert _set_parameter(probe, 'chain.load_masses_kg', good).successful
+    assert _set_parameter(probe, 'plant.chain.load_masses_kg', good).successful
     assert driver.process.poll() is None
 
 
 @pytest.mark.parametrize(
     ('params', 'needle'),
     [
-        ({'chain.masses_kg': [0.5, -0.5, 0.5]},
-         "parameter 'chain.masses_kg'[1] = -0.5 is out of range: allowed (0, 10000]"),
-        ({'chain.stiffness_n_m': [200.0, 200.0]},
-         "parameter 'chain.stiffness_n_m' has 2 entries but 'chain.masses_kg' has 3"),
+        ({'plant.chain.masses_kg': [0.5, -0.5, 0.5]},
+         "parameter 'plant.chain.masses_kg'[1] = -0.5 is out of range: allowed (0, 10000]"),
+        ({'plant.chain.stiffness_n_m': [200.0, 200.0]},
+         "parameter 'plant.chain.stiffness_n_m' has 2 entries but 'plant.chain.masses_kg' has 3"),
         ({'rate_hz': 0.0}, "parameter 'rate_hz' is out of range: allowed [1, 20000]"),
         ({'mode': 'fast'}, "parameter 'mode' = 'fast' is not allowed: one of: realtime, lockstep"),
         ({'rate_hz': 'fast'}, "parameter 'rate_hz' must be a double"),
@@ -210,7 +210,7 @@ def test_lockstep_counts_a_missed_command_and_goes_on_with_zero_torque(start_nod
     probe.node.create_subscription(DiagnosticArray, '/diagnostics', diagnostics.append, 10)
     driver = start_node('motor_driver', {'mode': 'lockstep', 'lockstep_timeout_s': 0.1,
                                          'diagnostics_period_s': 0.2,
-                                         'sensors.current_noise_a': 0.0})
+                                         'plant.sensors.current_noise_a': 0.0})
     assert probe.spin_until(lambda: len(samples) >= 15, 20.0), driver.output()
     probe.spin_until(lambda: diagnostics and int(
         _diagnostic_values(diagnostics).get('missed_commands', 0)) >= 3, 5.0)

@@ -112,7 +112,7 @@ def test_full_graph_closes_the_loop_through_pdos_like_the_sim_backend(start_node
                                                                        load_kg):
     duration = 3.0
     loads = [0.0, 0.0, load_kg]
-    scenario = scenario_from_mapping({'rig': {'chain.load_masses_kg': loads}, 'simulate': {
+    scenario = scenario_from_mapping({'rig': {'plant.chain.load_masses_kg': loads}, 'simulate': {
         'duration_s': duration, 'control': 'closed_loop', 'reference': [[0.0, 0.05]]}})
     batch = run_closed(scenario).run
     expected = _step(batch.time_s, batch.mass_positions_m[:, 2])
@@ -121,7 +121,7 @@ def test_full_graph_closes_the_loop_through_pdos_like_the_sim_backend(start_node
     node = start_node('motor_driver', _canopen(**{
         'mode': 'lockstep', 'duration_s': duration, 'start_min_subscribers': 2,
         'start_settle_s': 1.5, 'canopen.encoder_node_id': 2,  # encoders matched too
-        'chain.load_masses_kg': loads}))
+        'plant.chain.load_masses_kg': loads}))
     started = time.monotonic()
     samples = scenario.samples
     # The driver exits after its last sample; the last few may not reach us.
@@ -153,7 +153,7 @@ def test_a_drive_fault_zeroes_torque_and_needs_a_reset(start_node, probe, fault)
     # can sit on a heartbeat for tens of milliseconds.
     timeout = 0.02 if fault == 'heartbeat' else 0.5
     node = start_node('motor_driver', _canopen(**{
-        'rate_hz': rate, 'sensors.current_noise_a': 0.0, 'canopen.heartbeat_period_ms': 5,
+        'rate_hz': rate, 'plant.sensors.current_noise_a': 0.0, 'canopen.heartbeat_period_ms': 5,
         'canopen.heartbeat_timeout_s': timeout}))
     assert probe.spin_until(lambda: len(driver.samples) > 200, 30.0), node.output()
     driver.inject(fault)
@@ -181,7 +181,7 @@ def test_a_drive_fault_zeroes_torque_and_needs_a_reset(start_node, probe, fault)
 def test_a_nan_command_gives_zero_torque_at_once(start_node, probe):
     driver = _Driver(probe, answer=0.1)
     node = start_node('motor_driver', _canopen(**{'rate_hz': 500.0,
-                                                  'sensors.current_noise_a': 0.0}))
+                                                  'plant.sensors.current_noise_a': 0.0}))
     assert probe.spin_until(lambda: len(driver.samples) > 200, 30.0), node.output()
     driver.answer = None  # the next sample is answered with NaN, the later ones with 0.1
     probe.spin_until(lambda: False, 0.0)

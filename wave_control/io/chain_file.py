@@ -33,6 +33,7 @@ import yaml
 
 from wave_control.core.chain_model import (
     CHAIN_PARAMS,
+    DEFAULT_CHAIN,
     NOMINAL_PARAMS,
     ChainModel,
     NominalMotor,
@@ -86,8 +87,10 @@ def _section(path: Path | str, document: Mapping[str, Any], name: str) -> dict[s
     return dict(section)
 
 
-def _legacy(document: Mapping[str, Any]) -> Mapping[str, Any] | None:
-    """A chain document from a position_estimator parameter file, or None."""
+def _legacy(document: Mapping[str, Any], base: ChainModel) -> Mapping[str, Any] | None:
+    """A chain document from a position_estimator parameter file, or None: what it leaves
+    out of the chain (identify wrote no dampers, a hand-made file maybe no masses) is
+    ``base``'s."""
     if not any(isinstance(v, Mapping) and 'ros__parameters' in v for v in document.values()):
         return None
     values = node_parameters(document, 'position_estimator')
@@ -96,12 +99,19 @@ def _legacy(document: Mapping[str, Any]) -> Mapping[str, Any] | None:
         section, _, rest = key.partition('.')
         if section in ('chain', 'identification') and rest:
             tree[section][rest] = value
+    for key in _CHAIN_KEYS:
+        tree['chain'].setdefault(key, list(getattr(base, key)))
     return tree
 
 
-def chain_from_mapping(document: Mapping[str, Any], path: Path | str = '<chain>') -> ChainModel:
-    """A :class:`ChainModel` from a parsed chain document; errors name ``path`` and the key."""
-    legacy = _legacy(document)
+def chain_from_mapping(document: Mapping[str, Any], path: Path | str = '<chain>',
+                       base: ChainModel | None = None) -> ChainModel:
+    """A :class:`ChainModel` from a parsed chain document; errors name ``path`` and the key.
+
+    ``base`` (default: the paper's chain) completes an old identify output (see
+    :func:`_legacy`); a chain file proper must be complete.
+    """
+    legacy = _legacy(document, base or DEFAULT_CHAIN)
     if legacy is not None:
         document = legacy
     unknown = sorted(set(document) - set(_SECTIONS))
@@ -120,10 +130,6 @@ def chain_from_mapping(document: Mapping[str, Any], path: Path | str = '<chain>'
             raise _fail(path, f"unknown key(s) {', '.join(f'{section}.{k}' for k in extra)}: "
                               f"allowed {', '.join(f'{section}.{k}' for k in known)}")
     missing = [f'chain.{key}' for key in _CHAIN_KEYS if key not in chain]
-    if missing and legacy is not None:
-        raise _fail(path, f"a position_estimator parameter file (written by identify before "
-                          f"chain files) without {', '.join(missing)}: add it, or identify "
-                          'again (identify now writes chain files)')
     if missing:
         raise _fail(path, f"missing key(s) {', '.join(missing)}: a chain needs masses_kg, "
                           'stiffness_n_m and damping_n_s_m (one entry per mass)')
@@ -148,12 +154,13 @@ def chain_from_mapping(document: Mapping[str, Any], path: Path | str = '<chain>'
                       identification=identification)
 
 
-def load_chain(path: Path | str) -> ChainModel:
-    """Read a chain file (a path, or a name in the package's config folder)."""
+def load_chain(path: Path | str, base: ChainModel | None = None) -> ChainModel:
+    """Read a chain file (a path, or a name in the package's config folder); ``base``
+    completes an old identify output."""
     from wave_control.config import config_file
 
     resolved = config_file(path)
-    return chain_from_mapping(load_yaml(resolved), resolved)
+    return chain_from_mapping(load_yaml(resolved), resolved, base)
 
 
 def chain_document(model: ChainModel) -> dict[str, Any]:

@@ -40,10 +40,11 @@ def chain_source_text(path: str) -> str:
     return f"chain_file '{path}'"
 
 
-def load_chain_parameter(path: str) -> tuple[ChainModel, str]:
-    """The chain of a ``chain_file`` value (run-time: errors as :class:`ParameterError`)."""
+def load_chain_parameter(path: str, base: ChainModel | None = None) -> tuple[ChainModel, str]:
+    """The chain of a ``chain_file`` value set at run time (errors as :class:`ParameterError`);
+    ``base``, the node's chain, completes an old identify output."""
     try:
-        return load_chain(path), chain_source_text(path)
+        return load_chain(path, base), chain_source_text(path)
     except WaveControlError as exc:
         raise ParameterError(f"parameter 'chain_file': {exc}") from exc
 

@@ -120,7 +120,8 @@ class ControllerNode(BusNode):
         values.update({k: v for k, v in changes.items() if k in _CONTROLLER_NAMES})
         source = self._chain
         if changes.get('chain_file'):
-            chain, text = load_chain_parameter(changes['chain_file'])
+            chain, text = load_chain_parameter(changes['chain_file'],
+                                               self.controller.config.chain())
             values = rederive(values, chain, controller_derived, source.explicit)
             config = log_warnings(self, lambda: ControllerConfig.from_params(values, chain, text))
             source = ChainSource(chain, text, source.explicit)

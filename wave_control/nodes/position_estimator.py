@@ -93,7 +93,7 @@ class PositionEstimatorNode(BusNode):
         values.update({k: v for k, v in changes.items() if k in _ESTIMATOR_NAMES})
         source = self._chain
         if changes.get('chain_file'):
-            chain, text = load_chain_parameter(changes['chain_file'])
+            chain, text = load_chain_parameter(changes['chain_file'], self.estimator.config.chain())
             values = rederive(values, chain, estimator_derived, source.explicit)
             config = log_warnings(self, lambda: EstimatorConfig.from_params(values, chain, text))
             source = ChainSource(chain, text, source.explicit)

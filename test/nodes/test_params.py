@@ -1,0 +1,51 @@
+"""Parameter files as ROS users write them: a shared ``/**:`` block, former names, misspellings."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import yaml
+
+SHARED = {'/**': {'ros__parameters': {'rate_hz': 1000.0, 'max_gap_s': 0.1,
+                                      'diagnostics_period_s': 0.2}},
+          '/**/controller': {'ros__parameters': {'mode': 'hold'}}}
+
+
+def _run(node: str, params: Path, *extra: str, timeout: float = 60.0) -> tuple[int, str]:
+    result = subprocess.run([sys.executable, '-m', f'wave_control.nodes.{node}', '--ros-args',
+                             '--params-file', str(params), *extra], capture_output=True,
+                            text=True, timeout=timeout, check=False)
+    return result.returncode, result.stdout + result.stderr
+
+
+def test_a_shared_block_is_taken_by_every_node_that_has_its_keys(tmp_path: Path, start_node,
+                                                                   probe):
+    params = tmp_path / 'shared.yaml'
+    params.write_text(yaml.safe_dump(SHARED))
+    controller = start_node('controller', None, '--params-file', str(params))
+    driver = start_node('motor_driver', None, '--params-file', str(params))  # no max_gap_s
+    assert probe.wait_ready('controller', 'motor_driver'), controller.output() + driver.output()
+    assert 'mode hold' in controller.output()
+
+
+def test_a_key_that_no_node_has_is_refused_once_clearly(tmp_path: Path):
+    params = tmp_path / 'typo.yaml'
+    params.write_text(yaml.safe_dump({'/**': {'ros__parameters': {'max_gapp_s': 0.1}}}))
+    code, output = _run('controller', params)
+    assert code == 2
+    fatal = [line for line in output.splitlines() if line.startswith('[FATAL]')]
+    assert len(fatal) == 1 and "'max_gapp_s' (did you mean 'max_gap_s'?)" in fatal[0]
+    assert str(params) in fatal[0]
+
+
+def test_a_former_name_still_works_and_warns(tmp_path: Path, start_node, probe):
+    params = tmp_path / 'old.yaml'
+    params.write_text(yaml.safe_dump({'/**/controller': {'ros__parameters': {
+        'torque_limit_n_m': 0.2, 'crank': {'radius_m': 0.01}}}}))
+    controller = start_node('controller', None, '--params-file', str(params))
+    assert probe.wait_ready('controller'), controller.output()
+    output = controller.output()
+    assert "parameter 'torque_limit_n_m' is deprecated: use 'drive.torque_limit_n_m'" in output
+    assert "parameter 'crank.radius_m' is deprecated: use 'nominal.crank_radius_m'" in output
