@@ -24,7 +24,7 @@ driver then measures the sample-to-command latency and, in lockstep, ignores lat
 from __future__ import annotations
 
 from collections import OrderedDict
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 import itertools
 import math
 import time
@@ -37,7 +37,7 @@ from std_srvs.srv import Trigger
 
 from wave_control.core.errors import ParameterError
 from wave_control.core.metrics import LatencyHistogram
-from wave_control.core.params import ParamSpec
+from wave_control.core.params import require_length, subset
 from wave_control.core.rig import RIG_PARAMS, RigConfig
 from wave_control.io.topics import (
     CLOCK,
@@ -46,64 +46,24 @@ from wave_control.io.topics import (
     mass_names,
     MOTOR_JOINT,
     MOTOR_STATES,
+    parse_stamp_label,
 )
 from wave_control.nodes import _qos as qos
 from wave_control.nodes._diagnostics import Diagnostics, ERROR, OK, WARN
-from wave_control.nodes._drive_backends import CANOPEN_PARAMS, CanopenBackend, SimBackend
+from wave_control.nodes._drive_backends import DriveBackend, make_backend
 from wave_control.nodes._local_bus import BusNode
 from wave_control.nodes._params import declare, guard_changes
-from wave_control.nodes._realtime import REALTIME_PARAMS
 from wave_control.nodes._runner import run_node
 from wave_control.nodes._sim_time import keep_system_clock
+from wave_control.nodes.specs import NODE_SPECS
 
-DRIVER_PARAMS: tuple[ParamSpec, ...] = (
-    ParamSpec(name='backend', default='sim', choices=('sim', 'canopen'),
-              description='motor backend: sim (the simulated rig) or canopen (a CiA 402 drive '
-                          'in cyclic synchronous torque mode, see the canopen.* parameters)'),
-    ParamSpec(name='mode', default='realtime', choices=('realtime', 'lockstep'),
-              description='realtime wall-clock loop, or lockstep with /clock'),
-    ParamSpec(name='command_timeout_periods', default=3, low=1, high=1_000_000, runtime=True,
-              description='realtime: with no new command for more than this many sample '
-                          'periods the command is stale: zero torque and a WARN'),
-    ParamSpec(name='lockstep_timeout_s', default=1.0, unit='s', low=0.0, low_exclusive=True,
-              high=3600.0, description='lockstep: wall time to wait for a command'),
-    ParamSpec(name='start_min_subscribers', default=0, low=0, high=1000,
-              description='matched motor/joint_states subscriptions (and, in lockstep, a '
-                          'command publisher) before the first sample'),
-    ParamSpec(name='start_settle_s', default=0.25, unit='s', low=0.0, high=60.0,
-              description='wait this long after the subscribers matched before the first '
-                          'sample (matching is seen by the publisher first; the reader may '
-                          'still drop the first samples)'),
-    ParamSpec(name='pause_at_s', default=0.0, unit='s', low=0.0, high=1.0e7, runtime=True,
-              description='lockstep: hold before the first sample at or after this time until '
-                          'it is raised (0 = never); lets an experiment switch phases exactly'),
-    ParamSpec(name='duration_s', default=0.0, unit='s', low=0.0, high=1.0e7,
-              description='stop after this much simulated time (0 = until stopped)'),
-    ParamSpec(name='publish_encoders', default=True,
-              description='publish verification data on encoders/joint_states'),
-    ParamSpec(name='diagnostics_period_s', default=1.0, unit='s', low=0.01, high=3600.0,
-              description='period of /diagnostics'),
-)
-
-_RUNTIME_RIG = {
-    'drive.torque_limit_n_m': 'torque_limit_n_m',
-    'drive.position_limit_rad': 'position_limit_rad',
-    'chain.load_masses_kg': 'load_masses_kg',
-    'sensors.current_noise_a': 'current_noise_a',
-}
+_RUNTIME_RIG = {spec.name: spec.field for spec in RIG_PARAMS if spec.runtime}
+"""Run-time rig parameters → the RigConfig field each changes."""
 
 
-def parse_stamp_label(message: Float64MultiArray) -> int | None:
+def command_stamp(message: Float64MultiArray) -> int | None:
     """Stamp [ns] of the sample a command answers, from ``layout.dim[0].label``, if given."""
-    if not message.layout.dim:
-        return None
-    label = message.layout.dim[0].label
-    if not label.startswith('stamp='):
-        return None
-    try:
-        return int(label[6:])
-    except ValueError:
-        return None
+    return parse_stamp_label(message.layout.dim[0].label) if message.layout.dim else None
 
 
 LATENCY_MEMORY = 1000
@@ -115,16 +75,11 @@ class MotorDriverNode(BusNode):
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__('motor_driver', **kwargs)
-        specs = DRIVER_PARAMS + RIG_PARAMS + CANOPEN_PARAMS + REALTIME_PARAMS
+        specs = NODE_SPECS['motor_driver']
         values = declare(self, specs)
-        rig_names = {spec.name for spec in RIG_PARAMS}
-        rig_config = RigConfig.from_params({k: v for k, v in values.items() if k in rig_names})
-        self.backend = (CanopenBackend(rig_config, values) if values['backend'] == 'canopen'
-                        else SimBackend(rig_config))
+        rig_config = RigConfig.from_params(subset(values, RIG_PARAMS))
+        self.backend: DriveBackend = make_backend(rig_config, values)
         self._sample_index = 0
-        if (isinstance(self.backend, CanopenBackend) and values['mode'] == 'lockstep'
-                and not values['canopen.sync_timeout_s']):
-            self.backend.sync_timeout_s = 0.1  # no deadline in lockstep: wait for the drive
         self.mode = values['mode']
         if self.mode == 'lockstep':
             keep_system_clock(self)  # the source of /clock
@@ -178,7 +133,7 @@ class MotorDriverNode(BusNode):
         self._encoder_msg = JointState(name=mass_names(config.n))
         self._diagnostics = Diagnostics(self, hardware_id=self.backend.name)
         self.create_service(Trigger, '~/reset', self._on_reset)
-        guard_changes(self, specs, self._apply_changes)
+        guard_changes(self, specs, self._prepare)
         self.create_timer(values['diagnostics_period_s'], self._publish_diagnostics)
         if self.mode == 'realtime':
             self._timer = self.create_timer(config.period_s, self._on_tick)
@@ -190,23 +145,38 @@ class MotorDriverNode(BusNode):
         )
 
     # ----------------------------------------------------------------- parameters
-    def _apply_changes(self, changes: Mapping[str, Any]) -> None:
-        if 'pause_at_s' in changes:
-            self.pause_at_ns = round(changes['pause_at_s'] * 1e9)
-            self._resume_timer = self._resume_timer or self.create_timer(0.001, self._resume)
-        if 'command_timeout_periods' in changes:
-            self.command_timeout_periods = changes['command_timeout_periods']
+    def _prepare(self, changes: Mapping[str, Any]) -> Callable[[], None]:
+        """Check run-time changes; return their effect (applied after the set)."""
+        fault = changes.get('canopen.emulator_fault', 'none')
+        if fault != 'none' and not self.backend.can_inject:
+            raise ParameterError("parameter 'canopen.emulator_fault' needs backend canopen "
+                                 'with canopen.emulate')
         rig_changes = {_RUNTIME_RIG[k]: (tuple(v) if isinstance(v, list) else v)
                        for k, v in changes.items() if k in _RUNTIME_RIG}
-        if rig_changes:
-            self.backend.reconfigure(**rig_changes)
-            self.get_logger().info(f'rig changed at run time: {rig_changes}')
-        if changes.get('canopen.emulator_fault', 'none') != 'none':
-            if not isinstance(self.backend, CanopenBackend) or self.backend.emulator is None:
-                raise ParameterError("parameter 'canopen.emulator_fault' needs backend canopen "
-                                     'with canopen.emulate')
-            self.backend.inject(changes['canopen.emulator_fault'])
-            self.get_logger().warn(f"emulated drive: injected {changes['canopen.emulator_fault']}")
+        refused = sorted(set(rig_changes) - self.backend.runtime_fields)
+        if refused:
+            raise ParameterError(f'the {self.backend.name} backend cannot change '
+                                 f'{", ".join(refused)} at run time')
+        if 'load_masses_kg' in rig_changes and len(rig_changes['load_masses_kg']) != \
+                self.backend.config.n:
+            require_length('plant.chain.load_masses_kg', rig_changes['load_masses_kg'],
+                           self.backend.config.n, 'plant.chain.masses_kg')
+
+        def apply() -> None:
+            if 'pause_at_s' in changes:
+                self.pause_at_ns = round(changes['pause_at_s'] * 1e9)
+                self._resume_timer = self._resume_timer or self.create_timer(0.001,
+                                                                             self._resume)
+            if 'command_timeout_periods' in changes:
+                self.command_timeout_periods = changes['command_timeout_periods']
+            if rig_changes:
+                self.backend.reconfigure(**rig_changes)
+                self.get_logger().info(f'rig changed at run time: {rig_changes}')
+            if fault != 'none':
+                self.backend.inject(fault)
+                self.get_logger().warn(f'emulated drive: injected {fault}')
+
+        return apply
 
     def _on_reset(self, _request: Trigger.Request, response: Trigger.Response
                   ) -> Trigger.Response:
@@ -229,7 +199,7 @@ class MotorDriverNode(BusNode):
                 throttle_duration_sec=1.0)
             return
         value = float(data[0])
-        answered = parse_stamp_label(message)
+        answered = command_stamp(message)
         if answered is not None:
             if answered > self._sample_stamp_ns or not self._started:
                 self.counters['rejected_future_stamp'] += 1

@@ -47,13 +47,9 @@ from wave_control.io.topics import (
     MOTOR_STATES,
     OBSERVER_STATES,
     REFERENCE,
+    stamp_label,
 )
 from wave_control.io.yaml_params import load_yaml
-
-
-def stamp_label(stamp_ns: int) -> str:
-    """``layout.dim[0].label`` of a command answering the sample stamped ``stamp_ns``."""
-    return f'stamp={stamp_ns}'
 
 
 def open_loop_commands(scenario: Scenario) -> np.ndarray:
@@ -63,7 +59,7 @@ def open_loop_commands(scenario: Scenario) -> np.ndarray:
 
 
 def command_function(scenario: Scenario) -> CommandFn:
-    """Return the per-sample command: the excitation, plus hold loop and pulse under ``hold``."""
+    """Return the per-sample command: the excitation, plus the hold loop and pulse under ``hold``."""
     commands = open_loop_commands(scenario)
     if scenario.control == 'hold':
         hold = HoldLoop(scenario.hold)
@@ -157,7 +153,7 @@ def closed_loop_metrics(scenario: Scenario, closed: ClosedLoopRecord) -> dict[st
         closed.estimate_positions_m, closed.run.mass_positions_m, names)}
     steps = [s for s in scenario.reference_steps if s[1] != 0.0]
     if steps:
-        target = int(scenario.controller['target_mass'])
+        target = scenario.controller.target_mass
         step_time, final = steps[0]
         until = steps[1][0] if len(steps) > 1 else closed.run.time_s[-1] + 1.0
         window = closed.run.time_s < until
@@ -170,7 +166,7 @@ def closed_loop_metrics(scenario: Scenario, closed: ClosedLoopRecord) -> dict[st
 
 def simulate_experiment(config: ExperimentConfig, out: Path, *, plot: bool = False,
                         ) -> dict[str, Any]:
-    """Run an experiment file in one process; bag and report as ``experiment`` leaves them."""
+    """Return an experiment file in one process; the bag and report as ``experiment`` leaves them."""
     from wave_control.tools.analyze import analyze
     from wave_control.tools.experiment_batch import run_experiment_batch
 
@@ -197,7 +193,7 @@ def simulate_experiment(config: ExperimentConfig, out: Path, *, plot: bool = Fal
 
 
 def scenario_metadata(scenario: Scenario) -> dict[str, str]:
-    """Return custom bag metadata that lets ``identify`` know how the data was taken."""
+    """Custom bag metadata that lets ``identify`` know how the data was taken."""
     data = {'wave_control.boundary': scenario.boundary,
             'wave_control.control': scenario.control}
     if scenario.control == 'hold':
