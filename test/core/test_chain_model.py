@@ -54,8 +54,10 @@ def test_identified_modes_are_the_factorisers_filters():
 
 def test_the_five_mass_wave_mismatch_is_refused_with_both_values():
     """
-    The controller's masses left at the 3-mass defaults on a 5-mass chain (33.9 % overshoot
-    before this check): refused, naming both values."""
+    Refuse the controller's 3-mass default masses on a 5-mass chain, naming both values.
+
+    Before this check the run overshot 33.9 %.
+    """
     with pytest.raises(ParameterError) as info:
         ControllerConfig.from_params({'mode': 'wave', 'wave.masses_kg': [0.5, 0.5, 0.5]},
                                      FIVE, "chain_file 'five.yaml'")

@@ -139,8 +139,11 @@ def test_mode_gains_and_shaping_change_at_run_time(start_node, probe):
 
 def test_the_controller_warns_when_the_estimators_chain_model_differs(start_node, probe):
     """
+    Warn when the estimator's chain model differs from the controller's.
+
     Each model node reports its chain fingerprint; the controller compares with the
-    estimator's and goes to WARN naming both (here: the load announced to one of them)."""
+    estimator's and goes to WARN naming both (here: the load announced to one of them).
+    """
     from wave_control.io.chain_file import load_chain
 
     statuses: dict[str, dict[str, str]] = {}

@@ -23,7 +23,7 @@ def _run(node: str, params: Path, *extra: str, timeout: float = 60.0) -> tuple[i
 
 
 def test_a_shared_block_is_taken_by_every_node_that_has_its_keys(tmp_path: Path, start_node,
-                                                                   probe):
+                                                                 probe):
     params = tmp_path / 'shared.yaml'
     params.write_text(yaml.safe_dump(SHARED))
     controller = start_node('controller', None, '--params-file', str(params))

@@ -1,9 +1,11 @@
 # Copyright 2026 wave_control maintainers
 # SPDX-License-Identifier: Apache-2.0
 """
-Chains of 1 to 6 masses where only ``chain_file`` (and the rig's own chain) changes: the
-closed loop on the estimate against the encoder baseline in ``simulate``, and the lockstep
-``experiment`` equal to ``simulate`` of the same file, for PID and wave control."""
+Chains of 1 to 6 masses where only ``chain_file`` (and the rig's own chain) changes.
+
+The closed loop on the estimate against the encoder baseline in ``simulate``, and the lockstep
+``experiment`` equal to ``simulate`` of the same file, for PID and wave control.
+"""
 
 from __future__ import annotations
 
@@ -27,7 +29,7 @@ SIZES = range(1, 7)
 
 
 def _chain(folder: Path, n: int) -> tuple[Path, dict]:
-    """Return a non-uniform chain of ``n`` masses as a chain file, and the rig section of the same."""
+    """Return a non-uniform chain of ``n`` masses as a chain file, and its rig section."""
     masses = [0.4 + 0.05 * i for i in range(n)]
     stiffness = [220.0 - 10.0 * i for i in range(n)]
     damping = [0.2] * n
@@ -52,7 +54,7 @@ def _step(path: Path, rig: dict, n: int, mode: str, feedback: str) -> dict:
 @pytest.mark.parametrize('mode', ['pid', 'wave'])
 @pytest.mark.parametrize('n', SIZES)
 def test_the_estimate_closes_the_loop_like_the_encoders_on_any_chain(tmp_path: Path, n: int,
-                                                                      mode: str):
+                                                                     mode: str):
     path, rig = _chain(tmp_path, n)
     with warnings.catch_warnings():
         warnings.simplefilter('error')  # nothing contradicts the chain, nothing is deprecated

@@ -1,9 +1,11 @@
 # Copyright 2026 wave_control maintainers
 # SPDX-License-Identifier: Apache-2.0
 """
-Every shipped YAML, mutated in every way a hand edit goes wrong, is answered by one line that
-names the file and the key, and exit code 2 — never a traceback (``wave-control check``, the
-same loaders every tool and node uses)."""
+``wave-control check`` on every shipped YAML, mutated in every way a hand edit goes wrong.
+
+Each is answered by one line that names the file and the key, and exit code 2 — never a
+traceback (the same loaders every tool and node uses).
+"""
 
 from __future__ import annotations
 
@@ -62,7 +64,7 @@ def _kind(document: dict) -> str:
 
 
 def mutations(document: dict) -> Iterator[tuple[str, str, Any]]:
-    """(what, key named in the error, mutated document) for one shipped document."""
+    """Yield (what, key named in the error, mutated document) for one shipped document."""
     for path, value in _walk(document):
         name = str(path[-1])
         if isinstance(path[-1], int):

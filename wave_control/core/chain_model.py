@@ -71,11 +71,11 @@ class ChainModel:
 
     @property
     def n(self) -> int:
-        """Number of masses."""
+        """Return the number of masses."""
         return len(self.masses_kg)
 
     def with_masses(self, masses_kg: Iterable[float]) -> ChainModel:
-        """Return the same chain with other masses (a load change); the identification is dropped."""
+        """Return the same chain with other masses (a load change), without identification."""
         return replace(self, masses_kg=tuple(float(m) for m in masses_kg), identification={})
 
     def fingerprint(self) -> str:
@@ -126,7 +126,7 @@ class ChainModel:
         return omega, -poles.real / omega
 
     def parameters(self) -> dict[str, Any]:
-        """Return the model as flat parameter names (``chain.*``, ``nominal.*``, ``identification.*``)."""
+        """Return the model as flat names (``chain.*``, ``nominal.*``, ``identification.*``)."""
         values: dict[str, Any] = {
             'chain.masses_kg': list(self.masses_kg),
             'chain.stiffness_n_m': list(self.stiffness_n_m),
@@ -148,7 +148,7 @@ class ChainModel:
     @classmethod
     def from_parameters(cls, values: Mapping[str, Any],
                         base: ChainModel | None = None) -> ChainModel:
-        """``base`` (default: the paper's chain) overlaid with flat ``chain.*``/``nominal.*``."""
+        """Overlay ``base`` (default: the paper's chain) with flat ``chain.*``/``nominal.*``."""
         base = base or DEFAULT_CHAIN
         nominal = base.nominal
         table = {spec.name: spec for spec in (*CHAIN_PARAMS, *NOMINAL_PARAMS)}
@@ -174,11 +174,11 @@ DEFAULT_CHAIN = ChainModel(masses_kg=(0.5, 0.5, 0.5), stiffness_n_m=(200.0, 200.
 
 CHAIN_FILE_SPEC = ParamSpec(
     name='chain_file', default='', runtime=True, aliases=('identification_file',),
-    description="chain model YAML (`wave-control identify` writes one; a name in the "
+    description='chain model YAML (`wave-control identify` writes one; a name in the '
                 "package's config folder or a path); empty: the chain.* parameters")
 """The one place a model node's chain comes from."""
 
-_M = dict(unit='kg', low=0.0, low_exclusive=True, high=1.0e4, runtime=True)
+_M = {'unit': 'kg', 'low': 0.0, 'low_exclusive': True, 'high': 1.0e4, 'runtime': True}
 CHAIN_PARAMS: tuple[ParamSpec, ...] = (
     ParamSpec(name='chain.masses_kg', default=list(DEFAULT_CHAIN.masses_kg), field='masses_kg',
               description='masses m_i of the model incl. known loads (a load change sets them)',
@@ -323,8 +323,11 @@ def hand_written(derived: Iterable[Derived], values: Mapping[str, Any]) -> froze
 def rederive(values: Mapping[str, Any], chain: ChainModel, derive: Any,
              explicit: Iterable[str]) -> dict[str, Any]:
     """
-    Complete ``values`` for a new ``chain``: its model values, and every derived value
-    taken from it except the hand-written (``explicit``) ones."""
+    Complete ``values`` for a new ``chain``.
+
+    Its model values, and every derived value taken from it except the hand-written
+    (``explicit``) ones.
+    """
     out = dict(values)
     keep = set(explicit)
     out.update(chain.parameters_for(set(values)))

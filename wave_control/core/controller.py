@@ -61,7 +61,7 @@ CONTROLLER_PARAMS: tuple[ParamSpec, ...] = (
             aliases=('torque_constant_n_m_a',)),
     ParamSpec(name='drive.torque_limit_n_m', default=0.3, unit='N m', low=0.0, high=1000.0,
               runtime=True, field='torque_limit_n_m', aliases=('torque_limit_n_m',),
-              description='commands are clipped to +-this (keep it at the drive\'s limit)'),
+              description="commands are clipped to +-this (keep it at the drive's limit)"),
     *(replace(spec, aliases=('wave.masses_kg',)) if spec.name == 'chain.masses_kg' else spec
       for spec in CHAIN_PARAMS),
     *nominal_specs('crank_radius_m', 'inertia_kg_m2', 'damping_n_m_s_rad',
@@ -134,7 +134,7 @@ _HOLD_NAMES = frozenset(spec.name for spec in HOLD_PARAMS)
 
 def controller_derived(chain: ChainModel, values: Mapping[str, Any]) -> list[Derived]:
     """
-    What the controller takes from the chain model (given values are checked against it).
+    Return what the controller takes from the chain model (given values are checked).
 
     The chain and nominal crank/motor are the model (a different value is refused); the wave
     impedance ``√(k_1 m_1)`` and the shaper's modes (the chain held by the inner loop) are
@@ -197,8 +197,10 @@ class ControllerConfig(SampledChain):
     def complete(cls, values: Mapping[str, Any] | None = None, chain: ChainModel | None = None,
                  source: str = 'the chain model') -> dict[str, Any]:
         """
-        Flat values completed from ``chain`` (see :func:`controller_derived`); without a
-        chain the ``chain.*`` values given are the model."""
+        Complete flat values from ``chain`` (see :func:`controller_derived`).
+
+        Without a chain the ``chain.*`` values given are the model.
+        """
         return complete(CONTROLLER_PARAMS, controller_derived, values or {}, chain, source)
 
     @classmethod
@@ -271,7 +273,7 @@ class Controller:
         self.configure(config)
 
     def configure(self, config: ControllerConfig) -> None:
-        """New parameters from the next sample (PID integral and wave state kept)."""
+        """Take new parameters from the next sample (PID integral and wave state kept)."""
         previous = getattr(self, 'config', None)
         self.config = config
         # What every sample reads, looked up once (the per-sample path is plain attributes).

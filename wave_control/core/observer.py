@@ -100,7 +100,7 @@ class ObserverConfig:
 
 def observer_derived(chain: ChainModel, _values: Mapping[str, Any] | None = None,
                      ) -> list[Derived]:
-    """What the observer takes from the chain model: the nominal motor and crank."""
+    """Return what the observer takes from the chain model: the nominal motor and crank."""
     return model_parameters(chain, strict=False, names={spec.name for spec in OBSERVER_PARAMS})
 
 

@@ -62,7 +62,7 @@ class ParamSpec:
         return f'{left}{low}, {high}]'
 
     def describe(self) -> str:
-        """Description with unit, range and provenance, for a ROS parameter descriptor."""
+        """Describe with unit, range and provenance, for a ROS parameter descriptor."""
         unit = f' [{self.unit}]' if self.unit else ''
         return f'{self.description}{unit}; allowed {self.range_text()}; default from {self.source}'
 
@@ -236,7 +236,7 @@ class SampledChain:
 
     @property
     def n(self) -> int:
-        """Number of masses."""
+        """Return the number of masses."""
         return len(self.masses_kg)
 
     @property

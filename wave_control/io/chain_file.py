@@ -48,7 +48,7 @@ from wave_control.io.yaml_params import load_yaml, node_parameters
 _SECTIONS = ('chain', 'nominal', 'identification')
 _CHAIN_KEYS = {spec.name.removeprefix('chain.'): spec for spec in CHAIN_PARAMS}
 _NOMINAL_KEYS = {spec.name.removeprefix('nominal.'): spec for spec in NOMINAL_PARAMS}
-_FREQ = dict(unit='rad/s', low=0.0, high=1.0e5)
+_FREQ = {'unit': 'rad/s', 'low': 0.0, 'high': 1.0e5}
 _IDENTIFICATION_KEYS = {
     'natural_frequencies_rad_s': ParamSpec(name='identification.natural_frequencies_rad_s',
                                            default=[1.0], low_exclusive=True,
@@ -92,9 +92,11 @@ def _section(path: Path | str, document: Mapping[str, Any], name: str) -> dict[s
 
 def _legacy(document: Mapping[str, Any], base: ChainModel) -> Mapping[str, Any] | None:
     """
-    Return a chain document from a position_estimator parameter file, or None: what it leaves
-    out of the chain (identify wrote no dampers, a hand-made file maybe no masses) is
-    ``base``'s."""
+    Return a chain document from a position_estimator parameter file, or None.
+
+    What it leaves out of the chain (identify wrote no dampers, a hand-made file maybe no
+    masses) is ``base``'s.
+    """
     if not any(isinstance(v, Mapping) and 'ros__parameters' in v for v in document.values()):
         return None
     values = node_parameters(document, 'position_estimator')
@@ -127,7 +129,7 @@ def chain_from_mapping(document: Mapping[str, Any], path: Path | str = '<chain>'
     nominal = _section(path, document, 'nominal')
     found = _section(path, document, 'identification')
     for section, given, known in (('chain', chain, _CHAIN_KEYS), ('nominal', nominal,
-                                                                   _NOMINAL_KEYS),
+                                                                  _NOMINAL_KEYS),
                                   ('identification', found, {**_IDENTIFICATION_KEYS,
                                                              **dict.fromkeys(_FREE_FORM)})):
         extra = sorted(set(given) - set(known))
@@ -161,8 +163,10 @@ def chain_from_mapping(document: Mapping[str, Any], path: Path | str = '<chain>'
 
 def load_chain(path: Path | str, base: ChainModel | None = None) -> ChainModel:
     """
-    Read a chain file (a path, or a name in the package's config folder); ``base``
-    completes an old identify output."""
+    Read a chain file (a path, or a name in the package's config folder).
+
+    ``base`` completes an old identify output.
+    """
     from wave_control.config import config_file
 
     resolved = config_file(path)
@@ -206,4 +210,3 @@ def write_chain(path: Path | str, model: ChainModel, *, header: str = '') -> Pat
 def chain_parameters(path: Path | str) -> dict[str, Any]:
     """Return the flat ``chain.*``/``nominal.*``/``identification.*`` values of a chain file."""
     return load_chain(path).parameters()
-

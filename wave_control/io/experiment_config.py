@@ -70,8 +70,11 @@ class ExperimentConfig:
 
     def model_values(self) -> dict[str, dict[str, Any]]:
         """
-        Complete values of the model nodes (``torque_observer``, ``position_estimator``,
-        ``controller``), each completed from its chain file as the node completes them."""
+        Return the complete values of the model nodes.
+
+        ``torque_observer``, ``position_estimator`` and ``controller``, each completed from its
+        chain file as the node completes them.
+        """
         return complete_model_values(self.params, self.source.parent if self.source else None)
 
 
@@ -168,7 +171,7 @@ def experiment_from_mapping(document: Mapping[str, Any], source: Path | None = N
                             events=tuple(ordered), duration_s=clock, source=source)
 
 
-_TIME = dict(unit='s', low=0.0, high=1.0e6)
+_TIME = {'unit': 's', 'low': 0.0, 'high': 1.0e6}
 PHASE_SPECS: dict[str, tuple[ParamSpec, ...]] = {
     'impulse_test': (ParamSpec(name='duration_s', default=3.0, low_exclusive=True,
                                description='hold, pulse and ring', **_TIME),),
@@ -261,8 +264,11 @@ def complete_model_values(params: Mapping[str, Mapping[str, Any]], base: Path | 
 
 def validate_experiment(config: ExperimentConfig) -> None:
     """
-    Check every node's parameters before anything starts; raise :class:`ConfigFileError`
-    naming the node and the parameter (and both chain models when they differ)."""
+    Check every node's parameters before anything starts.
+
+    Raises :class:`ConfigFileError` naming the node and the parameter (and both chain models
+    when they differ).
+    """
     from wave_control.core.controller import ControllerConfig
     from wave_control.core.errors import ParameterError
     from wave_control.core.estimators import EstimatorConfig
@@ -289,7 +295,7 @@ def validate_experiment(config: ExperimentConfig) -> None:
         for key in ('rig_loads_kg', 'estimator_masses_kg'):
             given = event.data.get(key) if event.kind == 'load' else None
             if given is not None and len(given) != rig.n:
-                raise ConfigFileError(f"phase closed_loop: load_change.{key} has {len(given)} "
+                raise ConfigFileError(f'phase closed_loop: load_change.{key} has {len(given)} '
                                       f'entries but the chain has {rig.n} masses: allowed '
                                       f'exactly {rig.n}')
 

@@ -89,7 +89,7 @@ class Scenario:
 
     @property
     def samples(self) -> int:
-        """Number of samples in the run."""
+        """Return the number of samples in the run."""
         return round(self.duration_s * self.rig.rate_hz)
 
     @property
@@ -106,8 +106,10 @@ def _resolve_relative(name: str, base: Path | None) -> Path:
 
 def params_from_file(path: Path, node_name: str, specs: tuple[ParamSpec, ...]) -> dict[str, Any]:
     """
-    Return the parameters named in ``specs`` (or by a former name) that a ROS params file gives
-    ``node_name``."""
+    Return the parameters of ``specs`` that a ROS params file gives ``node_name``.
+
+    A parameter may be named there by a former name.
+    """
     return subset(node_parameters(load_yaml(path), node_name), specs)
 
 
@@ -131,8 +133,10 @@ def _section(document: Mapping[str, Any], name: str, node: str, specs: tuple[Par
 def model_chain(values: Mapping[str, Any], base: Path | None,
                 ) -> tuple[dict[str, Any], ChainModel | None, str]:
     """
-    Return a model node's values without ``chain_file``, the chain it names (or None) and how it
-    is named in messages."""
+    Return a model node's values without ``chain_file``, and the chain it names.
+
+    The chain (or None) comes with how it is named in messages.
+    """
     values = canonical((CHAIN_FILE_SPEC,), values)
     name = values.pop('chain_file', '')
     if not name:
@@ -143,7 +147,7 @@ def model_chain(values: Mapping[str, Any], base: Path | None,
 
 
 def observer_from_file(name: str | Path) -> ObserverConfig:
-    """Return the observer configuration a torque_observer parameter file gives (with its chain)."""
+    """Return the observer configuration of a torque_observer parameter file (and chain)."""
     path = config_file(name)
     values = params_from_file(path, 'torque_observer', _OBSERVER_SPECS)
     rest, chain, source = model_chain(values, path.parent)
@@ -154,8 +158,10 @@ def model_configs(estimator: Mapping[str, Any], controller: Mapping[str, Any],
                   observer: Mapping[str, Any], base: Path | None,
                   ) -> tuple[EstimatorConfig, ControllerConfig, ObserverConfig]:
     """
-    Return the three model nodes' configs, each completed from its chain file; their chain
-    models must agree (a :class:`ConfigFileError` names both)."""
+    Return the three model nodes' configs, each completed from its chain file.
+
+    Their chain models must agree (a :class:`ConfigFileError` names both).
+    """
     configs = []
     for section, cls, values in (('estimator', EstimatorConfig, estimator),
                                  ('controller', ControllerConfig, controller),
@@ -249,7 +255,7 @@ def scenario_from_mapping(document: Mapping[str, Any], base: Path | None = None)
 
 
 def reference_steps(value: Any, where: str) -> tuple[tuple[float, float], ...]:
-    """Reference steps ``[[time_s, x_ref_m], …]``; errors name ``where``."""
+    """Return the reference steps ``[[time_s, x_ref_m], …]``; errors name ``where``."""
     if value is None:
         return ()
     if not isinstance(value, list | tuple):

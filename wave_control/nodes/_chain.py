@@ -45,8 +45,11 @@ def chain_source_text(path: str) -> str:
 
 def load_chain_parameter(path: str, base: ChainModel | None = None) -> tuple[ChainModel, str]:
     """
-    Return the chain of a ``chain_file`` value set at run time (errors as :class:`ParameterError`);
-    ``base``, the node's chain, completes an old identify output."""
+    Return the chain of a ``chain_file`` value set at run time.
+
+    Errors are :class:`ParameterError`; ``base``, the node's chain, completes an old identify
+    output.
+    """
     try:
         return load_chain(path, base), chain_source_text(path)
     except WaveControlError as exc:

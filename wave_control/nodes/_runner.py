@@ -60,7 +60,7 @@ def run_node(factory: Callable[[], Node], args: Sequence[str] | None = None) -> 
 
 
 def parameter_files(args: Sequence[str] | None) -> list[str]:
-    """Return the ``--params-file`` arguments of a command line (``sys.argv`` when ``args`` is None)."""
+    """Return the ``--params-file`` arguments of a command line (``args`` None: sys.argv)."""
     argv = list(sys.argv if args is None else args)
     return [argv[i + 1] for i, arg in enumerate(argv[:-1]) if arg == '--params-file']
 

@@ -59,6 +59,7 @@ CONTRACT_TOPICS = {
 _INFINITE = (2_147_483_647, 4_294_967_295)  # rmw's infinite duration, as rosbag2 writes it
 _STAMPED = {'sensor_msgs/msg/JointState', 'diagnostic_msgs/msg/DiagnosticArray'}
 
+
 def message_class(msgtype: str) -> type:
     """Return the rclpy message class of ``pkg/msg/Type``."""
     package, _, name = msgtype.split('/')

@@ -108,4 +108,3 @@ def main(args: list[str] | None = None) -> int:
 
 if __name__ == '__main__':
     raise SystemExit(main())
-

@@ -1,7 +1,7 @@
 # Copyright 2026 wave_control maintainers
 # SPDX-License-Identifier: Apache-2.0
 """
-``wave-control check FILE…``: is a configuration file right, before anything runs?
+``wave-control check FILE…``: whether a configuration file is right, before anything runs.
 
 Tells the kind of each file — an experiment (``phases``), a scenario (``simulate``/``rig``…),
 a chain file (``chain``) or a ROS parameter file (``/**/<node>: ros__parameters``) — and
@@ -86,7 +86,7 @@ def configs_specs(node: str) -> tuple[ParamSpec, ...]:
 
 
 def file_kind(document: Mapping[str, Any]) -> str:
-    """experiment | scenario | chain | parameters."""
+    """Return the file's kind: experiment | scenario | chain | parameters."""
     from wave_control.io.experiment_config import is_experiment
     from wave_control.io.scenario import _SECTIONS
 

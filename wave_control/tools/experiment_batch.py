@@ -38,8 +38,10 @@ from wave_control.io.experiment_config import Event, ExperimentConfig
 def impulse_identification(config: ExperimentConfig, tau_hat: np.ndarray, event: Event,
                            estimator_values: dict[str, Any]) -> ChainIdentification:
     """
-    Identify the chain from the impulse phase's τ̂ (the pulse timing from the controller);
-    ``estimator_values`` are the estimator's complete values (its masses are the known ones)."""
+    Identify the chain from the impulse phase's τ̂ (the pulse timing from the controller).
+
+    ``estimator_values`` are the estimator's complete values (its masses are the known ones).
+    """
     controller = config.node_params('controller')
     observer = ObserverConfig.from_values(config.model_values()['torque_observer'])
     rate = float(config.node_params('motor_driver').get('rate_hz', 1000.0))
@@ -59,8 +61,10 @@ def impulse_identification(config: ExperimentConfig, tau_hat: np.ndarray, event:
 def write_identification(result: ChainIdentification, out_dir: Path,
                          estimator: EstimatorConfig, observer: ObserverConfig) -> Path:
     """
-    ``identified.yaml`` (a chain file, + .json, .png) as ``identify`` writes them; the
-    dampers are the estimator's (an impulse test does not fit them); returns the YAML path."""
+    Write ``identified.yaml`` (a chain file, + .json, .png) as ``identify`` writes them.
+
+    The dampers are the estimator's (an impulse test does not fit them); returns the YAML path.
+    """
     import json
 
     from wave_control.tools.identify import (
@@ -83,8 +87,10 @@ def write_identification(result: ChainIdentification, out_dir: Path,
 def reload_chain(values: dict[str, Any], path: Path, derive: Any,
                  explicit: frozenset[str]) -> tuple[dict[str, Any], Any]:
     """
-    Return a model node's complete values after ``chain_file`` is set to ``path`` at run time
-    (what the node's parameter callback computes), and the chain."""
+    Return a model node's complete values after ``chain_file`` is set to ``path``, and the chain.
+
+    This is what the node's parameter callback computes at run time.
+    """
     chain = load_chain(path)
     return rederive(values, chain, derive, explicit), chain
 

@@ -112,8 +112,11 @@ def _floats(values: np.ndarray) -> list[float]:
 def identified_chain(result: ChainIdentification, *, nominal: NominalMotor,
                      damping_n_s_m: tuple[float, ...]) -> ChainModel:
     """
-    Return the chain model of an identification: the known masses, the fitted stiffnesses, the
-    model's dampers (an impulse test does not fit them) and the modes found."""
+    Return the chain model of an identification.
+
+    The known masses, the fitted stiffnesses, the model's dampers (an impulse test does not fit
+    them) and the modes found.
+    """
     return ChainModel(
         masses_kg=tuple(_floats(result.masses_kg)),
         stiffness_n_m=tuple(_floats(result.stiffness_n_m)),

@@ -59,7 +59,7 @@ def open_loop_commands(scenario: Scenario) -> np.ndarray:
 
 
 def command_function(scenario: Scenario) -> CommandFn:
-    """Return the per-sample command: the excitation, plus the hold loop and pulse under ``hold``."""
+    """Return the per-sample command: the excitation, plus hold loop and pulse under ``hold``."""
     commands = open_loop_commands(scenario)
     if scenario.control == 'hold':
         hold = HoldLoop(scenario.hold)
@@ -166,7 +166,7 @@ def closed_loop_metrics(scenario: Scenario, closed: ClosedLoopRecord) -> dict[st
 
 def simulate_experiment(config: ExperimentConfig, out: Path, *, plot: bool = False,
                         ) -> dict[str, Any]:
-    """Return an experiment file in one process; the bag and report as ``experiment`` leaves them."""
+    """Run an experiment file in one process; bag and report as ``experiment`` leaves them."""
     from wave_control.tools.analyze import analyze
     from wave_control.tools.experiment_batch import run_experiment_batch
 
@@ -193,7 +193,7 @@ def simulate_experiment(config: ExperimentConfig, out: Path, *, plot: bool = Fal
 
 
 def scenario_metadata(scenario: Scenario) -> dict[str, str]:
-    """Custom bag metadata that lets ``identify`` know how the data was taken."""
+    """Return custom bag metadata that lets ``identify`` know how the data was taken."""
     data = {'wave_control.boundary': scenario.boundary,
             'wave_control.control': scenario.control}
     if scenario.control == 'hold':

@@ -45,7 +45,7 @@ ESTIMATOR_PARAMS: tuple[ParamSpec, ...] = (
               unit='rad/s', low=0.0, low_exclusive=True, high=1.0e5, runtime=True,
               field='frequencies_rad_s',
               description='fixed-base natural frequencies the factoriser filters are built at '
-                          '(default: the chain file\'s identified ones, else computed)'),
+                          "(default: the chain file's identified ones, else computed)"),
     ParamSpec(name='identification.measured_frequencies_rad_s', default=_DEFAULT_FREQUENCIES,
               unit='rad/s', low=0.0, high=1.0e5,
               description='frequencies measured by the impulse test (informational)'),
@@ -103,7 +103,7 @@ ESTIMATOR_PARAMS: tuple[ParamSpec, ...] = (
 def estimator_derived(chain: ChainModel, _values: Mapping[str, Any] | None = None,
                       ) -> list[Derived]:
     """
-    What the estimator takes from the chain model (given values are checked against it).
+    Return what the estimator takes from the chain model (given values are checked).
 
     The chain and nominal motor are the model itself (a different value is refused); the
     factoriser's frequencies (identified, else computed) and band map (1..n) are warned about.
@@ -154,8 +154,10 @@ class EstimatorConfig(SampledChain):
     def complete(cls, values: Mapping[str, Any] | None = None, chain: ChainModel | None = None,
                  source: str = 'the chain model') -> dict[str, Any]:
         """
-        Flat values completed from ``chain`` (see :func:`estimator_derived`); without a chain the
-        ``chain.*`` values given are the model."""
+        Complete flat values from ``chain`` (see :func:`estimator_derived`).
+
+        Without a chain the ``chain.*`` values given are the model.
+        """
         return complete(ESTIMATOR_PARAMS, estimator_derived, values or {}, chain, source)
 
     @classmethod
