@@ -115,8 +115,6 @@ def test_qos_overrides_from_a_params_file_take_effect(context_with_params):
         node.destroy_node()
 
 
-@pytest.mark.xfail(strict=False, reason='refuse_unknown (nodes/_params.py) runs before the '
-                   'QoS parameters exist and refuses them; issue 17 item 5 (integrator)')
 def test_a_node_takes_qos_overrides_from_its_params_file(start_node, probe):
     observer = start_node('torque_observer', {'qos_overrides': {
         '/motor/joint_states': {'subscription': {'reliability': 'best_effort'}}}})
