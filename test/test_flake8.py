@@ -15,9 +15,7 @@ import pytest
 
 REPO = Path(__file__).resolve().parents[1]
 PATHS = ('wave_control', 'test', 'launch', 'setup.py')
-# Being rewritten by the integrator in this session (issue 17 items 2 and 5): lint them once
-# that has landed, then empty this list.
-PENDING = ('wave_control/nodes/_params.py', 'wave_control/nodes/motor_driver.py')
+PENDING: tuple[str, ...] = ()
 
 
 @pytest.mark.flake8

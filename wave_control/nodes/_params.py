@@ -86,7 +86,8 @@ def _checked(spec: ParamSpec, value: Any) -> Any:
 
 def declare(node: Node, specs: Iterable[ParamSpec], *, defaults: Mapping[str, Any] | None = None,
             refuse: bool = True) -> dict[str, Any]:
-    """Declare every spec on ``node``; return the checked values (flat names).
+    """
+    Declare every spec on ``node``; return the checked values (flat names).
 
     ``defaults`` replaces spec defaults (values derived from the chain model). A former name
     (``spec.aliases``) still works, with a WARN naming the new one. Raises
@@ -130,7 +131,7 @@ SHARED_KEY = '/**'
 
 
 def _ros_arguments(argv: list[str]) -> tuple[list[str], list[str]]:
-    """The ``--params-file`` paths and ``-p`` parameter names of a command line."""
+    """Return the ``--params-file`` paths and ``-p`` parameter names of a command line."""
     files, names = [], []
     for i, arg in enumerate(argv[:-1]):
         if arg == '--params-file':
@@ -151,7 +152,8 @@ def _applies(key: str, node: Node) -> bool:
 
 
 def given_parameters(node: Node, argv: list[str] | None = None) -> tuple[set[str], set[str]]:
-    """Names given to ``node`` by its command line: (for it alone, shared by ``/**``).
+    """
+    Names given to ``node`` by its command line: (for it alone, shared by ``/**``).
 
     Read from the parameter files and ``-p`` arguments themselves, as rcl applies them.
     """
@@ -187,7 +189,8 @@ def _known_anywhere() -> set[str]:
 
 
 def refuse_unknown(node: Node) -> None:
-    """Raise :class:`ParameterError` for a parameter given to ``node`` that it does not have.
+    """
+    Raise :class:`ParameterError` for a parameter given to ``node`` that it does not have.
 
     ROS ignores undeclared parameters silently, so a misspelt gain would run with its default;
     here it stops the node and names the closest parameter it does have. A ``/**:`` block
@@ -202,7 +205,7 @@ def refuse_unknown(node: Node) -> None:
                       and name not in known and not name.startswith('qos_overrides.'))
     if not unknown:
         return
-    declared = [name for name in node.get_parameters_by_prefix('')]
+    declared = list(node.get_parameters_by_prefix(''))
     hints = []
     for name in unknown:
         close = difflib.get_close_matches(name, declared, n=1)
@@ -212,12 +215,14 @@ def refuse_unknown(node: Node) -> None:
 
 
 Prepare = Callable[[Mapping[str, Any]], Callable[[], None] | None]
-"""Checks run-time changes (raises :class:`ParameterError` to refuse them) and returns what
+"""
+Checks run-time changes (raises :class:`ParameterError` to refuse them) and returns what
 applies them, or None."""
 
 
 def guard_changes(node: Node, specs: Iterable[ParamSpec], prepare: Prepare) -> None:
-    """Refuse bad run-time ``set_parameters`` with a reason; apply accepted ones after the set.
+    """
+    Refuse bad run-time ``set_parameters`` with a reason; apply accepted ones after the set.
 
     The on-set callback checks every value against its spec and calls ``prepare`` with the
     checked changes (current names; a former name is mapped), which validates the combination

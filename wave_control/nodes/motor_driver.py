@@ -1,6 +1,7 @@
 # Copyright 2026 wave_control maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""``motor_driver``: the motor (simulated rig) as the only sensor of the chain.
+"""
+``motor_driver``: the motor (simulated rig) as the only sensor of the chain.
 
 Publishes ``motor/joint_states`` (θ, ω, τ_m = k_tn i_meas), ``encoders/joint_states``
 (verification only), ``/diagnostics`` and, in lockstep, ``/clock``; subscribes
