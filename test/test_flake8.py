@@ -15,7 +15,6 @@ import pytest
 
 REPO = Path(__file__).resolve().parents[1]
 PATHS = ('wave_control', 'test', 'launch', 'setup.py')
-PENDING: tuple[str, ...] = ()
 
 
 @pytest.mark.flake8
@@ -23,5 +22,5 @@ PENDING: tuple[str, ...] = ()
 def test_flake8(monkeypatch):
     monkeypatch.chdir(REPO)  # ament_flake8 walks the working directory for AMENT_IGNORE
     rc, errors = main_with_errors(argv=['--config', str(REPO / 'test' / 'ament_flake8.ini'),
-                                        *PATHS, '--exclude', *PENDING])
+                                        *PATHS])
     assert rc == 0, f'Found {len(errors)} code style errors / warnings:\n' + '\n'.join(errors)

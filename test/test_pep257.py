@@ -11,12 +11,11 @@ import pytest
 
 REPO = Path(__file__).resolve().parents[1]
 PATHS = ('wave_control', 'test', 'launch', 'setup.py')
-PENDING: tuple[str, ...] = ()
 
 
 @pytest.mark.linter
 @pytest.mark.pep257
 def test_pep257(monkeypatch):
     monkeypatch.chdir(REPO)
-    rc = main(argv=[*PATHS, '--exclude', *PENDING])
+    rc = main(argv=[*PATHS])
     assert rc == 0, 'Found code style errors / warnings'
