@@ -13,6 +13,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from wave_control.core.controller import ControlInput, Controller
+from wave_control.core.delay import DelayCompensator, TransportDelay
 from wave_control.core.estimators import PositionEstimator
 from wave_control.core.observer import TorqueObserver
 from wave_control.core.record import RunRecord
@@ -26,8 +27,13 @@ control paths never use it."""
 
 
 def run_pipeline(rig: Rig, count: int, command: CommandFn,
-                 observer: TorqueObserver | None = None) -> RunRecord:
-    """Run ``count`` samples; returns every signal as arrays."""
+                 observer: TorqueObserver | None = None,
+                 delay: TransportDelay | None = None) -> RunRecord:
+    """Run ``count`` samples; returns every signal as arrays.
+
+    ``delay``: the commands reach the rig late (:class:`~wave_control.core.delay.TransportDelay`);
+    the record keeps the commands as computed.
+    """
     n = rig.config.n
     rows = np.zeros((count, 8))
     positions = np.zeros((count, n))
@@ -42,6 +48,9 @@ def run_pipeline(rig: Rig, count: int, command: CommandFn,
                    motor.effort_n_m, truth.reflected_torque_n_m, tau_hat, torque)
         positions[k] = truth.positions_m
         velocities[k] = truth.velocities_m_s
+        if delay is not None:
+            delay.push(k, torque)
+            torque = delay.applied(k)
         rig.advance(torque)
     return RunRecord(
         time_s=rows[:, 0],
@@ -102,11 +111,15 @@ def step_reference(steps: Sequence[tuple[float, float]]) -> Callable[[float], fl
 def run_closed_loop(rig: Rig, count: int, *, observer: TorqueObserver,
                     estimator: PositionEstimator, controller: Controller,
                     reference: Callable[[float], float], feedback: str = 'estimate',
-                    load_changes: Sequence[LoadChange] = ()) -> ClosedLoopRecord:
+                    load_changes: Sequence[LoadChange] = (),
+                    delay: TransportDelay | None = None,
+                    compensator: DelayCompensator | None = None) -> ClosedLoopRecord:
     """The whole graph in one loop: rig → observer → estimator → controller → rig.
 
     ``feedback='encoder'`` hands the controller the verification encoders instead of the
-    estimate (a baseline that exists only here, for comparison).
+    estimate (a baseline that exists only here, for comparison). ``delay`` delays the
+    commands on their way to the rig; ``compensator`` predicts the controller's input to the
+    time its command acts (both :mod:`wave_control.core.delay`).
     """
     n = rig.config.n
     estimates = np.zeros((count, n))
@@ -131,11 +144,16 @@ def run_closed_loop(rig: Rig, count: int, *, observer: TorqueObserver,
             positions, velocities = truth.positions_m, truth.velocities_m_s
         x_ref = reference(t)
         references[k] = x_ref
-        torque = controller.update(ControlInput(t, motor.position_rad, motor.velocity_rad_s,
-                                                tau_hat, positions, velocities, x_ref))
+        sample = ControlInput(t, motor.position_rad, motor.velocity_rad_s, tau_hat, positions,
+                              velocities, x_ref)
+        if compensator is not None:
+            sample = compensator.predict(sample)
+        torque = controller.update(sample)
+        if compensator is not None:
+            compensator.sent(torque)
         phases.append(controller.phase)
         return torque
 
-    record = run_pipeline(rig, count, command, observer)
+    record = run_pipeline(rig, count, command, observer, delay)
     return ClosedLoopRecord(record, estimates, estimate_velocities, components, references,
                             phases)

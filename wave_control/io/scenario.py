@@ -26,12 +26,17 @@ Relative paths are looked up next to the scenario file, then in the package's co
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from wave_control.config import config_file
 from wave_control.core.controller import CONTROLLER_PARAMS, ControllerConfig
+from wave_control.core.delay import (
+    DELAY_COMPENSATION_PARAMS,
+    DelayCompensationConfig,
+    split_delay_params,
+)
 from wave_control.core.errors import ConfigFileError
 from wave_control.core.estimators import ESTIMATOR_PARAMS, EstimatorConfig
 from wave_control.core.excitation import Excitation
@@ -52,6 +57,13 @@ SIMULATE_PARAMS: tuple[ParamSpec, ...] = (
                           'or the controller (its mode in the controller section)'),
     ParamSpec(name='feedback', default='estimate', choices=('estimate', 'encoder'),
               description='closed loop: the estimate, or (a baseline only here) the encoders'),
+    ParamSpec(name='transport_delay_periods', default=0.0, unit='periods', low=0.0,
+              high=1000.0, description='commands reach the rig this many sample periods after '
+              'the sample they answer (fractions act within the period)'),
+    ParamSpec(name='jitter_periods', default=0.0, unit='periods', low=0.0, high=1000.0,
+              description='plus a seeded uniform random delay in [0, this] per command'),
+    ParamSpec(name='delay_seed', default=0, low=0, high=2**31 - 1,
+              description='seed of the jitter'),
 )
 _SECTIONS = {'rig', 'rig_params_file', 'observer', 'observer_params_file', 'estimator',
              'estimator_params_file', 'controller', 'controller_params_file', 'simulate'}
@@ -73,6 +85,10 @@ class Scenario:
     storage: str
     reference_steps: tuple[tuple[float, float], ...] = ()
     load_changes: tuple[LoadChange, ...] = ()
+    transport_delay_periods: float = 0.0
+    jitter_periods: float = 0.0
+    delay_seed: int = 0
+    delay_compensation: DelayCompensationConfig = field(default_factory=DelayCompensationConfig)
 
     @property
     def samples(self) -> int:
@@ -129,8 +145,9 @@ def scenario_from_mapping(document: Mapping[str, Any], base: Path | None = None)
     sim = resolve(SIMULATE_PARAMS, section)
     estimator_values = _section(document, 'estimator', 'position_estimator', ESTIMATOR_PARAMS,
                                 base, 'position_estimator.yaml')
-    controller_values = _section(document, 'controller', 'controller', CONTROLLER_PARAMS, base,
-                                 'controller.yaml')
+    controller_values, compensation = split_delay_params(_section(
+        document, 'controller', 'controller', CONTROLLER_PARAMS + DELAY_COMPENSATION_PARAMS,
+        base, 'controller.yaml'))
     return Scenario(
         rig=rig,
         observer=ObserverConfig.from_params(observer_values),
@@ -144,6 +161,10 @@ def scenario_from_mapping(document: Mapping[str, Any], base: Path | None = None)
         storage=str(sim['storage']),
         reference_steps=steps,
         load_changes=changes,
+        transport_delay_periods=float(sim['transport_delay_periods']),
+        jitter_periods=float(sim['jitter_periods']),
+        delay_seed=int(sim['delay_seed']),
+        delay_compensation=DelayCompensationConfig.from_params(compensation),
     )
 
 

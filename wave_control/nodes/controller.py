@@ -28,6 +28,12 @@ from wave_control.core.controller import (
     Controller,
     ControllerConfig,
 )
+from wave_control.core.delay import (
+    DELAY_COMPENSATION_PARAMS,
+    DelayCompensationConfig,
+    DelayCompensator,
+    split_delay_params,
+)
 from wave_control.core.errors import ParameterError
 from wave_control.core.pairing import StampPairer
 from wave_control.core.params import ParamSpec
@@ -66,11 +72,15 @@ class ControllerNode(BusNode):
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__('controller', **kwargs)
-        values = declare(self, CONTROLLER_PARAMS + NODE_PARAMS + REALTIME_PARAMS)
+        values = declare(self, CONTROLLER_PARAMS + NODE_PARAMS + REALTIME_PARAMS
+                         + DELAY_COMPENSATION_PARAMS)
         self._n_masses = values['n_masses']
         self._check_target(values['target_mass'])
         self._values = {k: v for k, v in values.items() if k in _CONTROLLER_NAMES}
         self.controller = Controller(ControllerConfig.from_params(self._values))
+        self._delay_values = split_delay_params(values)[1]
+        self.compensator = DelayCompensator(DelayCompensationConfig.from_params(
+            self._delay_values), 1.0 / values['rate_hz'])
         self.done = False
         self.reference_m = values['reference_m']
         self._hold_needs_estimate = values['hold_needs_estimate']
@@ -93,7 +103,8 @@ class ControllerNode(BusNode):
         self._diagnostics = Diagnostics(self)
         self._error_text = ''
         self._seen = (0, 0)  # (observer samples, commands) at the last diagnostics
-        guard_changes(self, CONTROLLER_PARAMS + NODE_PARAMS + REALTIME_PARAMS, self._apply_changes)
+        guard_changes(self, CONTROLLER_PARAMS + NODE_PARAMS + REALTIME_PARAMS
+                      + DELAY_COMPENSATION_PARAMS, self._apply_changes)
         self.create_timer(values['diagnostics_period_s'], self._publish_diagnostics)
         self.get_logger().info(f"mode {self._values['mode']}, target mass_"
                                f"{self._values['target_mass']}")
@@ -110,6 +121,10 @@ class ControllerNode(BusNode):
         values.update({k: v for k, v in changes.items() if k in _CONTROLLER_NAMES})
         self.controller.configure(ControllerConfig.from_params(values))
         self._values = values
+        delay = split_delay_params(changes)[1]
+        if delay:
+            self._delay_values = {**self._delay_values, **delay}
+            self.compensator.configure(DelayCompensationConfig.from_params(self._delay_values))
         if 'max_gap_s' in changes:
             self._observer_in.max_gap_s = self._estimator_in.max_gap_s = changes['max_gap_s']
         if 'reference_m' in changes:
@@ -166,9 +181,12 @@ class ControllerNode(BusNode):
             position, velocity, tau_hat = observed
             if self._values['mode'] == 'hold':  # the hold loop uses the motor alone
                 positions, velocities = [0.0] * len(positions), [0.0] * len(velocities)
-            torque = self.controller.update(ControlInput(
-                stamp * 1e-9, position, velocity, tau_hat, positions, velocities,
-                self.reference_m))
+            sample = ControlInput(stamp * 1e-9, position, velocity, tau_hat, positions,
+                                  velocities, self.reference_m)
+            compensator = self.compensator
+            torque = self.controller.update(
+                compensator.predict(sample) if compensator.enabled else sample)
+            compensator.sent(torque)
         self._command.data = [torque]
         self._command.layout.dim[0].label = f'stamp={stamp}'
         self._command_pub.publish(self._command)

@@ -16,6 +16,7 @@ import numpy as np
 
 from wave_control.config import config_file
 from wave_control.core.controller import Controller
+from wave_control.core.delay import DelayCompensator, TransportDelay
 from wave_control.core.estimators import PositionEstimator
 from wave_control.core.estimators.factoriser import band_labels
 from wave_control.core.hold import HoldLoop
@@ -73,17 +74,28 @@ def command_function(scenario: Scenario) -> CommandFn:
 def run(scenario: Scenario) -> RunRecord:
     """Run an open-loop or hold scenario on a fresh rig, with the observer."""
     return run_pipeline(Rig(scenario.rig), scenario.samples, command_function(scenario),
-                        TorqueObserver(scenario.observer))
+                        TorqueObserver(scenario.observer), transport_delay(scenario))
+
+
+def transport_delay(scenario: Scenario) -> TransportDelay | None:
+    """The scenario's command delay (``simulate.transport_delay_periods``, ``jitter_periods``)."""
+    if not scenario.transport_delay_periods and not scenario.jitter_periods:
+        return None
+    return TransportDelay(scenario.transport_delay_periods, scenario.jitter_periods,
+                          scenario.delay_seed)
 
 
 def run_closed(scenario: Scenario) -> ClosedLoopRecord:
     """Run a closed-loop scenario: rig, observer, estimator and controller in one loop."""
+    compensation = scenario.delay_compensation
     return run_closed_loop(
         Rig(scenario.rig), scenario.samples, observer=TorqueObserver(scenario.observer),
         estimator=PositionEstimator(scenario.estimator),
         controller=Controller(scenario.controller),
         reference=step_reference(scenario.reference_steps), feedback=scenario.feedback,
-        load_changes=scenario.load_changes)
+        load_changes=scenario.load_changes, delay=transport_delay(scenario),
+        compensator=DelayCompensator(compensation, scenario.rig.period_s)
+        if compensation.periods > 0 else None)
 
 
 def estimate_offline(scenario: Scenario, record: RunRecord) -> ClosedLoopRecord:

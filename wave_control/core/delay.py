@@ -1,0 +1,162 @@
+"""Transport delay between the controller and the drive, and its compensation.
+
+:class:`TransportDelay` is the delay in a simulation: the command answering sample ``k``
+(computed at ``t_k``) reaches the drive ``transport_delay_periods`` + a seeded jitter
+(uniform in ``[0, jitter_periods]``) periods later and acts from then on, until a newer
+command arrives (a command older than the one in force is dropped, as the driver does). The
+rig advances one period with the time-weighted mean of the commands in force during it, so a
+delay of 0 is exactly the undelayed loop and a fractional delay is resolved within the period.
+
+:class:`DelayCompensator` is the controller's side (a Smith-predictor-like state prediction,
+off by default): before the control law runs, the motor's state is predicted ``periods``
+periods ahead — to the time the command being computed will act — by integrating the rigid
+motor ``J ω̇ = u − τ̂ − B ω`` under the commands already sent and not yet acting (the
+reflected torque held at the observer's τ̂), and the estimated chain positions are moved
+ahead by their estimated velocities. The control law then answers the state it will act on.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+import random
+from collections import deque
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+from wave_control.core.controller import ControlInput
+from wave_control.core.params import ParamSpec, resolve
+
+DELAY_COMPENSATION_PARAMS: tuple[ParamSpec, ...] = (
+    ParamSpec(name='delay_compensation.periods', default=0.0, unit='periods', low=0.0,
+              high=1000.0, runtime=True,
+              description='predict the state this many sample periods ahead (the delay from '
+                          'a sample to its command acting at the drive); 0 = off'),
+    ParamSpec(name='delay_compensation.inertia_kg_m2', default=6.42e-6, unit='kg m^2',
+              low=0.0, low_exclusive=True, high=10.0, runtime=True, source='the paper (J_m)',
+              description='motor inertia of the prediction'),
+    ParamSpec(name='delay_compensation.damping_n_m_s_rad', default=1.0e-5, unit='N m s/rad',
+              low=0.0, high=10.0, runtime=True, description='motor damping of the prediction'),
+    ParamSpec(name='delay_compensation.chain', default=True, runtime=True,
+              description='also move the estimated chain positions ahead by their velocities'),
+)
+
+
+def split_delay_params(values: Mapping[str, Any]) -> tuple[dict[str, Any], dict[str, Any]]:
+    """(the other parameters, the ``delay_compensation.*`` ones) of a flat mapping."""
+    rest = {k: v for k, v in values.items() if not k.startswith('delay_compensation.')}
+    return rest, {k: v for k, v in values.items() if k.startswith('delay_compensation.')}
+
+
+@dataclass(frozen=True, kw_only=True)
+class DelayCompensationConfig:
+    """Prediction horizon [periods], motor inertia [kg m²] and damping [N m s/rad]."""
+
+    periods: float = 0.0
+    inertia_kg_m2: float = 6.42e-6
+    damping_n_m_s_rad: float = 1.0e-5
+    chain: bool = True
+
+    @classmethod
+    def from_params(cls, values: Mapping[str, Any] | None = None) -> DelayCompensationConfig:
+        """Build from flat ``delay_compensation.*`` names (checked against their specs)."""
+        p = resolve(DELAY_COMPENSATION_PARAMS, values or {})
+        return cls(periods=p['delay_compensation.periods'],
+                   inertia_kg_m2=p['delay_compensation.inertia_kg_m2'],
+                   damping_n_m_s_rad=p['delay_compensation.damping_n_m_s_rad'],
+                   chain=p['delay_compensation.chain'])
+
+
+class DelayCompensator:
+    """Predicts the controller's input to the time its command will act (see the module)."""
+
+    def __init__(self, config: DelayCompensationConfig, period_s: float) -> None:
+        self.period_s = period_s
+        self._sent: deque[float] = deque()
+        self.configure(config)
+
+    def configure(self, config: DelayCompensationConfig) -> None:
+        """New settings from the next sample (the commands in flight are kept)."""
+        self.config = config
+        self._sent = deque(self._sent, maxlen=max(1, math.ceil(config.periods)))
+
+    @property
+    def enabled(self) -> bool:
+        """False when the horizon is 0 (inputs pass unchanged)."""
+        return self.config.periods > 0.0
+
+    def predict(self, sample: ControlInput) -> ControlInput:
+        """The sample as it will be when the command now computed acts."""
+        c = self.config
+        if c.periods <= 0.0:
+            return sample
+        horizon = c.periods * self.period_s
+        theta, omega = sample.motor_position_rad, sample.motor_velocity_rad_s
+        tau = sample.reflected_torque_n_m
+        if not math.isfinite(tau):
+            tau = 0.0
+        # The commands in flight act in the order they were sent; the oldest may be partly
+        # acting already (a fractional horizon). Older than the buffer: the last one sent.
+        sent = list(self._sent)
+        whole = math.floor(c.periods)
+        steps: list[tuple[float, float]] = []  # (command, duration [s])
+        fraction = c.periods - whole
+        if fraction > 1e-12:
+            steps.append((sent[-(whole + 1)] if len(sent) > whole else
+                          (sent[0] if sent else 0.0), fraction * self.period_s))
+        for back in range(whole, 0, -1):
+            steps.append((sent[-back] if len(sent) >= back else (sent[0] if sent else 0.0),
+                          self.period_s))
+        j, b = c.inertia_kg_m2, c.damping_n_m_s_rad
+        for command, h in steps:
+            acceleration = (command - tau - b * omega) / j
+            theta += omega * h + 0.5 * acceleration * h * h
+            omega += acceleration * h
+        positions = sample.positions_m
+        if c.chain:
+            positions = [x + v * horizon for x, v in zip(positions, sample.velocities_m_s,
+                                                          strict=True)]
+        return sample._replace(motor_position_rad=theta, motor_velocity_rad_s=omega,
+                               positions_m=positions)
+
+    def sent(self, command_n_m: float) -> None:
+        """Remember the command just sent (it is in flight for the next ``periods``)."""
+        self._sent.append(command_n_m)
+
+
+class TransportDelay:
+    """Commands reaching the drive late, with seeded jitter (see the module)."""
+
+    def __init__(self, delay_periods: float = 0.0, jitter_periods: float = 0.0,
+                 seed: int = 0) -> None:
+        self.delay_periods = delay_periods
+        self.jitter_periods = jitter_periods
+        self._random = random.Random(seed)
+        self._pending: list[tuple[float, int, float]] = []  # (arrival [periods], k, command)
+        self._index = -1
+        self._command = 0.0
+        self.dropped = 0
+
+    def push(self, k: int, command_n_m: float) -> None:
+        """The command answering sample ``k`` leaves the controller at ``t_k``."""
+        jitter = self._random.uniform(0.0, self.jitter_periods) if self.jitter_periods else 0.0
+        heapq.heappush(self._pending, (k + self.delay_periods + jitter, k, command_n_m))
+
+    def applied(self, period: int) -> float:
+        """Mean torque command [N m] at the drive over ``[t_period, t_period+1)``."""
+        start = float(period)
+        now = start
+        total = 0.0
+        pending = self._pending
+        while pending and pending[0][0] < period + 1:
+            arrival, k, command = heapq.heappop(pending)
+            if k < self._index:  # overtaken by a newer command: the driver drops it
+                self.dropped += 1
+                continue
+            at = max(arrival, now)
+            total += self._command * (at - now)
+            now = at
+            self._index, self._command = k, command
+        total += self._command * (period + 1 - now)
+        return total / (period + 1 - start)
