@@ -81,13 +81,33 @@ def summary_table(metrics: dict) -> str:
                     + (f", latency p50 {loop['latency_p50_s'] * 1e3:.3f} ms p99 "
                        f"{loop['latency_p99_s'] * 1e3:.3f} ms" if 'latency_p50_s' in loop
                        else ''))
+    rt = metrics.get('realtime')
+    if rt:
+        def ms(value) -> str:
+            return '—' if value is None else f'{value * 1e3:.3f}'
+        rows.append(f"realtime at the driver: {rt['cycles_on_time_fraction']:.3%} of cycles on "
+                    f"time ({rt['late_ticks']} late, {rt['overrun_cycles']} skipped), "
+                    f"{rt['late_commands']} late commands, {rt['stale_command_samples']} stale "
+                    f"samples, latency p50 {ms(rt['latency_p50_s'])} ms p99 "
+                    f"{ms(rt['latency_p99_s'])} ms max {ms(rt['latency_max_s'])} ms")
+    experiment = metrics.get('experiment')
+    if experiment and 'graph' in experiment:
+        rows.append(f"graph {experiment['graph']}, recorder {experiment['recorder']}, "
+                    f"mode {experiment['mode']}, {experiment['wall_time_s']:.1f} s")
     return '\n'.join(rows)
 
 
 def _experiment(args: argparse.Namespace) -> int:
-    from wave_control.tools.experiment import run_experiment
+    from wave_control.tools.experiment import run_experiment, run_repeated
 
-    metrics = run_experiment(args.config, args.out, mode=args.mode,
+    if args.repeat > 1:
+        result = run_repeated(args.config, args.out, args.repeat, mode=args.mode,
+                              graph=args.graph, recorder=args.recorder,
+                              realtime_priority=args.realtime_priority)
+        print(result['table'])
+        return 0 if result['completed'] == args.repeat else 1
+    metrics = run_experiment(args.config, args.out, mode=args.mode, graph=args.graph,
+                             recorder=args.recorder, realtime_priority=args.realtime_priority,
                              progress=not args.no_progress)
     print(summary_table(metrics))
     print(f'report: {args.out}/report.md (bag: {args.out}/bag)')
@@ -106,10 +126,34 @@ def _bench(args: argparse.Namespace) -> int:
 
     from wave_control.tools.bench import bench, table
 
+    if args.experiment:
+        from wave_control.tools.bench import experiment_comparison, experiment_table
+
+        print(experiment_table(experiment_comparison(
+            args.experiment, Path(args.out), realtime_priority=args.realtime_priority,
+            recorder=None if args.recorder == 'none' else args.recorder)))
+        print(f'wrote {args.out}/experiment.json')
+        return 0
     rates = [float(r) for r in args.rates.split(',')]
     print(table(bench(duration_s=args.duration, rates=rates, out=Path(args.out),
-                      realtime_priority=args.realtime_priority, runs=args.runs)))
+                      realtime_priority=args.realtime_priority, runs=args.runs,
+                      recorder=args.recorder)))
     print(f'wrote {args.out}/bench.json')
+    return 0
+
+
+def _delay_table(args: argparse.Namespace) -> int:
+    import json
+    from pathlib import Path
+
+    from wave_control.tools.delay_table import delay_table, format_table
+
+    result = delay_table([float(d) for d in args.delays.split(',')], jitter=args.jitter,
+                         seed=args.seed)
+    print(format_table(result))
+    if args.out:
+        Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.out).write_text(json.dumps(result, indent=2) + '\n', encoding='utf-8')
     return 0
 
 
@@ -172,6 +216,18 @@ def build_parser() -> argparse.ArgumentParser:
     exp.add_argument('--out', required=True, help='output folder (bag, report, logs)')
     exp.add_argument('--mode', choices=('lockstep', 'realtime'), default=None,
                      help="override the file's driver mode")
+    exp.add_argument('--graph', choices=('composed', 'processes'), default=None,
+                     help="override the file's graph (default: composed in realtime, "
+                     'processes in lockstep)')
+    exp.add_argument('--recorder', choices=('inprocess', 'process'), default=None,
+                     help="override the file's recorder (inprocess: a writer thread inside "
+                     'composed; process: the bag_recorder node)')
+    exp.add_argument('--repeat', type=int, default=1, choices=range(1, 1000), metavar='N',
+                     help='run N times (OUT/run_01 ...), count the runs that complete; exit '
+                     'code 0 only if all did')
+    exp.add_argument('--realtime-priority', type=int, default=0, choices=range(0, 98),
+                     metavar='0-97', help='SCHED_FIFO priority of the control nodes (the driver '
+                     'one above); 0 = the normal scheduler')
     exp.add_argument('--no-progress', action='store_true', help='no progress bar')
     exp.set_defaults(run=_experiment)
     cmp_ = commands.add_parser('compare', help='several runs side by side')
@@ -187,7 +243,23 @@ def build_parser() -> argparse.ArgumentParser:
     ben.add_argument('--realtime-priority', type=int, default=0, choices=range(0, 98),
                      metavar='0-97', help='SCHED_FIFO priority of the nodes (the driver one '
                      'above); 0 = the normal scheduler')
+    ben.add_argument('--recorder', choices=('none', 'process', 'inprocess'), default='none',
+                     help='record the graph runs too: a bag_recorder process, or inside '
+                     'composed (composed --record); with --experiment: the realtime run\'s '
+                     'recorder (default: the experiment\'s)')
+    ben.add_argument('--experiment', default='', metavar='FILE',
+                     help='instead: run this experiment in realtime and in lockstep and print '
+                     'their loop, CPU, step and estimation figures side by side')
     ben.set_defaults(run=_bench)
+    dly = commands.add_parser('delay-table', help='transport delay vs overshoot, settling '
+                              'and the hold loop, with and without compensation (batch)')
+    dly.add_argument('--delays', default='0,1,2,3,4,5',
+                     help='comma-separated delays [sample periods; 1 ms at 1 kHz]')
+    dly.add_argument('--jitter', type=float, default=0.0,
+                     help='plus a seeded uniform jitter in [0, this] periods')
+    dly.add_argument('--seed', type=int, default=1, help='seed of the jitter')
+    dly.add_argument('--out', default='', help='also write the figures as JSON here')
+    dly.set_defaults(run=_delay_table)
     flt = commands.add_parser('faults', help='inject faults into a live graph, print a table')
     flt.add_argument('--out', default='out/faults', help='folder for faults.json, bags, logs')
     flt.add_argument('--rate-hz', type=float, default=1000.0, help='driver rate [Hz]')

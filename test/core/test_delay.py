@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 
@@ -45,7 +47,7 @@ def test_jitter_is_seeded_and_overtaken_commands_are_dropped():
     c = _applied(delay, commands)
     assert a == b and a != c
     assert delay.dropped > 0  # jitter of 3 periods reorders some commands
-    assert all(x <= y + 1e-12 for x, y in zip(c, c[1:], strict=False))  # never an older one
+    assert all(x <= y + 1e-12 for x, y in itertools.pairwise(c))  # never an older one
 
 
 def test_compensation_off_passes_the_sample_and_predicts_a_free_motor_exactly():
@@ -67,7 +69,7 @@ def test_compensation_off_passes_the_sample_and_predicts_a_free_motor_exactly():
 def test_delay_parameters_are_split_and_checked():
     rest, delay = split_delay_params({'mode': 'pid', 'delay_compensation.periods': 2.0})
     assert rest == {'mode': 'pid'} and delay == {'delay_compensation.periods': 2.0}
-    with pytest.raises(ParameterError, match='delay_compensation.periods'):
+    with pytest.raises(ParameterError, match=r'delay_compensation\.periods'):
         DelayCompensationConfig.from_params({'delay_compensation.periods': -1.0})
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import sys
 
 import numpy as np
@@ -92,3 +93,52 @@ def test_composed_answers_every_sample_before_the_next(start_node, probe, tmp_pa
     assert int(last['late_commands']) == 0
     assert int(last['commands']) >= int(last['samples']) - 1  # every sample answered
     assert commands and all(label.startswith('stamp=') for label in commands)
+
+
+SAMPLE_TOPICS = ('/motor/joint_states', '/encoders/joint_states', '/observer/joint_states',
+                 '/estimator/joint_states', '/estimator/modal_torques', '/motor/effort_command')
+
+
+def test_inprocess_recording_gives_the_separate_recorders_bag(start_node, probe, tmp_path):
+    """``composed --record`` and a ``bag_recorder`` process record the same lockstep run:
+    the same topics, every sample in both, no gaps."""
+    from rosbags.rosbag2 import Reader
+
+    from wave_control.io.bag import read_bag
+
+    samples = 1200
+    separate = start_node('bag_recorder', {'output': str(tmp_path / 'separate')})
+    assert probe.wait_ready('bag_recorder'), separate.output()
+    document = {
+        # observer and estimator, the in-process recorder and the separate one
+        '/**/motor_driver': {'ros__parameters': {
+            'mode': 'lockstep', 'duration_s': samples / 1000.0, 'start_min_subscribers': 4}},
+        '/**/controller': {'ros__parameters': {'reference_m': REFERENCE_M}},
+        '/**/bag_recorder': {'ros__parameters': {'output': str(tmp_path / 'inprocess')}},
+    }
+    path = tmp_path / 'composed_record.yaml'
+    path.write_text(yaml.safe_dump(document))
+    composed = start_node('composed', None, '--params-file', str(path),
+                          executable=[*COMPOSED, '--record'])
+    probe.spin_until(lambda: composed.process.poll() is not None, 120.0)
+    assert composed.wait(10.0) == 0, composed.output()
+    probe.spin_for(2.0)  # the separate recorder takes the last samples off DDS
+    separate.stop()
+    bags = {name: read_bag(tmp_path / name) for name in ('inprocess', 'separate')}
+    for topic in SAMPLE_TOPICS:
+        a, b = bags['inprocess'][topic], bags['separate'][topic]
+        if hasattr(a, 'stamp_ns'):  # joint states: the same samples, the same values
+            assert len(a.stamp_ns) == len(b.stamp_ns) == samples, topic
+            np.testing.assert_array_equal(a.stamp_ns, b.stamp_ns)
+            np.testing.assert_array_equal(a.position, b.position)
+        else:  # arrays: the same messages, in the same order
+            assert len(a.log_time_ns) == len(b.log_time_ns) == samples, topic
+            assert a.row_labels == b.row_labels
+            np.testing.assert_array_equal(np.array(a.data), np.array(b.data))
+    topics = {}
+    for name in bags:
+        with Reader(tmp_path / name) as reader:
+            topics[name] = {c.topic for c in reader.connections}
+            gaps = json.loads(reader.metadata['custom_data']['wave_control.gaps'])
+            assert all(gaps[t] == 0 for t in SAMPLE_TOPICS if t in gaps), (name, gaps)
+    assert topics['inprocess'] == topics['separate']

@@ -60,6 +60,27 @@ def test_lockstep_experiment_equals_simulate(runs):
     assert len(live['/encoders/joint_states'].stamp_ns) == 5000
 
 
+def test_lockstep_experiment_on_the_composed_graph_gives_the_same_series(runs):
+    """The four control nodes in one ``composed`` process, the same file in lockstep: the same
+    bag as the separate processes (through ``simulate``'s, which equals theirs), to round-off."""
+    root, _ = runs
+    result = _cli('experiment', str(root / 'short.yaml'), '--graph', 'composed', '--out',
+                  str(root / 'composed'), '--no-progress')
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert 'graph composed' in result.stdout
+    composed, batch = read_bag(root / 'composed' / 'bag'), read_bag(root / 'batch' / 'bag')
+    processes = read_bag(root / 'live' / 'bag')
+    assert set(composed) == set(processes)
+    for topic in ('/encoders/joint_states', '/estimator/joint_states', '/motor/joint_states',
+                  '/observer/joint_states'):
+        a, b = composed[topic], batch[topic]
+        np.testing.assert_array_equal(a.stamp_ns, b.stamp_ns)
+        assert np.max(np.abs(a.position - b.position)) <= 1e-9
+    a, b = (json.loads((root / name / 'identified.json').read_text())
+            for name in ('composed', 'live'))
+    assert a == b
+
+
 def test_experiment_leaves_a_report_with_every_mass_and_the_step(runs):
     root, live = runs
     out = root / 'live'
@@ -138,6 +159,13 @@ def test_realtime_experiment_runs_on_the_wall_clock(tmp_path):
           f"latency p50 {loop['latency_p50_s'] * 1e3:.2f} ms, "
           f"p99 {loop['latency_p99_s'] * 1e3:.2f} ms")
     assert metrics['experiment']['mode'] == 'realtime'
+    assert metrics['experiment']['graph'] == 'composed'  # the realtime default
+    realtime = metrics['realtime']  # how far the run degraded, from the driver's counters
+    print(f"at the driver: {realtime['cycles_on_time_fraction']:.3%} on time, "
+          f"{realtime['late_commands']} late commands, p99 "
+          f"{(realtime['latency_p99_s'] or 0) * 1e3:.3f} ms")
+    assert realtime['samples'] > 1500 and realtime['latency_p50_s'] > 0.0
+    assert 'realtime at the driver' in result.stdout
     stamps = read_bag(tmp_path / 'rt' / 'bag')['/motor/joint_states'].stamp_ns
     assert started_ns < stamps.min() < stamps.max() < ended_ns  # wall-clock stamps
     assert loop['rate_hz'] > 0.0 and loop['latency_p50_s'] > 0.0

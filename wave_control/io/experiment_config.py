@@ -4,6 +4,8 @@ An experiment YAML looks like::
 
     name: recommended
     mode: lockstep                  # lockstep (repeatable) | realtime (wall clock)
+    graph: composed                 # composed (one process) | processes; default by mode
+    recorder: inprocess             # inprocess (composed only) | process; default by graph
     storage: mcap                   # the recorder's storage
     params:                         # overrides of the package's config/<node>.yaml
       position_estimator: {method: kalman}
@@ -57,6 +59,22 @@ class ExperimentConfig:
     events: tuple[Event, ...]
     duration_s: float
     source: Path | None = None
+    graph: str | None = None
+    """``composed`` | ``processes``; None: composed in realtime, processes in lockstep."""
+    recorder: str | None = None
+    """``inprocess`` | ``process``; None: see :func:`default_recorder`."""
+
+    @property
+    def chosen_graph(self) -> str:
+        """The graph this run uses (the file's, or the mode's default)."""
+        return self.graph or ('composed' if self.mode == 'realtime' else 'processes')
+
+    @property
+    def chosen_recorder(self) -> str:
+        """The recorder this run uses (the file's, or the default of its graph and mode)."""
+        if self.recorder:
+            return self.recorder
+        return 'process'
 
     def node_params(self, node: str) -> dict[str, Any]:
         """Flat parameters of ``node`` (package defaults overlaid with the experiment's)."""
@@ -73,12 +91,22 @@ def _defaults(node: str) -> dict[str, Any]:
 def experiment_from_mapping(document: Mapping[str, Any], source: Path | None = None,
                             ) -> ExperimentConfig:
     """Parse an experiment document (see the module text)."""
-    unknown = sorted(set(document) - {'name', 'mode', 'storage', 'params', 'phases'})
+    unknown = sorted(set(document) - {'name', 'mode', 'storage', 'params', 'phases', 'graph',
+                                      'recorder'})
     if unknown:
         raise ConfigFileError(f'unknown experiment key(s): {", ".join(unknown)}')
     mode = document.get('mode', 'lockstep')
     if mode not in ('lockstep', 'realtime'):
         raise ConfigFileError(f"experiment 'mode' = {mode!r}: allowed lockstep, realtime")
+    graph = document.get('graph')
+    if graph not in (None, 'composed', 'processes'):
+        raise ConfigFileError(f"experiment 'graph' = {graph!r}: allowed composed, processes")
+    recorder = document.get('recorder')
+    if recorder not in (None, 'inprocess', 'process'):
+        raise ConfigFileError(f"experiment 'recorder' = {recorder!r}: allowed inprocess, "
+                              'process')
+    if recorder == 'inprocess' and graph == 'processes':
+        raise ConfigFileError("experiment 'recorder' = 'inprocess' needs graph: composed")
     params: dict[str, dict[str, Any]] = {}
     overrides = document.get('params') or {}
     for node in NODES:
@@ -127,7 +155,8 @@ def experiment_from_mapping(document: Mapping[str, Any], source: Path | None = N
                                                        'reference').index(e.kind)))
     return ExperimentConfig(name=str(document.get('name', 'experiment')), mode=mode,
                             storage=str(document.get('storage', 'mcap')), params=params,
-                            events=tuple(ordered), duration_s=clock, source=source)
+                            events=tuple(ordered), duration_s=clock, source=source,
+                            graph=graph, recorder=recorder)
 
 
 def load_experiment(path: Path | str) -> ExperimentConfig:

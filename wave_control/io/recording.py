@@ -80,6 +80,11 @@ class SafeBagWriter:
         if time.monotonic() - self._last_flush >= self.flush_period_s:
             self.flush()
 
+    def flush_if_due(self) -> None:
+        """Flush if the flush period has passed since the last one (call from a timer)."""
+        if time.monotonic() - self._last_flush >= self.flush_period_s:
+            self.flush()
+
     def flush(self) -> None:
         """Make everything written so far survive a SIGKILL."""
         storage = self._writer.storage
@@ -140,6 +145,18 @@ def _sqlite_messages(path: Path) -> Iterator[tuple[str, str, str, int, bytes]]:
             yield name, msgtype, '', timestamp, bytes(data)
     finally:
         db.close()
+
+
+def read_so_far(bag: Path | str, topic: str) -> list[tuple[int, bytes]]:
+    """(receive time [ns], raw CDR) of every message of ``topic`` already on disk in ``bag``.
+
+    Reads a bag that is still being written (what its writer has flushed), mcap or sqlite3.
+    """
+    source = Path(bag)
+    files = sorted(source.glob('*.mcap')) or sorted(source.glob('*.db3'))
+    reader = _sqlite_messages if files and files[0].suffix == '.db3' else _mcap_messages
+    return [(timestamp, data) for path in files
+            for name, _type, _def, timestamp, data in reader(path) if name == topic]
 
 
 def recover(bag: Path | str, out: Path | str | None = None) -> dict[str, Any]:

@@ -30,24 +30,31 @@ from rclpy.node import Node
 class LocalPublisher:
     """A publisher whose messages reach this process's subscribers directly, then DDS."""
 
-    def __init__(self, bus: LocalBus, topic: str | None, publisher: Any) -> None:
+    def __init__(self, bus: LocalBus, topic: str | None, publisher: Any,
+                 name: str | None = None) -> None:
         self._bus = bus
-        self._topic = topic
+        self._topic = topic  # delivered to local subscribers (a bus topic), or None
+        self._taps = bus.taps_of(name or topic)  # shared list: taps added later count too
         self._publisher = publisher
 
     def publish(self, msg: Any) -> None:
         """Hand ``msg`` to the local subscribers, then to DDS if any reader is matched there.
 
         The publishers are volatile, so a reader that matches later would not get this
-        message anyway; skipping DDS when nobody listens saves ~7 µs a message.
+        message anyway; skipping DDS when nobody listens saves ~7 µs a message. DDS gets the
+        message first: a local subscriber may make the publisher reuse the object for its next
+        sample (lockstep: the command answering it) before this call returns.
         """
-        self._bus.deliver(self._topic, msg)
         if self._publisher.get_subscription_count():
             self._publisher.publish(msg)
+        for tap in self._taps:  # an in-process recorder: takes a copy, never blocks
+            tap(msg)
+        self._bus.deliver(self._topic, msg)
 
     def get_subscription_count(self) -> int:
         """Subscribers in this process plus those DDS has matched."""
-        return self._bus.subscriber_count(self._topic) + self._publisher.get_subscription_count()
+        return (self._bus.subscriber_count(self._topic) + len(self._taps)
+                + self._publisher.get_subscription_count())
 
     def __getattr__(self, name: str) -> Any:
         return getattr(self._publisher, name)
@@ -76,11 +83,13 @@ class LocalBus:
         self.topics = frozenset(topics)
         self._subscribers: dict[str, list[Callable[[Any], None]]] = defaultdict(list)
         self._publishers: dict[str, int] = defaultdict(int)
+        self._names: set[str] = set()
         self._queue: deque[tuple[Callable[[Any], None], Any]] = deque()
         self._draining = False
         self._delivered_topics: set[str] = set()
         self._deferred: list[tuple[str, Any]] = []
         self._wake: Any = None
+        self._taps: dict[str, list[Callable[[Any], None]]] = defaultdict(list)
         self.delivered = 0
 
     def carries(self, topic: str) -> bool:
@@ -95,12 +104,32 @@ class LocalBus:
     def add_publisher(self, topic: str, publisher: Any) -> LocalPublisher:
         """Wrap a DDS publisher of a bus topic."""
         self._publishers[topic] += 1
+        self._names.add(topic)
         return LocalPublisher(self, topic, publisher)
+
+    def add_dds_publisher(self, name: str, publisher: Any) -> LocalPublisher:
+        """Wrap a DDS publisher of another topic (tapped, skipped on DDS when unheard)."""
+        self._names.add(name)
+        return LocalPublisher(self, None, publisher, name)
 
     def add_subscriber(self, topic: str, callback: Callable[[Any], None]) -> LocalSubscription:
         """Call ``callback(msg)`` for every message published on ``topic`` in this process."""
         self._subscribers[topic].append(callback)
         return LocalSubscription(self, topic)
+
+    def taps_of(self, topic: str | None) -> list[Callable[[Any], None]]:
+        """The taps of ``topic`` (a list that :meth:`add_tap` extends)."""
+        return self._taps[topic] if topic is not None else []
+
+    def add_tap(self, topic: str, callback: Callable[[Any], None]) -> None:
+        """Call ``callback(msg)`` for every message an in-process node publishes on ``topic``
+        (any topic, on the bus or not), synchronously in ``publish``; it must not keep
+        ``msg`` (publishers reuse it) and must return at once (an in-process recorder)."""
+        self._taps[topic].append(callback)
+
+    def published_topics(self) -> set[str]:
+        """Topics (resolved names) that some in-process node publishes."""
+        return set(self._names)
 
     def subscriber_count(self, topic: str) -> int:
         """Subscribers of ``topic`` in this process."""
@@ -166,7 +195,8 @@ class BusNode(Node):
             return publisher
         if self._bus.carries(topic):
             return self._bus.add_publisher(self.resolve_topic_name(topic), publisher)
-        return LocalPublisher(self._bus, None, publisher)  # DDS only, skipped when unheard
+        # DDS only, skipped when unheard
+        return self._bus.add_dds_publisher(self.resolve_topic_name(topic), publisher)
 
     def create_subscription(self, msg_type, topic, callback, qos_profile, **kwargs):
         if self._bus is not None and self._bus.carries(topic):

@@ -107,6 +107,9 @@ class BagRecorderNode(Node):
             self.create_timer(0.5, self._discover)
         self._diagnostics = Diagnostics(self)
         self.create_timer(1.0, self._publish_diagnostics)
+        # on disk within the flush period even while nothing arrives (a paused lockstep run,
+        # whose bag an experiment reads before it goes on)
+        self.create_timer(self.values['flush_period_s'], self._flush_if_due)
         self.get_logger().info(f"recording {sorted(self._types)} to {self._writer.path}")
 
     def _bag_path(self) -> str:
@@ -154,6 +157,15 @@ class BagRecorderNode(Node):
         try:
             self._writer.write(topic, raw, now)
             self._maybe_split(now)
+        except (OSError, RecordingError) as exc:
+            self._error = f'writing {self._writer.path} failed: {exc}'
+            self.get_logger().error(self._error, throttle_duration_sec=1.0)
+
+    def _flush_if_due(self) -> None:
+        if self.done or self._writer.closed:
+            return
+        try:
+            self._writer.flush_if_due()
         except (OSError, RecordingError) as exc:
             self._error = f'writing {self._writer.path} failed: {exc}'
             self.get_logger().error(self._error, throttle_duration_sec=1.0)

@@ -5,6 +5,11 @@ executables (``--ros-args --params-file`` applies to each by its node name), one
 The control path (:data:`CONTROL_PATH`) goes from node to node in the process
 (:mod:`~wave_control.nodes._local_bus`) and is published on DDS as well, for recorders and
 tools; messages other processes publish on those topics are not read.
+
+``composed --record`` (before ``--ros-args``) adds the recorder in the process: a node named
+``bag_recorder`` with the recorder's parameters whose writer thread is handed every message
+the process publishes (:mod:`~wave_control.nodes._inprocess_recorder`); the bag is the one
+``bag_recorder`` would write.
 """
 
 from __future__ import annotations
@@ -21,21 +26,35 @@ CONTROL_PATH = (MOTOR_STATES, OBSERVER_STATES, ESTIMATOR_STATES, EFFORT_COMMAND)
 
 def main(args: list[str] | None = None) -> int:
     """Entry point of ``ros2 run wave_control composed``."""
+    import sys
+
+    from rclpy.utilities import remove_ros_args
+
     from wave_control.nodes.controller import ControllerNode
     from wave_control.nodes.motor_driver import MotorDriverNode
     from wave_control.nodes.position_estimator import PositionEstimatorNode
     from wave_control.nodes.torque_observer import TorqueObserverNode
 
+    argv = list(sys.argv if args is None else args)
+    record = '--record' in remove_ros_args(argv)[1:]
+    if record:
+        argv.remove('--record')
     bus = LocalBus(CONTROL_PATH)
 
     def create(nodes: list[Node]) -> None:
-        # Consumers first, so the driver finds its subscribers at its first sample.
+        # Consumers first, so the driver finds its subscribers at its first sample (nothing
+        # is published before the executor spins); the recorder last: it taps what the
+        # others publish.
         for factory in (TorqueObserverNode, PositionEstimatorNode, ControllerNode,
                         MotorDriverNode):
             nodes.append(factory(bus=bus))
+        if record:
+            from wave_control.nodes._inprocess_recorder import InProcessRecorderNode
+
+            nodes.append(InProcessRecorderNode(bus=bus))
         bus.bind(nodes[0])
 
-    return run_nodes(create, args, finish=bus.flush)
+    return run_nodes(create, argv, finish=bus.flush)
 
 
 if __name__ == '__main__':

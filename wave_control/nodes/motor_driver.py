@@ -80,6 +80,11 @@ DRIVER_PARAMS: tuple[ParamSpec, ...] = (
               description='publish verification data on encoders/joint_states'),
     ParamSpec(name='diagnostics_period_s', default=1.0, unit='s', low=0.01, high=3600.0,
               description='period of /diagnostics'),
+    ParamSpec(name='mark_at_s', default=0.0, unit='s', low=0.0, high=1.0e7, runtime=True,
+              description='publish /diagnostics at once at the first sample whose elapsed time '
+                          '(stamp minus the first stamp) is at or after this (0 = never): how '
+                          'an experiment learns from the driver itself that a phase boundary '
+                          'was passed, in realtime as in lockstep'),
 )
 
 _RUNTIME_RIG = {
@@ -126,6 +131,10 @@ class MotorDriverNode(BusNode):
         self.command_timeout_periods = values['command_timeout_periods']
         self.lockstep_timeout_s = values['lockstep_timeout_s']
         self.pause_at_ns = round(values['pause_at_s'] * 1e9)
+        self.mark_at_ns = round(values['mark_at_s'] * 1e9)
+        self._first_stamp_ns: int | None = None
+        self._elapsed_ns = -1
+        self._last_tick: float | None = None
         self.paused = False
         self.start_min_subscribers = values['start_min_subscribers']
         self.start_settle_s = values['start_settle_s']
@@ -141,7 +150,8 @@ class MotorDriverNode(BusNode):
         self.counters = dict.fromkeys(
             ('samples', 'commands', 'rejected_nan', 'rejected_inf', 'rejected_length',
              'stale_command_samples', 'missed_commands', 'late_commands',
-             'rejected_future_stamp', 'rejected_reordered'), 0)
+             'rejected_future_stamp', 'rejected_reordered', 'late_ticks', 'overrun_cycles'),
+            0)
         self._command = 0.0
         self._periods_since_command: int | None = None  # None: no command yet
         self._last_answered = -1
@@ -190,6 +200,11 @@ class MotorDriverNode(BusNode):
         if 'pause_at_s' in changes:
             self.pause_at_ns = round(changes['pause_at_s'] * 1e9)
             self._resume_timer = self._resume_timer or self.create_timer(0.001, self._resume)
+        if 'mark_at_s' in changes:
+            self.mark_at_ns = round(changes['mark_at_s'] * 1e9)
+            if 0 < self.mark_at_ns <= self._elapsed_ns:  # already passed: say so now
+                self.mark_at_ns = 0
+                self._publish_diagnostics()
         if 'command_timeout_periods' in changes:
             self.command_timeout_periods = changes['command_timeout_periods']
         rig_changes = {_RUNTIME_RIG[k]: (tuple(v) if isinstance(v, list) else v)
@@ -310,19 +325,27 @@ class MotorDriverNode(BusNode):
         msg.velocity = [motor.velocity_rad_s]
         msg.effort = [motor.effort_n_m]
         self._sample_stamp_ns = stamp_ns
+        # before publishing: in-process subscribers may answer (and the next sample be
+        # published, lockstep) inside publish()
+        if self._first_stamp_ns is None:
+            self._first_stamp_ns = stamp_ns
+        self._elapsed_ns = stamp_ns - self._first_stamp_ns
         self._last_sample_wall = self._now()
         self._published_wall[stamp_ns] = self._last_sample_wall
         if len(self._published_wall) > LATENCY_MEMORY:
             self._published_wall.popitem(last=False)
-        self._motor_pub.publish(msg)
-        if self._encoder_pub is not None and truth is not None:
+        if self._encoder_pub is not None and truth is not None:  # first: see above
             enc = self._encoder_msg
             enc.header.stamp.sec = sec
             enc.header.stamp.nanosec = nanosec
             enc.position = truth.positions_m.tolist()
             enc.velocity = truth.velocities_m_s.tolist()
             self._encoder_pub.publish(enc)
+        self._motor_pub.publish(msg)
         self.counters['samples'] += 1
+        if 0 < self.mark_at_ns <= self._elapsed_ns:
+            self.mark_at_ns = 0
+            self._publish_diagnostics()  # tells an experiment that the boundary was passed
         if self.max_samples is not None and self.counters['samples'] >= self.max_samples:
             self.done = True
 
@@ -341,6 +364,12 @@ class MotorDriverNode(BusNode):
             return
         now = self._now()
         self._tick_times.append(now)
+        if self._last_tick is not None:
+            periods = (now - self._last_tick) / self.backend.config.period_s
+            if periods > 1.5:  # this cycle started late: round(periods) - 1 were skipped
+                self.counters['late_ticks'] += 1
+                self.counters['overrun_cycles'] += round(periods) - 1
+        self._last_tick = now
         if self._started:
             self._apply(self._held_command())
         self._started = True
@@ -409,6 +438,15 @@ class MotorDriverNode(BusNode):
         values['paused'] = self.paused
         if self.paused:
             values['paused_at_ns'] = self._paused_at_ns
+        values['elapsed_ns'] = self._elapsed_ns
+        if self._first_stamp_ns is not None:
+            values['first_stamp_ns'] = self._first_stamp_ns
+        run = self._run_latencies
+        if run.count:
+            values['latency_run_p50_s'] = run.percentile(50)
+            values['latency_run_p99_s'] = run.percentile(99)
+            values['latency_run_max_s'] = run.max_s
+            values['latency_run_count'] = run.count
         values['subscribers'] = self._motor_pub.get_subscription_count()
         values['started'] = self._started
         values['torque_command_n_m'] = self._command

@@ -45,12 +45,16 @@ def _cpu_seconds(pid: int) -> float | None:
 
 
 def graph_run(*, composed: bool, rate_hz: float, duration_s: float, out: Path,
-              realtime_priority: int = 0) -> dict[str, Any]:
+              realtime_priority: int = 0, recorder: str = 'none') -> dict[str, Any]:
     """One run of the live graph; returns its loop figures.
 
     ``realtime_priority`` > 0: every node (and the bench's own listener) on SCHED_FIFO at
     that priority, the driver one above it so its clock preempts the pipeline.
+    ``recorder``: ``none``, ``process`` (a ``bag_recorder`` process, as ``experiment`` runs it)
+    or ``inprocess`` (``composed --record``; separate processes get the process instead).
     """
+    if recorder == 'inprocess' and not composed:
+        recorder = 'process'
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Float64MultiArray
@@ -62,7 +66,7 @@ def graph_run(*, composed: bool, rate_hz: float, duration_s: float, out: Path,
     pipeline_priority = {'realtime_priority': realtime_priority}
     params = {
         'motor_driver': {'mode': 'realtime', 'rate_hz': rate_hz, 'duration_s': duration_s,
-                         'start_min_subscribers': 3,
+                         'start_min_subscribers': 3 + (recorder != 'none'),
                          'realtime_priority': realtime_priority + 1 if realtime_priority else 0},
         'torque_observer': {'rate_hz': rate_hz, **pipeline_priority},
         'position_estimator': {'rate_hz': rate_hz, 'all_methods': False, **pipeline_priority},
@@ -70,6 +74,11 @@ def graph_run(*, composed: bool, rate_hz: float, duration_s: float, out: Path,
                        **pipeline_priority},
     }
     out.mkdir(parents=True, exist_ok=True)
+    if recorder != 'none':
+        import shutil
+
+        shutil.rmtree(out / 'bag', ignore_errors=True)
+        params['bag_recorder'] = {'output': str(out / 'bag'), 'rate_hz': rate_hz}
     document: dict[str, Any] = {}
     for node, values in params.items():
         document.update(ros_parameter_file(node, values))
@@ -94,13 +103,21 @@ def graph_run(*, composed: bool, rate_hz: float, duration_s: float, out: Path,
                                         qos)
     processes: dict[str, subprocess.Popen] = {}
     names = ('composed',) if composed else NODES
+    if recorder == 'process':
+        names = ('bag_recorder', *names)
     cpu: dict[str, float] = {}
     try:
         for name in names:
             log = open(out / f'{name}.log', 'wb')  # noqa: SIM115 - closed with the process
+            extra = ['--record'] if name == 'composed' and recorder == 'inprocess' else []
             processes[name] = subprocess.Popen(
-                [executable(name), '--ros-args', '--params-file', str(params_file)], env=env,
-                stdout=log, stderr=subprocess.STDOUT)
+                [executable(name), *extra, '--ros-args', '--params-file', str(params_file)],
+                env=env, stdout=log, stderr=subprocess.STDOUT)
+            if name == 'bag_recorder':  # up before the graph, as experiment starts it
+                wait_until = time.monotonic() + 30.0
+                while time.monotonic() < wait_until and \
+                        node.count_publishers('/diagnostics') == 0:
+                    spinner.spin_once(timeout_sec=0.05)
             if not composed and name == 'controller':
                 # the consumers up and heard before the driver starts
                 wait_until = time.monotonic() + 30.0
@@ -140,6 +157,7 @@ def graph_run(*, composed: bool, rate_hz: float, duration_s: float, out: Path,
     late = steps > 1.5 * period_ns
     return {
         'mode': 'composed' if composed else f'{len(NODES)} processes',
+        'recorder': recorder,
         'requested_hz': rate_hz,
         'scheduler': f'SCHED_FIFO {realtime_priority}' if realtime_priority and not refused
         else 'SCHED_OTHER',
@@ -229,7 +247,7 @@ def median_row(rows: list[dict[str, Any]]) -> dict[str, Any]:
 
 
 def bench(*, duration_s: float, rates: list[float], out: Path, realtime_priority: int = 0,
-          runs: int = 1) -> dict[str, Any]:
+          runs: int = 1, recorder: str = 'none') -> dict[str, Any]:
     """All the figures, medians over ``runs`` runs; also written to ``out/bench.json``.
 
     The JSON keeps every run under ``runs``; ``graph`` and the scalar figures are medians.
@@ -243,7 +261,8 @@ def bench(*, duration_s: float, rates: list[float], out: Path, realtime_priority
                     f"{'composed' if composed else 'processes'}_{rate:g}")
                 results['graph'].append(graph_run(composed=composed, rate_hz=rate,
                                                   duration_s=duration_s, out=folder,
-                                                  realtime_priority=realtime_priority))
+                                                  realtime_priority=realtime_priority,
+                                                  recorder=recorder))
         results['batch_samples_per_s'] = batch_throughput()
         results['per_sample_cost_us'] = per_sample_cost_us()
         results['per_sample_cost_chosen_method_us'] = per_sample_cost_us(all_methods=False)
@@ -298,4 +317,71 @@ def table(results: dict[str, Any]) -> str:
     if 'wakeup_cpu_us' in results:
         lines.append(f"one sleep and wake-up of a thread costs {results['wakeup_cpu_us']:.1f} µs "
                      'of CPU here')
+    return '\n'.join(lines)
+
+
+def experiment_comparison(path: str, out: Path, *, realtime_priority: int = 0,
+                          recorder: str | None = None, graph: str | None = None,
+                          ) -> dict[str, Any]:
+    """The experiment file in realtime and in lockstep (each on its default graph, unless
+    ``graph``); their loop, CPU, step and estimation figures side by side.
+
+    Written to ``out/experiment.json``; :func:`experiment_table` prints it.
+    """
+    from wave_control.tools.experiment import run_experiment
+
+    realtime = run_experiment(path, out / 'realtime', mode='realtime', graph=graph,
+                              recorder=recorder, realtime_priority=realtime_priority,
+                              progress=False)
+    lockstep = run_experiment(path, out / 'lockstep', mode='lockstep', progress=False)
+    result = {'file': str(path), 'realtime': realtime, 'lockstep': lockstep}
+    out.mkdir(parents=True, exist_ok=True)
+    (out / 'experiment.json').write_text(json.dumps(result, indent=2) + '\n', encoding='utf-8')
+    return result
+
+
+def experiment_table(result: dict[str, Any]) -> str:
+    """Realtime beside lockstep: loop figures, CPU, step metrics and estimation RMS."""
+    rt, ls = result['realtime'], result['lockstep']
+    loop = rt.get('realtime') or {}
+
+    def ms(value: float | None) -> str:
+        return '—' if value is None else f'{value * 1e3:.3f} ms'
+
+    lines = [f"experiment {result['file']}: realtime ({rt['experiment']['graph']}, recorder "
+             f"{rt['experiment']['recorder']}) beside lockstep ({ls['experiment']['graph']})",
+             f"{'':<34} {'realtime':>16} {'lockstep':>16} {'difference':>16}"]
+    if loop:
+        lines += [
+            f"{'cycles on time (driver)':<34} {loop['cycles_on_time_fraction']:>16.3%} "
+            f"{'(simulated)':>16}",
+            f"{'late ticks / cycles skipped':<34} "
+            f"{loop['late_ticks']:>8} / {loop['overrun_cycles']:<6}",
+            f"{'late commands':<34} {loop['late_commands']:>16} "
+            f"({loop['late_command_fraction']:.3%})",
+            f"{'stale-command samples':<34} {loop['stale_command_samples']:>16}",
+            f"{'latency p50 / p99 / max (driver)':<34} {ms(loop['latency_p50_s'])} / "
+            f"{ms(loop['latency_p99_s'])} / {ms(loop['latency_max_s'])}",
+            f"{'CPU (share of one core)':<34} "
+            + ', '.join(f'{k} {v:.0%}' for k, v in (loop.get('cpu_fraction') or {}).items()),
+        ]
+    a, b = rt.get('step') or {}, ls.get('step') or {}
+    if a and b:
+        def row(label: str, key: str, scale: float, unit: str, relative: bool = False) -> str:
+            x, y = a.get(key), b.get(key)
+            if x is None or y is None:
+                return f'{label:<34} {x!s:>16} {y!s:>16}'
+            diff = (f'{(x - y) / y:+.2%}' if relative and y else
+                    f'{(x - y) * scale:+.4g} {unit}')
+            return (f'{label:<34} {x * scale:>13.4g} {unit:<2} {y * scale:>13.4g} {unit:<2} '
+                    f'{diff:>16}')
+
+        lines += [row(f"step {a['mass']}: overshoot", 'overshoot_percent', 1.0, '%'),
+                  row('settling time', 'settling_time_s', 1.0, 's', relative=True),
+                  row('steady-state error', 'steady_state_error_m', 1e3, 'mm')]
+    for mass in sorted(set(rt.get('estimation') or {}) & set(ls.get('estimation') or {})):
+        x = rt['estimation'][mass]['rms_error_m']
+        y = ls['estimation'][mass]['rms_error_m']
+        lines.append(f"{'estimation RMS ' + mass:<34} {x * 1e3:>13.4g} mm {y * 1e3:>13.4g} mm "
+                     f"{x / y if y else float('nan'):>14.2f} ×")
     return '\n'.join(lines)

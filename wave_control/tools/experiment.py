@@ -1,16 +1,23 @@
-"""``python -m wave_control experiment CONFIG --out DIR``: the real thing, one process a node.
+"""``python -m wave_control experiment CONFIG --out DIR``: the real thing, on a live graph.
 
-Starts ``bag_recorder``, ``torque_observer``, ``position_estimator``, ``controller`` and
-``motor_driver`` through their installed executables with ``--ros-args --params-file``, on a
-private ``ROS_DOMAIN_ID`` with localhost-only discovery; waits until every publisher and
-subscription of the contract is matched; runs the phases (impulse test in ``hold``,
-identification, estimator reload, closed loop, load change); stops everything (SIGINT, then
-SIGKILL for whatever does not stop); analyses the bag and prints a summary.
+Starts the recorder and the four control nodes through their installed executables with
+``--ros-args --params-file``, on a private ``ROS_DOMAIN_ID`` with localhost-only discovery —
+either one process a node (``graph: processes``) or the four control nodes in one ``composed``
+process (``graph: composed``; same node names, parameters, topics and bag) — runs the phases
+(impulse test in ``hold``, identification, estimator reload, closed loop, load change); stops
+everything (SIGINT, then SIGKILL for whatever does not stop); analyses the bag and prints a
+summary.
 
-In ``lockstep`` the driver pauses at every event time (its ``pause_at_s``), the event is
-applied through parameter services, and the run goes on: the result is the same as
-``simulate`` of the same file. In ``realtime`` events are applied when the motor stamps pass
-their time.
+The conductor never counts messages itself: where the run is comes from the driver (its
+``/diagnostics``: ``paused_at_ns`` in lockstep, ``elapsed_ns`` at a ``mark_at_s`` in
+realtime), the impulse test's τ̂ from the bag as the recorder wrote it. In ``lockstep`` the
+driver pauses at every event time (its ``pause_at_s``), the event is applied through
+parameter services, and the run goes on: the result is the same as ``simulate`` of the same
+file. In ``realtime`` the driver says when it passed an event time (``mark_at_s``) and the
+event is applied then; the run is not repeatable, and how far it degraded (cycles late,
+late commands, latency at the driver) is reported beside the metrics. A run fails only for a
+reason: a node died, the drive faulted, the driver stopped advancing, or the recorder's bag
+lacks the impulse test.
 """
 
 from __future__ import annotations
@@ -34,8 +41,12 @@ from wave_control.io.experiment_config import Event, ExperimentConfig, load_expe
 from wave_control.io.yaml_params import ros_parameter_file
 from wave_control.tools._ros import ToolNode
 
-STOP_ORDER = ('motor_driver', 'controller', 'position_estimator', 'torque_observer',
+STOP_ORDER = ('motor_driver', 'composed', 'controller', 'position_estimator', 'torque_observer',
               'bag_recorder')
+ERROR_LEVEL = 2
+"""diagnostic_msgs/DiagnosticStatus.ERROR."""
+CONTROL_NODES = ('torque_observer', 'position_estimator', 'controller', 'motor_driver')
+"""The nodes ``composed`` runs in one process."""
 
 
 class ExperimentError(WaveControlError):
@@ -65,8 +76,16 @@ class Graph:
 
     def start(self, node: str, params: dict[str, Any]) -> None:
         """Start ``node`` with its parameter file."""
+        self.start_process(node, {node: params})
+
+    def start_process(self, node: str, params: dict[str, dict[str, Any]],
+                      args: tuple[str, ...] = ()) -> None:
+        """Start the executable ``node`` (with ``args``) and one parameter file for ``params``."""
+        document: dict[str, Any] = {}
+        for name, values in params.items():
+            document.update(ros_parameter_file(name, values))
         path = self.out / 'params' / f'{node}.yaml'
-        path.write_text(yaml.safe_dump(ros_parameter_file(node, params), sort_keys=False))
+        path.write_text(yaml.safe_dump(document, sort_keys=False))
         previous = self._logs.get(node)
         if previous is not None:
             previous.close()
@@ -74,8 +93,19 @@ class Graph:
         log = open(self.out / 'logs' / f'{node}.log', 'ab')  # noqa: SIM115 - closed in stop
         self._logs[node] = log
         self.processes[node] = subprocess.Popen(
-            [executable(node), '--ros-args', '--params-file', str(path)], env=self.env,
+            [executable(node), *args, '--ros-args', '--params-file', str(path)], env=self.env,
             stdout=log, stderr=subprocess.STDOUT)
+
+    def cpu_seconds(self) -> dict[str, float]:
+        """CPU time [s] (user + system) each running process has used so far."""
+        out: dict[str, float] = {}
+        for node, process in self.processes.items():
+            try:
+                fields = Path(f'/proc/{process.pid}/stat').read_text().rsplit(')', 1)[1].split()
+            except OSError:
+                continue
+            out[node] = (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
+        return out
 
     def kill(self, node: str) -> None:
         """SIGKILL ``node`` (fault injection) and reap it."""
@@ -84,11 +114,12 @@ class Graph:
         process.wait(timeout=10)
 
     def check_alive(self) -> None:
-        """Raise if any node has exited on its own."""
+        """Raise if any node has exited on its own, with its code and its log's tail."""
         for node, process in self.processes.items():
-            if process.poll() is not None and node != 'motor_driver':
+            if process.poll() is not None:
                 tail = (self.out / 'logs' / f'{node}.log').read_text(errors='replace')[-800:]
-                raise ExperimentError(f'{node} exited with code {process.returncode}:\n{tail}')
+                raise ExperimentError(f'{node} exited with code {process.returncode} during '
+                                      f'the run:\n{tail}')
 
     def stop(self) -> dict[str, int | None]:
         """SIGINT in order, SIGKILL after 10 s; returns the exit codes."""
@@ -110,28 +141,28 @@ class Graph:
 
 
 class Conductor(ToolNode):
-    """The experiment's own ROS node: watches the samples, sets parameters at events."""
+    """The experiment's own ROS node: follows the driver's /diagnostics, sets parameters.
+
+    It subscribes no sample topic: where the run is, and how it is going, is what the driver
+    says about itself.
+    """
 
     def __init__(self, period_ns: int) -> None:
+        from diagnostic_msgs.msg import DiagnosticArray
         from rclpy.qos import QoSProfile, ReliabilityPolicy
-        from sensor_msgs.msg import JointState
         from std_msgs.msg import Float64MultiArray
 
         super().__init__('wave_control_experiment')
         self.period_ns = period_ns
-        self.tau_hat: list[tuple[int, float]] = []
-        self.origin_ns: int | None = None  # stamp of the first sample (0 in lockstep)
-        self.last_sample = -1
-        qos = QoSProfile(depth=10000, reliability=ReliabilityPolicy.RELIABLE)
-        self.node.create_subscription(JointState, 'observer/joint_states', self._on_observer,
-                                      qos)
-        self.node.create_subscription(JointState, 'motor/joint_states', self._on_motor, qos)
         self._clients: dict[str, Any] = {}
         self.ready: set[str] = set()
         self.paused_at_ns = -1
-        from diagnostic_msgs.msg import DiagnosticArray
-
+        self.elapsed_ns = -1
+        self.driver: dict[str, str] = {}  # the driver's last /diagnostics values
+        self.driver_level = 0
+        self.driver_message = ''
         self.node.create_subscription(DiagnosticArray, '/diagnostics', self._on_diagnostics, 100)
+        qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
         self._reference = self.node.create_publisher(Float64MultiArray, 'controller/reference',
                                                      qos)
 
@@ -145,39 +176,65 @@ class Conductor(ToolNode):
         for status in msg.status:
             name = status.name.rsplit('/', 1)[-1]
             self.ready.add(name)
-            if name == 'motor_driver':
-                for kv in status.values:
-                    if kv.key == 'paused_at_ns':
-                        self.paused_at_ns = int(kv.value)
+            if name != 'motor_driver':
+                continue
+            values = {kv.key: kv.value for kv in status.values}
+            elapsed = int(values.get('elapsed_ns', -1))
+            if elapsed < self.elapsed_ns:  # an older status delivered late
+                continue
+            self.driver = values
+            self.elapsed_ns = elapsed
+            level = status.level
+            self.driver_level = level[0] if isinstance(level, (bytes, bytearray)) else int(level)
+            self.driver_message = status.message
+            if 'paused_at_ns' in values:
+                self.paused_at_ns = int(values['paused_at_ns'])
 
-    def _stamp(self, msg) -> int:
-        stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
-        if self.origin_ns is None:
-            self.origin_ns = stamp
-        return stamp - self.origin_ns
+    def check_driver(self) -> None:
+        """Raise if the driver reports a latched drive fault."""
+        if self.driver_level >= ERROR_LEVEL:
+            raise ExperimentError(f'the drive faulted: {self.driver_message}')
 
-    def _on_observer(self, msg) -> None:
-        self.tau_hat.append((self._stamp(msg), msg.effort[0]))
+    def impulse_record(self, bag: Path, until_s: float, *, exact: bool,
+                       timeout_s: float = 10.0) -> np.ndarray:
+        """τ̂ of the samples stamped before ``until_s``, read from the bag being written.
 
-    def _on_motor(self, msg) -> None:
-        self.last_sample = max(self.last_sample, self._stamp(msg) // self.period_ns)
+        Waits (up to ``timeout_s``) until the recorder has the last of them on disk. With
+        ``exact``, every sample must be there.
+        """
+        from wave_control.io.bag import TYPESTORE
+        from wave_control.io.recording import read_so_far
 
-    def impulse_record(self, until_s: float, *, exact: bool) -> np.ndarray:
-        """τ̂ of the samples stamped before ``until_s`` (all of them when ``exact``)."""
         until = round(until_s * 1e9)
-        rows = sorted(r for r in self.tau_hat if r[0] < until)
         expected = math.ceil(until / self.period_ns)
+        origin = int(self.driver.get('first_stamp_ns', 0))
+        deadline = time.monotonic() + timeout_s
+        rows: list[tuple[int, float]] = []
+        while True:
+            rows, latest = [], -1
+            for _, raw in read_so_far(bag, '/observer/joint_states'):
+                msg = TYPESTORE.deserialize_cdr(raw, 'sensor_msgs/msg/JointState')
+                stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec - origin
+                latest = max(latest, stamp)
+                if 0 <= stamp < until:
+                    rows.append((stamp, float(msg.effort[0])))
+            # lockstep: the driver holds at the boundary, its last sample is the one before;
+            # realtime: a sample past the boundary on disk means every earlier one is
+            last_needed = (expected - 1) * self.period_ns if exact else until
+            if latest >= last_needed or time.monotonic() > deadline:
+                break
+            self.spin(0.1)
+        rows.sort()
         if exact and [r[0] for r in rows] != [k * self.period_ns for k in range(expected)]:
-            raise ExperimentError(f'{expected - len(rows)} observer samples of the impulse '
-                                  'test missed')
+            missing = sorted(set(range(expected)) - {r[0] // self.period_ns for r in rows})
+            raise ExperimentError(f'{len(missing)} observer samples of the impulse test are '
+                                  f'missing from the bag (samples {missing[:5]} ...; '
+                                  f'{len(rows)} there, the last on disk at {latest} ns)')
         if len(rows) < 0.9 * expected:
-            raise ExperimentError(f'only {len(rows)} of {expected} impulse-test samples seen')
+            raise ExperimentError(f'the recorder has only {len(rows)} of {expected} '
+                                  'impulse-test samples (see logs/bag_recorder.log)')
         return np.array([value for _, value in rows])
 
-    def spin_until(self, done, timeout: float, graph: Graph | None = None) -> bool:
-        """Spin until ``done()`` (True) or the timeout (False), checking ``graph`` is alive."""
-        return super().spin_until(done, timeout,
-                                  each=graph.check_alive if graph is not None else None)
 
     def connect(self, node: str) -> Any:
         """The parameter client of ``node``, its service found (call before the run)."""
@@ -207,17 +264,20 @@ class Conductor(ToolNode):
                 raise ExperimentError(f'{node} refused {name}: {result.reason}')
 
 
-CONTRACT_EDGES = (  # topic, publishers, subscriptions (the recorder included)
-    ('/motor/joint_states', 1, 4), ('/encoders/joint_states', 1, 1),
-    ('/observer/joint_states', 1, 4), ('/estimator/joint_states', 1, 2),
+CONTRACT_EDGES = (  # topic, publishers, subscriptions (the recorder included): processes
+    ('/motor/joint_states', 1, 3), ('/encoders/joint_states', 1, 1),
+    ('/observer/joint_states', 1, 3), ('/estimator/joint_states', 1, 2),
     ('/estimator/modal_torques', 1, 1), ('/motor/effort_command', 1, 2),
 )
 
 
-def _graph_matched(conductor: Conductor) -> bool:
+def _graph_matched(conductor: Conductor, graph: str) -> bool:
+    """The topics matched as this graph needs them (composed: its path is in-process)."""
     node = conductor.node
-    return all(node.count_publishers(topic) >= pubs and node.count_subscribers(topic) >= subs
-               for topic, pubs, subs in CONTRACT_EDGES)
+    edges = CONTRACT_EDGES if graph == 'processes' else ()
+    return node.count_subscribers('/controller/reference') >= 2 and all(
+        node.count_publishers(topic) >= pubs and node.count_subscribers(topic) >= subs
+        for topic, pubs, subs in edges)
 
 
 _LAST_PROGRESS = [0.0]
@@ -259,7 +319,8 @@ def apply_event(event: Event, conductor: Conductor, config: ExperimentConfig, ou
             conductor.set_parameters('controller', {'wave.masses_kg': masses})
         return 'load change'
     if event.kind == 'identify':
-        tau = conductor.impulse_record(event.time_s, exact=config.mode == 'lockstep')
+        tau = conductor.impulse_record(out / 'bag', event.time_s,
+                                       exact=config.mode == 'lockstep')
         values = config.node_params('position_estimator')
         from wave_control.core.estimators import ESTIMATOR_PARAMS
         from wave_control.tools.experiment_batch import subset
@@ -271,14 +332,55 @@ def apply_event(event: Event, conductor: Conductor, config: ExperimentConfig, ou
     return event.kind
 
 
+def _realtime_figures(conductor: Conductor, rate_hz: float) -> dict[str, Any]:
+    """How far a run degraded, from the driver's own counters at the end of the run."""
+    d = conductor.driver
+
+    def number(key: str) -> float | None:
+        return float(d[key]) if key in d else None
+
+    samples = int(d.get('samples', 0))
+    late_ticks = int(d.get('late_ticks', 0))
+    return {
+        'samples': samples,
+        'cycles_on_time_fraction': 1.0 - late_ticks / max(1, samples - 1),
+        'late_ticks': late_ticks, 'overrun_cycles': int(d.get('overrun_cycles', 0)),
+        'late_commands': int(d.get('late_commands', 0)),
+        'late_command_fraction': int(d.get('late_commands', 0)) / max(1, samples),
+        'stale_command_samples': int(d.get('stale_command_samples', 0)),
+        'missed_commands': int(d.get('missed_commands', 0)),
+        'latency_p50_s': number('latency_run_p50_s'),
+        'latency_p99_s': number('latency_run_p99_s'),
+        'latency_max_s': number('latency_run_max_s'),
+        'rate_hz': rate_hz, 'driver_status': conductor.driver_message,
+    }
+
+
 def run_experiment(config_path: Path | str, out_dir: Path | str, *, mode: str | None = None,
-                   progress: bool = True) -> dict[str, Any]:
-    """Run an experiment file on a live graph; returns the analysis metrics."""
+                   graph: str | None = None, recorder: str | None = None,
+                   realtime_priority: int = 0, progress: bool = True) -> dict[str, Any]:
+    """Run an experiment file on a live graph; returns the analysis metrics.
+
+    ``mode``, ``graph`` and ``recorder`` override the file's; ``realtime_priority`` > 0 puts
+    the control nodes on SCHED_FIFO at that priority (the driver one above).
+    """
     from dataclasses import replace
 
     config = load_experiment(config_path)
     if mode is not None:
         config = replace(config, mode=mode)
+    if graph is not None:
+        config = replace(config, graph=graph)
+    if recorder is not None:
+        config = replace(config, recorder=recorder)
+    if realtime_priority:
+        params = {node: dict(values) for node, values in config.params.items()}
+        for node in CONTROL_NODES:
+            params[node]['realtime_priority'] = realtime_priority + (node == 'motor_driver')
+        config = replace(config, params=params)
+    graph_kind, recorder_kind = config.chosen_graph, config.chosen_recorder
+    if recorder_kind == 'inprocess' and graph_kind != 'composed':
+        raise ExperimentError('recorder inprocess needs graph composed')
     out = Path(out_dir)
     if (out / 'bag').exists():
         shutil.rmtree(out / 'bag')
@@ -290,55 +392,92 @@ def run_experiment(config_path: Path | str, out_dir: Path | str, *, mode: str | 
     rate = float(driver_params.get('rate_hz', 1000.0))
     period_ns = round(1e9 / rate)
     boundaries = sorted({e.time_s for e in config.events if e.time_s > 0.0})
-    graph = Graph(out, env)
+    lockstep = config.mode == 'lockstep'
+    processes = Graph(out, env)
     conductor = Conductor(period_ns)
     started = time.monotonic()
+    recorder_params = {**config.node_params('bag_recorder'), 'output': str(out / 'bag'),
+                       'storage': config.storage, 'rate_hz': rate}
+    # observer, estimator and the recorder
+    driver = {**driver_params, 'mode': config.mode, 'start_min_subscribers': 3,
+              'pause_at_s': boundaries[0] if lockstep else 0.0,
+              'mark_at_s': 0.0 if lockstep else boundaries[0],
+              # realtime: a margin, the experiment stops the graph itself at the end
+              'duration_s': config.duration_s + 5.0 if not lockstep else 0.0}
+    realtime: dict[str, Any] | None = None
+
+    def alive() -> None:
+        processes.check_alive()
+        conductor.check_driver()
+
     try:
-        graph.start('bag_recorder', {**config.node_params('bag_recorder'),
-                                     'output': str(out / 'bag'), 'storage': config.storage,
-                                     'rate_hz': rate})
-        for node in ('torque_observer', 'position_estimator', 'controller'):
-            graph.start(node, config.node_params(node))
-        # Every node fully constructed (its first /diagnostics) before the driver starts.
-        nodes = {'bag_recorder', 'torque_observer', 'position_estimator', 'controller'}
-        if not conductor.spin_until(lambda: nodes <= conductor.ready, 60.0, graph):
-            raise ExperimentError('the nodes did not come up within 60 s (see logs/): '
-                                  f'missing {sorted(nodes - conductor.ready)}')
-        graph.start('motor_driver', {
-            **driver_params, 'mode': config.mode, 'start_min_subscribers': 4,
-            'pause_at_s': boundaries[0] if config.mode == 'lockstep' else 0.0,
-            # realtime: a margin, the experiment stops the graph itself at the end
-            'duration_s': config.duration_s + 5.0 if config.mode == 'realtime' else 0.0})
-        if not conductor.spin_until(lambda: _graph_matched(conductor), 60.0, graph):
-            raise ExperimentError('the contract topics did not all match within 60 s')
+        nodes = {'torque_observer', 'position_estimator', 'controller'}
+        if recorder_kind == 'process':
+            processes.start('bag_recorder', recorder_params)
+            nodes.add('bag_recorder')
+        if graph_kind == 'processes':
+            for node in ('torque_observer', 'position_estimator', 'controller'):
+                processes.start(node, config.node_params(node))
+            # Every node fully constructed (its first /diagnostics) before the driver starts.
+            if not conductor.spin_until(lambda: nodes <= conductor.ready, 60.0, alive):
+                raise ExperimentError('the nodes did not come up within 60 s (see logs/): '
+                                      f'missing {sorted(nodes - conductor.ready)}')
+            processes.start('motor_driver', driver)
+        else:
+            if 'bag_recorder' in nodes and not conductor.spin_until(
+                    lambda: 'bag_recorder' in conductor.ready, 60.0, alive):
+                raise ExperimentError('the recorder did not come up within 60 s (see logs/)')
+            params = {node: config.node_params(node) for node in CONTROL_NODES}
+            params['motor_driver'] = driver
+            if recorder_kind == 'inprocess':
+                params['bag_recorder'] = recorder_params
+            processes.start_process('composed', params,
+                                    ('--record',) if recorder_kind == 'inprocess' else ())
+        nodes |= {'motor_driver', 'bag_recorder'}
+        if not conductor.spin_until(lambda: nodes <= conductor.ready
+                                    and _graph_matched(conductor, graph_kind), 60.0, alive):
+            raise ExperimentError('the graph did not come up and match within 60 s (see '
+                                  f'logs/): missing {sorted(nodes - conductor.ready)}')
         for node in ('motor_driver', 'controller', 'position_estimator'):
             conductor.connect(node)
+        cpu_start, run_start = processes.cpu_seconds(), time.monotonic()
         pending = [e for e in config.events if e.time_s > 0.0]
         label = 'running'
         for index, boundary in enumerate(boundaries):
-            last = math.ceil(boundary * 1e9 / period_ns - 1e-9) - 1
+            boundary_ns = (math.ceil(boundary * 1e9 / period_ns - 1e-9)) * period_ns
 
-            def reached(last: int = last, label: str = label) -> bool:
+            def reached(boundary_ns: int = boundary_ns, label: str = label) -> bool:
                 if progress:
-                    _progress(max(0, conductor.last_sample) * period_ns * 1e-9,
-                              config.duration_s, label)
-                if config.mode == 'lockstep':  # the driver itself says it holds there
-                    return conductor.paused_at_ns == (last + 1) * period_ns
-                return conductor.last_sample >= last
+                    _progress(max(0, conductor.elapsed_ns) * 1e-9, config.duration_s, label)
+                if lockstep:  # the driver itself says it holds there
+                    return conductor.paused_at_ns == boundary_ns
+                return conductor.elapsed_ns >= boundary_ns - period_ns // 2
 
-            if not conductor.spin_until(reached, 120.0 + boundary * 10.0, graph):
-                raise ExperimentError(f'the run stalled before t = {boundary:g} s')
+            # lockstep: as long as the machine needs; realtime: the wall clock plus a margin
+            timeout = 120.0 + boundary * 10.0 if lockstep else boundary + 60.0
+            if not conductor.spin_until(reached, timeout, alive):
+                raise ExperimentError(
+                    f'the driver did not reach t = {boundary:g} s within {timeout:g} s; it '
+                    f'last said: elapsed {conductor.elapsed_ns * 1e-9:.3f} s, '
+                    f'{conductor.driver_message!r}')
             for event in [e for e in pending if e.time_s == boundary]:
                 pending.remove(event)
                 label = apply_event(event, conductor, config, out)
-            if config.mode == 'lockstep' and index + 1 < len(boundaries):
-                conductor.set_parameters('motor_driver', {'pause_at_s': boundaries[index + 1]})
+            if index + 1 < len(boundaries):
+                key = 'pause_at_s' if lockstep else 'mark_at_s'
+                conductor.set_parameters('motor_driver', {key: boundaries[index + 1]})
         if progress:
             _progress(config.duration_s, config.duration_s, 'done', force=True)
             print(file=sys.stderr)
-        conductor.spin_until(lambda: False, 0.5)
+        if not lockstep:
+            realtime = _realtime_figures(conductor, rate)
+            cpu_end, run_end = processes.cpu_seconds(), time.monotonic()
+            span = run_end - run_start
+            realtime['cpu_fraction'] = {name: (cpu_end[name] - cpu_start.get(name, 0.0)) / span
+                                        for name in cpu_end} if span > 0 else {}
+        conductor.spin_until(lambda: False, 0.5, alive)
     finally:
-        codes = graph.stop()
+        codes = processes.stop()
         conductor.close()
     bad = {node: code for node, code in codes.items() if code not in (0, None, -2)}
     if bad:
@@ -348,10 +487,64 @@ def run_experiment(config_path: Path | str, out_dir: Path | str, *, mode: str | 
     identified = out / 'identified.json'
     metrics = analyze(out / 'bag', out, identification=str(identified)
                       if identified.is_file() else None)
-    metrics['experiment'] = {'name': config.name, 'mode': config.mode,
+    metrics['experiment'] = {'name': config.name, 'mode': config.mode, 'graph': graph_kind,
+                             'recorder': recorder_kind,
                              'wall_time_s': time.monotonic() - started,
                              'exit_codes': codes}
+    if realtime is not None:
+        metrics['realtime'] = realtime
     import json
 
     (out / 'metrics.json').write_text(json.dumps(metrics, indent=2) + '\n', encoding='utf-8')
     return metrics
+
+
+def run_repeated(config_path: Path | str, out_dir: Path | str, repeat: int, **options: Any,
+                 ) -> dict[str, Any]:
+    """Run an experiment ``repeat`` times (``OUT/run_NN``); count and tabulate completions.
+
+    A run that fails is recorded with its reason and the next one starts. Writes
+    ``OUT/repeat.json``; returns ``completed``, ``runs`` and a plain-text ``table``.
+    """
+    import json
+
+    out = Path(out_dir)
+    runs: list[dict[str, Any]] = []
+    for index in range(repeat):
+        folder = out / f'run_{index + 1:02d}'
+        try:
+            metrics = run_experiment(config_path, folder, progress=False, **options)
+        except (WaveControlError, RuntimeError) as exc:
+            runs.append({'run': index + 1, 'completed': False, 'reason': str(exc)[:2000]})
+        else:
+            runs.append({'run': index + 1, 'completed': True,
+                         'step': metrics.get('step'), 'realtime': metrics.get('realtime'),
+                         'estimation_last_rms_m': _last_rms(metrics)})
+        print(_repeat_line(runs[-1]), flush=True)
+    completed = sum(r['completed'] for r in runs)
+    result = {'completed': completed, 'repeat': repeat, 'runs': runs}
+    (out / 'repeat.json').write_text(json.dumps(result, indent=2) + '\n', encoding='utf-8')
+    result['table'] = '\n'.join([_repeat_line(r) for r in runs]
+                                + [f'completed {completed} of {repeat} runs'])
+    return result
+
+
+def _last_rms(metrics: dict[str, Any]) -> float | None:
+    estimation = metrics.get('estimation') or {}
+    return estimation[sorted(estimation)[-1]]['rms_error_m'] if estimation else None
+
+
+def _repeat_line(run: dict[str, Any]) -> str:
+    if not run['completed']:
+        return f"run {run['run']:2d}: FAILED: {run['reason'].splitlines()[0]}"
+    parts = [f"run {run['run']:2d}: completed"]
+    step = run.get('step') or {}
+    if step.get('overshoot_percent') is not None:
+        parts.append(f"overshoot {step['overshoot_percent']:.2f} %, settling "
+                     f"{step.get('settling_time_s')} s")
+    rt = run.get('realtime') or {}
+    if rt:
+        p99 = rt.get('latency_p99_s')
+        parts.append(f"{rt['cycles_on_time_fraction']:.3%} on time, {rt['late_commands']} late "
+                     f"commands, p99 {'—' if p99 is None else f'{p99 * 1e3:.3f}'} ms")
+    return ', '.join(parts)
