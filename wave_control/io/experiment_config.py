@@ -7,6 +7,8 @@ An experiment YAML looks like::
 
     name: recommended
     mode: lockstep                  # lockstep (repeatable) | realtime (wall clock)
+    graph: composed                 # composed (one process) | processes; default by mode
+    recorder: inprocess             # inprocess (composed only) | process; default by graph
     storage: mcap                   # the recorder's storage
     chain_file: chains/paper_1kg.yaml   # the model of estimator, controller and observer
     params:                         # overrides of the package's config/<node>.yaml
@@ -63,6 +65,22 @@ class ExperimentConfig:
     events: tuple[Event, ...]
     duration_s: float
     source: Path | None = None
+    graph: str | None = None
+    """``composed`` | ``processes``; None: composed in realtime, processes in lockstep."""
+    recorder: str | None = None
+    """``inprocess`` | ``process``; None: see :func:`default_recorder`."""
+
+    @property
+    def chosen_graph(self) -> str:
+        """The graph this run uses (the file's, or the mode's default)."""
+        return self.graph or ('composed' if self.mode == 'realtime' else 'processes')
+
+    @property
+    def chosen_recorder(self) -> str:
+        """The recorder this run uses (the file's, or the default of its graph and mode)."""
+        if self.recorder:
+            return self.recorder
+        return 'process'
 
     def node_params(self, node: str) -> dict[str, Any]:
         """Flat parameters of ``node`` (package defaults overlaid with the experiment's)."""
@@ -89,10 +107,10 @@ def experiment_from_mapping(document: Mapping[str, Any], source: Path | None = N
                             ) -> ExperimentConfig:
     """Parse an experiment document (see the module text)."""
     unknown = sorted(set(document) - {'name', 'mode', 'storage', 'params', 'phases',
-                                      'chain_file'})
+                                      'chain_file', 'graph', 'recorder'})
     if unknown:
         raise ConfigFileError(f'unknown experiment key(s): {", ".join(unknown)}; allowed: '
-                              'name, mode, storage, chain_file, params, phases')
+                              'name, mode, graph, recorder, storage, chain_file, params, phases')
     mode = document.get('mode', 'lockstep')
     for key in ('name', 'storage', 'chain_file'):
         if key in document and not isinstance(document[key], str):
@@ -102,6 +120,15 @@ def experiment_from_mapping(document: Mapping[str, Any], source: Path | None = N
                               'sqlite3')
     if mode not in ('lockstep', 'realtime'):
         raise ConfigFileError(f"experiment 'mode' = {mode!r}: allowed lockstep, realtime")
+    graph = document.get('graph')
+    if graph not in (None, 'composed', 'processes'):
+        raise ConfigFileError(f"experiment 'graph' = {graph!r}: allowed composed, processes")
+    recorder = document.get('recorder')
+    if recorder not in (None, 'inprocess', 'process'):
+        raise ConfigFileError(f"experiment 'recorder' = {recorder!r}: allowed inprocess, "
+                              'process')
+    if recorder == 'inprocess' and graph == 'processes':
+        raise ConfigFileError("experiment 'recorder' = 'inprocess' needs graph: composed")
     params: dict[str, dict[str, Any]] = {}
     overrides = document.get('params') or {}
     if not isinstance(overrides, Mapping):
@@ -168,7 +195,8 @@ def experiment_from_mapping(document: Mapping[str, Any], source: Path | None = N
                                                        'reference').index(e.kind)))
     return ExperimentConfig(name=str(document.get('name', 'experiment')), mode=mode,
                             storage=str(document.get('storage', 'mcap')), params=params,
-                            events=tuple(ordered), duration_s=clock, source=source)
+                            events=tuple(ordered), duration_s=clock, source=source,
+                            graph=graph, recorder=recorder)
 
 
 _TIME = {'unit': 's', 'low': 0.0, 'high': 1.0e6}

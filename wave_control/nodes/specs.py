@@ -15,6 +15,7 @@ from dataclasses import replace
 
 from wave_control.core.chain_model import CHAIN_FILE_SPEC
 from wave_control.core.controller import CONTROLLER_PARAMS
+from wave_control.core.delay import DELAY_COMPENSATION_PARAMS
 from wave_control.core.estimators.config import ESTIMATOR_PARAMS
 from wave_control.core.observer import OBSERVER_PARAMS
 from wave_control.core.params import DIAGNOSTICS_PERIOD_SPEC, MAX_GAP_SPEC, ParamSpec
@@ -56,6 +57,11 @@ DRIVER_PARAMS: tuple[ParamSpec, ...] = (
     ParamSpec(name='publish_encoders', default=True,
               description='publish verification data on encoders/joint_states'),
     DIAGNOSTICS_PERIOD_SPEC,
+    ParamSpec(name='mark_at_s', default=0.0, unit='s', low=0.0, high=1.0e7, runtime=True,
+              description='publish /diagnostics at once at the first sample whose elapsed time '
+                          '(stamp minus the first stamp) is at or after this (0 = never): how '
+                          'an experiment learns from the driver itself that a phase boundary '
+                          'was passed, in realtime as in lockstep'),
 )
 
 OBSERVER_NODE_PARAMS: tuple[ParamSpec, ...] = (
@@ -108,7 +114,7 @@ NODE_SPECS: dict[str, tuple[ParamSpec, ...]] = {
     'position_estimator': (CHAIN_FILE_SPEC, *ESTIMATOR_PARAMS, *ESTIMATOR_NODE_PARAMS,
                            *REALTIME_PARAMS),
     'controller': (CHAIN_FILE_SPEC, *CONTROLLER_PARAMS, *CONTROLLER_NODE_PARAMS,
-                   *REALTIME_PARAMS),
+                   *DELAY_COMPENSATION_PARAMS, *REALTIME_PARAMS),
     'bag_recorder': RECORDER_PARAMS,
 }
 """What each node declares (current names; ``spec.aliases`` are accepted too)."""
