@@ -27,7 +27,6 @@ from __future__ import annotations
 from collections import OrderedDict
 from collections.abc import Callable, Mapping
 import itertools
-import math
 import time
 from typing import Any
 
@@ -36,6 +35,8 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
+from wave_control.core.command_gate import CommandGate
+from wave_control.core.command_gate import COUNTERS as GATE_COUNTERS
 from wave_control.core.errors import ParameterError
 from wave_control.core.metrics import LatencyHistogram
 from wave_control.core.params import require_length, subset
@@ -84,7 +85,6 @@ class MotorDriverNode(BusNode):
         self.mode = values['mode']
         if self.mode == 'lockstep':
             keep_system_clock(self)  # the source of /clock
-        self.command_timeout_periods = values['command_timeout_periods']
         self.lockstep_timeout_s = values['lockstep_timeout_s']
         self.pause_at_ns = round(values['pause_at_s'] * 1e9)
         self.mark_at_ns = round(values['mark_at_s'] * 1e9)
@@ -104,15 +104,11 @@ class MotorDriverNode(BusNode):
                             if values['duration_s'] > 0 else None)
         self.done = False
         self.counters = dict.fromkeys(
-            ('samples', 'commands', 'rejected_nan', 'rejected_inf', 'rejected_length',
-             'stale_command_samples', 'missed_commands', 'late_commands',
-             'rejected_future_stamp', 'rejected_reordered', 'late_ticks', 'overrun_cycles'),
-            0)
-        self._command = 0.0
-        self._periods_since_command: int | None = None  # None: no command yet
-        self._last_answered = -1
+            ('samples', *GATE_COUNTERS, 'missed_commands', 'late_ticks', 'overrun_cycles'), 0)
+        # The command rules (core): rejects, NaN/Inf, the hold and its timeout; shares counters.
+        self.gate = CommandGate(timeout_periods=values['command_timeout_periods'],
+                                lockstep=self.mode == 'lockstep', counters=self.counters)
         self.applied_torque_max_n_m = 0.0
-        self.command_max_n_m = 0.0
         self.held_without_command_max_periods = 0
         self._window_max = [0.0, 0]  # torque applied, periods held: since the last diagnostics
         self._command_answered: int | None = None
@@ -122,7 +118,6 @@ class MotorDriverNode(BusNode):
         self._tick_times: list[float] = []
         self._last_sample_wall = 0.0
         self._sample_stamp_ns = 0
-        self._stale_reported = False
         self._started = False
         self._resume_timer = None
 
@@ -179,7 +174,7 @@ class MotorDriverNode(BusNode):
                     self.mark_at_ns = 0
                     self._publish_diagnostics()
             if 'command_timeout_periods' in changes:
-                self.command_timeout_periods = changes['command_timeout_periods']
+                self.gate.timeout_periods = changes['command_timeout_periods']
             if rig_changes:
                 self.backend.reconfigure(**rig_changes)
                 self.get_logger().info(f'rig changed at run time: {rig_changes}')
@@ -202,69 +197,36 @@ class MotorDriverNode(BusNode):
         return time.monotonic()
 
     def _on_command(self, message: Float64MultiArray) -> None:
-        data = message.data
-        if len(data) != 1:
-            self.counters['rejected_length'] += 1
-            self.get_logger().warn(
-                f'{EFFORT_COMMAND}: rejected a command of length {len(data)} (expected 1)',
-                throttle_duration_sec=1.0)
+        verdict = self.gate.accept(message.data, command_stamp(message),
+                                   sample_stamp_ns=self._sample_stamp_ns, started=self._started)
+        if verdict.value is None and verdict.reason:
+            self.get_logger().warn(f'{EFFORT_COMMAND}: rejected {verdict.reason}',
+                                   throttle_duration_sec=1.0)
             return
-        value = float(data[0])
-        answered = command_stamp(message)
-        if answered is not None:
-            if answered > self._sample_stamp_ns or not self._started:
-                self.counters['rejected_future_stamp'] += 1
-                self.get_logger().warn(
-                    f'{EFFORT_COMMAND}: rejected a command for sample {answered} ns, not yet '
-                    'published', throttle_duration_sec=1.0)
-                return
-            if answered < self._last_answered:
-                self.counters['rejected_reordered'] += 1
-                self.get_logger().warn(
-                    f'{EFFORT_COMMAND}: rejected a command for sample {answered} ns, older than '
-                    'the one applied', throttle_duration_sec=1.0)
-                return
-            self._last_answered = answered
-            published = self._published_wall.get(answered)
+        if verdict.answered is not None:
+            published = self._published_wall.get(verdict.answered)
             if published is not None:  # late answers too: the figure is not cut at a period
                 latency = self._now() - published
                 self._latencies.append(latency)
                 self._run_latencies.add(latency)
-            if answered < self._sample_stamp_ns:
-                self.counters['late_commands'] += 1
-                if self.mode == 'lockstep':
-                    return
-        if not math.isfinite(value):
-            key = 'rejected_nan' if math.isnan(value) else 'rejected_inf'
-            self.counters[key] += 1
-            self.get_logger().warn(f'{EFFORT_COMMAND}: {value} -> zero torque',
+        if verdict.value is None:  # a late answer in lockstep: counted, nothing applied
+            return
+        if verdict.reason:
+            self.get_logger().warn(f'{EFFORT_COMMAND}: {verdict.reason}',
                                    throttle_duration_sec=1.0)
-            value = 0.0
-        self.counters['commands'] += 1
-        self.command_max_n_m = max(self.command_max_n_m, abs(value))
-        self._command = value
-        self._periods_since_command = 0
-        self._stale_reported = False
         if self.mode == 'lockstep' and self._started and self._command_answered is None:
             self._command_answered = self._sample_stamp_ns
-            self._lockstep_advance(value)
+            self._lockstep_advance(verdict.value)
 
     def _held_command(self) -> float:
         """Realtime: the command for the coming period, zero once it is stale."""
-        if self._periods_since_command is None:
-            return 0.0
-        self._periods_since_command += 1
-        if self._periods_since_command <= self.command_timeout_periods:
-            return self._command
-        self.counters['stale_command_samples'] += 1
-        if not self._stale_reported:
-            self.get_logger().warn(
-                f'no command for more than command_timeout_periods='
-                f'{self.command_timeout_periods} periods: zero torque')
-            self._stale_reported = True
-            self.backend.latch(f'stale command (none for {self.command_timeout_periods} '
-                               'periods)')
-        return 0.0
+        command, stale = self.gate.held()
+        if stale:
+            timeout = self.gate.timeout_periods
+            self.get_logger().warn(f'no command for more than command_timeout_periods='
+                                   f'{timeout} periods: zero torque')
+            self.backend.latch(f'stale command (none for {timeout} periods)')
+        return command
 
     def _apply(self, command: float) -> None:
         """Advance the rig one period under ``command`` and account for what was applied."""
@@ -275,8 +237,8 @@ class MotorDriverNode(BusNode):
         window = self._window_max
         window[0] = max(window[0], applied)
         # A held command (the drive's own soft-limit braking is no command)
-        if command != 0.0 and applied > 0.0 and self._periods_since_command is not None:
-            held = self._periods_since_command
+        if command != 0.0 and applied > 0.0 and self.gate.periods_since_command is not None:
+            held = self.gate.periods_since_command
             self.held_without_command_max_periods = max(self.held_without_command_max_periods,
                                                         held)
             window[1] = max(window[1], held)
@@ -419,11 +381,11 @@ class MotorDriverNode(BusNode):
             values['latency_run_count'] = run.count
         values['subscribers'] = self._motor_pub.get_subscription_count()
         values['started'] = self._started
-        values['torque_command_n_m'] = self._command
+        values['torque_command_n_m'] = self.gate.command_n_m
         values['torque_limit_n_m'] = self.backend.config.torque_limit_n_m
         backend = self.backend.diagnostics()
         values.update(backend)
-        values['torque_command_max_n_m'] = self.command_max_n_m
+        values['torque_command_max_n_m'] = self.gate.command_max_n_m
         values['torque_applied_max_n_m'] = self.applied_torque_max_n_m
         values['held_without_command_max_periods'] = self.held_without_command_max_periods
         values['torque_applied_recent_max_n_m'], values['held_recent_max_periods'] = \

@@ -1,0 +1,44 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""The driver's command rules, sample by sample."""
+
+from __future__ import annotations
+
+import math
+
+from wave_control.core.command_gate import CommandGate
+
+
+def test_a_command_is_held_for_the_timeout_then_zero():
+    gate = CommandGate(timeout_periods=3)
+    assert gate.held() == (0.0, False)  # nothing yet: zero, not stale
+    assert gate.accept([0.1], 1000, sample_stamp_ns=1000, started=True).value == 0.1
+    assert [gate.held() for _ in range(5)] == [(0.1, False)] * 3 + [(0.0, True), (0.0, False)]
+    assert gate.counters['stale_command_samples'] == 2
+    gate.accept([0.2], 2000, sample_stamp_ns=2000, started=True)
+    assert gate.held() == (0.2, False)
+
+
+def test_bad_commands_are_rejected_or_zeroed_and_counted():
+    gate = CommandGate(timeout_periods=3)
+    assert gate.accept([0.1, 0.2], None, sample_stamp_ns=0, started=True).value is None
+    assert gate.accept([0.1], 5000, sample_stamp_ns=4000, started=True).value is None  # future
+    assert gate.accept([0.1], 4000, sample_stamp_ns=4000, started=True).value == 0.1
+    assert gate.accept([0.1], 3000, sample_stamp_ns=4000, started=True).value is None  # older
+    nan = gate.accept([math.nan], 4000, sample_stamp_ns=4000, started=True)
+    assert nan.value == 0.0 and 'zero torque' in nan.reason
+    assert gate.accept([math.inf], None, sample_stamp_ns=4000, started=True).value == 0.0
+    assert gate.accept([0.3], None, sample_stamp_ns=0, started=True).value == 0.3  # no stamp
+    assert {k: v for k, v in gate.counters.items() if v} == {
+        'rejected_length': 1, 'rejected_future_stamp': 1, 'rejected_reordered': 1,
+        'rejected_nan': 1, 'rejected_inf': 1, 'commands': 4}
+
+
+def test_a_late_answer_counts_and_in_lockstep_changes_nothing():
+    gate = CommandGate(timeout_periods=3, lockstep=True)
+    gate.accept([0.1], 1000, sample_stamp_ns=1000, started=True)
+    late = gate.accept([0.5], 1000, sample_stamp_ns=2000, started=True)
+    assert late.value is None and late.late and gate.command_n_m == 0.1
+    realtime = CommandGate(timeout_periods=3)
+    assert realtime.accept([0.5], 1000, sample_stamp_ns=2000, started=True).value == 0.5
+    assert gate.counters['late_commands'] == realtime.counters['late_commands'] == 1
