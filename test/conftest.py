@@ -20,6 +20,8 @@ from typing import Any
 import pytest
 import yaml
 
+from wave_control.tools._ros import ToolNode
+
 # Never the user's own domain: the run's (scripts/test.sh sets it) or one from our PID.
 os.environ['WAVE_CONTROL_TEST_DOMAIN'] = os.environ.get(
     'WAVE_CONTROL_TEST_DOMAIN', str(1 + os.getpid() % 100))
@@ -87,20 +89,10 @@ def start_node(tmp_path: Path) -> Iterator[Callable[..., NodeProcess]]:
         process.stop()
 
 
-class Probe:
-    """An in-test rclpy node with its own executor, spun on demand."""
+class Probe(ToolNode):
+    """An in-test rclpy node with its own context and executor, spun on demand (a tool's)."""
 
-    def __init__(self, name: str) -> None:
-        import rclpy
-        from rclpy.experimental import EventsExecutor
-
-        self.context = rclpy.Context()
-        rclpy.init(context=self.context)
-        self.node = rclpy.create_node(name, context=self.context)
-        self.executor = EventsExecutor(context=self.context)
-        self.executor.add_node(self.node)
-
-    def spin_until(self, done: Callable[[], bool], timeout: float) -> bool:
+    def spin_until(self, done: Callable[[], bool], timeout: float) -> bool:  # type: ignore[override]
         """Spin until ``done()`` or ``timeout`` seconds; returns ``done()``."""
         deadline = time.monotonic() + timeout
         while not done() and time.monotonic() < deadline:
@@ -145,12 +137,6 @@ class Probe:
             return self.spin_until(lambda: set(nodes) <= seen, timeout)
         finally:
             self.node.destroy_subscription(sub)
-
-    def close(self) -> None:
-        """Destroy the node and shut its context down."""
-        self.executor.shutdown()
-        self.node.destroy_node()
-        self.context.try_shutdown()
 
 
 @pytest.fixture

@@ -4,8 +4,23 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
+import os
+import random
 import time
+from typing import Any
+
+
+def private_domain(**extra: str) -> dict[str, str]:
+    """
+    Put this process on a random private ROS domain (1-100) with localhost-only discovery.
+
+    Returns the variables set (``extra`` ones too), to hand to the processes a tool starts.
+    """
+    network = {'ROS_DOMAIN_ID': str(random.Random(os.getpid() ^ time.time_ns()).randint(1, 100)),
+               'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST', **extra}
+    os.environ.update(network)
+    return network
 
 
 class ToolNode:
@@ -21,6 +36,7 @@ class ToolNode:
         self.node = rclpy.create_node(name, context=self.context)
         self.executor = make_executor(self.context)
         self.executor.add_node(self.node)
+        self._parameter_clients: dict[str, Any] = {}
 
     def spin_until(self, done: Callable[[], bool], timeout: float,
                    each: Callable[[], None] | None = None) -> bool:
@@ -37,6 +53,36 @@ class ToolNode:
     def spin(self, seconds: float) -> None:
         """Spin for a while."""
         self.spin_until(lambda: False, seconds)
+
+    def parameter_client(self, node: str, timeout: float = 20.0) -> Any | None:
+        """Return the ``set_parameters`` client of ``node`` once its service is there, or None."""
+        from rcl_interfaces.srv import SetParameters
+
+        client = self._parameter_clients.get(node)
+        if client is None:
+            client = self.node.create_client(SetParameters, f'/{node}/set_parameters')
+            self._parameter_clients[node] = client
+        return client if self.spin_until(client.service_is_ready, timeout) else None
+
+    def set_parameters(self, node: str, values: Mapping[str, Any], *, timeout: float = 10.0,
+                       ) -> list[tuple[bool, str]] | None:
+        """
+        Set parameters of a running node; return (accepted, reason) for each, None: no answer.
+
+        No parameter service within ``timeout`` is no answer too.
+        """
+        from rcl_interfaces.srv import SetParameters
+        from rclpy.parameter import Parameter
+
+        client = self.parameter_client(node, timeout)
+        if client is None:
+            return None
+        future = client.call_async(SetParameters.Request(parameters=[
+            Parameter(name, value=value).to_parameter_msg() for name, value in values.items()]))
+        if not self.spin_until(future.done, timeout):
+            client.remove_pending_request(future)
+            return None
+        return [(result.successful, result.reason) for result in future.result().results]
 
     def close(self) -> None:
         """Destroy the node and shut its context down."""

@@ -19,7 +19,6 @@ from __future__ import annotations
 import json
 import os
 from pathlib import Path
-import random
 import re
 import subprocess
 import time
@@ -30,7 +29,7 @@ import yaml
 
 from wave_control.io.yaml_params import ros_parameter_file
 from wave_control.nodes._realtime import make_realtime
-from wave_control.tools._ros import ToolNode
+from wave_control.tools._ros import private_domain, ToolNode
 from wave_control.tools.experiment import executable
 
 NODES = ('torque_observer', 'position_estimator', 'controller', 'motor_driver')
@@ -63,9 +62,7 @@ def graph_run(*, composed: bool, rate_hz: float, duration_s: float, out: Path,
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Float64MultiArray
 
-    domain = str(random.Random(os.getpid() ^ time.time_ns()).randint(1, 100))
-    env = {**os.environ, 'ROS_DOMAIN_ID': domain, 'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST'}
-    os.environ.update({'ROS_DOMAIN_ID': domain, 'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST'})
+    env = {**os.environ, **private_domain()}
     pipeline_priority = {'realtime_priority': realtime_priority}
     params = {
         'motor_driver': {'mode': 'realtime', 'rate_hz': rate_hz, 'duration_s': duration_s,

@@ -28,7 +28,6 @@ from __future__ import annotations
 import math
 import os
 from pathlib import Path
-import random
 import shutil
 import signal
 import subprocess
@@ -42,7 +41,7 @@ import yaml
 from wave_control.core.errors import WaveControlError
 from wave_control.io.experiment_config import Event, ExperimentConfig, load_experiment
 from wave_control.io.yaml_params import ros_parameter_file
-from wave_control.tools._ros import ToolNode
+from wave_control.tools._ros import private_domain, ToolNode
 
 STOP_ORDER = ('motor_driver', 'composed', 'controller', 'position_estimator', 'torque_observer',
               'bag_recorder')
@@ -157,7 +156,6 @@ class Conductor(ToolNode):
 
         super().__init__('wave_control_experiment')
         self.period_ns = period_ns
-        self._clients: dict[str, Any] = {}
         self.ready: set[str] = set()
         self.paused_at_ns = -1
         self.elapsed_ns = -1
@@ -241,30 +239,19 @@ class Conductor(ToolNode):
 
     def connect(self, node: str) -> Any:
         """Return the parameter client of ``node``, its service found (call before the run)."""
-        from rcl_interfaces.srv import SetParameters
-
-        client = self._clients.get(node)
+        client = self.parameter_client(node)
         if client is None:
-            client = self.node.create_client(SetParameters, f'/{node}/set_parameters')
-            self._clients[node] = client
-        if not self.spin_until(client.service_is_ready, 20.0):
             raise ExperimentError(f'{node} offers no parameter service')
         return client
 
-    def set_parameters(self, node: str, values: dict[str, Any]) -> None:
+    def set_parameters(self, node: str, values: dict[str, Any]) -> None:  # type: ignore[override]
         """Set parameters on a node and wait for the answer; raise if refused."""
-        from rcl_interfaces.srv import SetParameters
-        from rclpy.parameter import Parameter
-
-        client = self.connect(node)
-        request = SetParameters.Request(parameters=[
-            Parameter(name, value=value).to_parameter_msg() for name, value in values.items()])
-        future = client.call_async(request)
-        if not self.spin_until(future.done, 10.0):
+        results = super().set_parameters(node, values)
+        if results is None:
             raise ExperimentError(f'{node} did not answer set_parameters {sorted(values)}')
-        for name, result in zip(values, future.result().results, strict=True):
-            if not result.successful:
-                raise ExperimentError(f'{node} refused {name}: {result.reason}')
+        for name, (accepted, reason) in zip(values, results, strict=True):
+            if not accepted:
+                raise ExperimentError(f'{node} refused {name}: {reason}')
 
 
 CONTRACT_EDGES = (  # topic, publishers, subscriptions (the recorder included): processes
@@ -385,9 +372,7 @@ def run_experiment(config_path: Path | str, out_dir: Path | str, *, mode: str | 
     if (out / 'bag').exists():
         shutil.rmtree(out / 'bag')
     out.mkdir(parents=True, exist_ok=True)
-    domain = str(random.Random(os.getpid() ^ time.time_ns()).randint(1, 100))
-    env = {**os.environ, 'ROS_DOMAIN_ID': domain, 'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST'}
-    os.environ.update({'ROS_DOMAIN_ID': domain, 'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST'})
+    env = {**os.environ, **private_domain()}
     driver_params = config.node_params('motor_driver')
     rate = float(driver_params.get('rate_hz', 1000.0))
     period_ns = round(1e9 / rate)

@@ -29,7 +29,6 @@ import json
 import math
 import os
 from pathlib import Path
-import random
 import resource
 import subprocess
 import time
@@ -40,7 +39,7 @@ import yaml
 from wave_control.core.errors import WaveControlError
 from wave_control.io.yaml_params import ros_parameter_file
 from wave_control.nodes._joint_input import stamp_ns
-from wave_control.tools._ros import ToolNode
+from wave_control.tools._ros import private_domain, ToolNode
 from wave_control.tools.experiment import executable, Graph
 
 TIMEOUT_PERIODS = 3
@@ -154,21 +153,8 @@ class _Probe(ToolNode):
 
     def set_parameter(self, node: str, name: str, value: Any) -> tuple[bool | None, str]:
         """Set one parameter on a running node; (accepted, reason), None: no answer."""
-        from rcl_interfaces.srv import SetParameters
-        from rclpy.parameter import Parameter
-
-        client = self.node.create_client(SetParameters, f'/{node}/set_parameters')
-        try:
-            if not self.spin_until(client.service_is_ready, 10.0):
-                return None, 'no parameter service'
-            future = client.call_async(SetParameters.Request(
-                parameters=[Parameter(name, value=value).to_parameter_msg()]))
-            if not self.spin_until(future.done, 10.0):
-                return None, 'no answer'
-            result = future.result().results[0]
-            return result.successful, result.reason
-        finally:
-            self.node.destroy_client(client)
+        results = self.set_parameters(node, {name: value})
+        return (None, 'no answer') if results is None else results[0]
 
 
 def _with_stamp(msg: Any, stamp: int) -> Any:
@@ -198,14 +184,12 @@ class FaultCampaign:
         self.rate_hz = rate_hz
         self.period_ns = round(1e9 / rate_hz)
         out.mkdir(parents=True, exist_ok=True)
-        domain = str(random.Random(os.getpid() ^ time.time_ns()).randint(1, 100))
+        keys = ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE', 'FASTDDS_BUILTIN_TRANSPORTS')
+        self._saved_env = {key: os.environ.get(key) for key in keys}
         # Fast DDS 2.14's shared-memory transport can leave a node restarted after a SIGKILL
         # deaf (eProsima/Fast-DDS#5053, #5469): this graph talks over localhost UDP only.
-        network = {'ROS_DOMAIN_ID': domain, 'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST',
-                   'FASTDDS_BUILTIN_TRANSPORTS': 'UDPv4'}
+        network = private_domain(FASTDDS_BUILTIN_TRANSPORTS='UDPv4')  # the probe's too
         self.env = {**os.environ, **network}
-        self._saved_env = {key: os.environ.get(key) for key in network}
-        os.environ.update(network)  # the probe's participant too
         self.graph = Graph(out, self.env)
         self.probe = _Probe()
         self.rows: list[FaultRow] = []
