@@ -59,7 +59,8 @@ def test_lockstep_run_equals_simulate(start_node, probe):
     driver = start_node('motor_driver', {
         'mode': 'lockstep', 'duration_s': 2.0, 'plant.sensors.seed': 3,
         'plant.chain.load_masses_kg': [0.0, 0.2, 0.1]})
-    assert probe.spin_until(lambda: len(encoders) >= scenario.samples, 60.0), driver.output()
+    assert probe.spin_until(lambda: min(len(encoders), len(motor)) >= scenario.samples,
+                            60.0), driver.output()
     assert driver.wait(10.0) == 0, driver.output()
 
     got = np.array([encoders[k] for k in range(scenario.samples)])

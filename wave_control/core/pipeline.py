@@ -23,7 +23,8 @@ from wave_control.core.record import RunRecord
 from wave_control.core.rig import MotorSample, Rig, TruthSample
 
 CommandFn = Callable[[int, MotorSample, TruthSample, float], float]
-"""``(sample index, motor sample, truth, τ̂_ref or NaN) → torque command [N m]``.
+"""
+``(sample index, motor sample, truth, τ̂_ref or NaN) → torque command [N m]``.
 
 The truth (verification encoders) is there for baselines and logging; the estimation and
 control paths never use it."""
@@ -32,7 +33,8 @@ control paths never use it."""
 def run_pipeline(rig: Rig, count: int, command: CommandFn,
                  observer: TorqueObserver | None = None,
                  delay: TransportDelay | None = None) -> RunRecord:
-    """Run ``count`` samples; returns every signal as arrays.
+    """
+    Run ``count`` samples; returns every signal as arrays.
 
     ``delay``: the commands reach the rig late (:class:`~wave_control.core.delay.TransportDelay`);
     the record keeps the commands as computed.

@@ -327,8 +327,10 @@ def table(results: dict[str, Any]) -> str:
 def experiment_comparison(path: str, out: Path, *, realtime_priority: int = 0,
                           recorder: str | None = None, graph: str | None = None,
                           ) -> dict[str, Any]:
-    """The experiment file in realtime and in lockstep (each on its default graph, unless
-    ``graph``); their loop, CPU, step and estimation figures side by side.
+    """
+    Run the experiment file in realtime and in lockstep, figures side by side.
+
+    Each on its default graph, unless ``graph``: their loop, CPU, step and estimation figures.
 
     Written to ``out/experiment.json``; :func:`experiment_table` prints it.
     """
