@@ -57,7 +57,8 @@ def _analyze(args: argparse.Namespace) -> int:
     from wave_control.tools.analyze import analyze
 
     metrics = analyze(args.bag, args.out, rig_params=args.rig_params, mass=args.mass,
-                      namespace=args.namespace, identification=args.identification)
+                      namespace=args.namespace, identification=args.identification,
+                      observer_params=args.observer_params, bode=args.bode)
     print(summary_table(metrics))
     print(f'report: {args.out}/report.md')
     return 0
@@ -166,6 +167,10 @@ def build_parser() -> argparse.ArgumentParser:
     ana.add_argument('--namespace', default='/', help='namespace of the recorded topics')
     ana.add_argument('--identification', default=None,
                      help='JSON written by identify (adds fig 6 and its metrics)')
+    ana.add_argument('--observer-params', default='torque_observer.yaml',
+                     help="the observer's parameters (for the modelled τ̂ response)")
+    ana.add_argument('--bode', action=argparse.BooleanOptionalAction, default=None,
+                     help='draw the frequency response (default: for open-loop and hold runs)')
     ana.set_defaults(run=_analyze)
     exp = commands.add_parser('experiment', help='the whole graph, one process per node')
     exp.add_argument('config', help='experiment YAML (a path or a name in config/)')

@@ -117,3 +117,54 @@ def step_response(encoders, estimator, target: str, estimate_column, steps, metr
              f"{number('settling_time_s'):.3f} s, sse {number('steady_state_error_m', 1e3):.3f} mm")
     ax.set_title(title)
     return save(fig, path, ax=ax, xlabel='time [s]', ylabel='position [mm]')
+
+
+def bode_plot(omega, measured, coherence, model_omega, models, modes, peaks, path: Path, *,
+              title: str = '', modes_label: str = 'model modes') -> str:
+    """Bode plot: measured θ/τ and τ̂/τ (with coherence) over the models, modes marked.
+
+    ``measured``/``coherence``: ``{'angle': …, 'tau_hat': …}`` at ``omega`` [rad/s];
+    ``models``: ``{name: (θ/τ, τ̂/τ)}`` at ``model_omega``; ``modes`` [rad/s] are marked with
+    lines, the measured ``peaks`` [rad/s] with dots.
+    """
+    import numpy as np
+
+    fig, axes = plt.subplots(5, 1, sharex=True, figsize=(9, 11),
+                             gridspec_kw={'height_ratios': [3, 1.6, 3, 1.6, 1.4]})
+    styles = {'nominal': ('tab:blue', '--'), 'identified': ('tab:green', '-')}
+    panels = (('angle', 0, '|θ/τ| [rad/(N m)]'), ('tau_hat', 1, '|τ̂/τ|'))
+    for key, index, label in panels:
+        mag, phase = axes[2 * index], axes[2 * index + 1]
+        response = measured[key]
+        mag.loglog(omega, np.abs(response), 'k', lw=0.9, label='measured (Welch H1)')
+        phase.semilogx(omega, np.degrees(np.unwrap(np.angle(response))), 'k', lw=0.8)
+        for name, pair in models.items():
+            color, style = styles.get(name, ('tab:purple', ':'))
+            mag.loglog(model_omega, np.abs(pair[index]), color=color, ls=style, lw=1.0,
+                       label=f'{name} model')
+            phase.semilogx(model_omega, np.degrees(np.unwrap(np.angle(pair[index]))),
+                           color=color, ls=style, lw=0.9)
+        for i, w in enumerate(modes):
+            mag.axvline(w, color='tab:red', ls=':', lw=0.9,
+                        label=modes_label if i == 0 else None)
+        if key == 'tau_hat' and len(peaks):
+            values = np.interp(peaks, omega, np.abs(response))
+            mag.plot(peaks, values, 'o', color='tab:orange', ms=5,
+                     label='measured resonances (' + ', '.join(f'{p:.2f}' for p in peaks)
+                     + ' rad/s)')
+        mag.set_ylabel(label)
+        phase.set_ylabel('phase [°]')
+        for ax in (mag, phase):
+            ax.grid(True, which='both', alpha=0.3)
+        mag.legend(fontsize='small', loc='best')
+    coh = axes[4]
+    coh.semilogx(omega, coherence['angle'], 'k', lw=0.8, label='θ')
+    coh.semilogx(omega, coherence['tau_hat'], 'tab:orange', lw=0.8, label='τ̂')
+    coh.set_ylim(0, 1.05)
+    coh.set_ylabel('coherence')
+    coh.set_xlabel('ω [rad/s]')
+    coh.grid(True, which='both', alpha=0.3)
+    coh.legend(fontsize='small')
+    if title:
+        axes[0].set_title(title)
+    return save(fig, path)

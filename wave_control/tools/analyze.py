@@ -94,8 +94,13 @@ def reference_time_s(log_time_ns: int, clock: JointSeries) -> float:
 
 def analyze(bag: Path | str, out_dir: Path | str, *, rig_params: str = 'motor_driver.yaml',
             mass: str | None = None, namespace: str = '/',
-            identification: str | None = None) -> dict[str, Any]:
-    """Compute the metrics, write figures and the report; returns the metrics."""
+            identification: str | None = None, observer_params: str = 'torque_observer.yaml',
+            bode: bool | None = None) -> dict[str, Any]:
+    """Compute the metrics, write figures and the report; returns the metrics.
+
+    ``bode``: draw the frequency response (``bode.png``); ``None`` = when the run is open
+    loop or a hold test (a chirp or an impulse: no ``controller/reference`` away from 0).
+    """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     topics = read_bag(bag)
@@ -158,12 +163,27 @@ def analyze(bag: Path | str, out_dir: Path | str, *, rig_params: str = 'motor_dr
             est_column = estimator.names.index(target) if estimator is not None else None
             figures['step'] = plots.step_response(encoders, estimator, target, est_column,
                                                   steps, metrics['step'], out / 'step.png')
+    found = None
     if identification:
         found = json.loads(Path(identification).read_text())['identification']
         metrics['identification'] = found
         spectrum = Path(identification).with_suffix('.png')
         if spectrum.is_file():
             figures['spectrum'] = str(spectrum)
+    if bode is None:
+        bode = custom.get('wave_control.control') in ('open_loop', 'hold') or (
+            reference is None or not any(len(d) and d[0] != 0.0 for d in reference.data))
+    if bode and motor is not None and len(motor.stamp_ns) > 1000:
+        from wave_control.core.observer import OBSERVER_PARAMS, ObserverConfig
+        from wave_control.tools.bode import frequency_response, hold_of
+
+        observer_config = ObserverConfig.from_params(params_from_file(
+            config_file(observer_params), 'torque_observer', OBSERVER_PARAMS))
+        metrics['frequency_response'] = frequency_response(
+            motor, observer, rig, observer_config, out / 'bode.png',
+            identified_stiffness_n_m=found.get('stiffness_n_m') if found else None,
+            hold=hold_of(custom), title='measured and modelled responses')
+        figures['bode'] = metrics['frequency_response'].pop('figure')
     (out / 'metrics.json').write_text(json.dumps(metrics, indent=2) + '\n', encoding='utf-8')
     write_report(out / 'report.md', bag, metrics, figures)
     return metrics
@@ -209,6 +229,15 @@ def write_report(path: Path, bag: Path | str, metrics: dict[str, Any],
              + ' N/m'),
             ('fixed-base a_i', ', '.join(f'{a:.5f}' for a in i.get('coefficients_a', [])))]),
             '']
+    if 'frequency_response' in metrics:
+        f = metrics['frequency_response']
+        rows = [(f'{name} model modes (motor free)', ', '.join(f'{w:.3f}' for w in modes)
+                 + ' rad/s') for name, modes in f['model_modes_rad_s'].items()]
+        rows += [('measured resonances (τ̂/τ)', ', '.join(
+                     f'{w:.3f}' for w in f['measured_peaks_tau_hat_rad_s']) + ' rad/s'),
+                 ('measured resonances (θ/τ)', ', '.join(
+                     f'{w:.3f}' for w in f['measured_peaks_angle_rad_s']) + ' rad/s')]
+        lines += ['## Frequency response', '', _table(rows), '']
     if 'loop' in metrics:
         lo = metrics['loop']
         lines += ['## Loop timing', '', _table([
@@ -226,6 +255,8 @@ def write_report(path: Path, bag: Path | str, metrics: dict[str, Any],
                 'spectrum': 'Impulse spectrum with the identified modes (fig 6)',
                 'positions': 'Estimated vs encoder position of every mass (figs 7-9)',
                 'step': 'Step response of the controlled mass and its estimate (figs 11-12)',
+                'bode': 'Frequency response: motor torque to motor angle and to τ̂ (measured, '
+                        'nominal and identified models, modes marked)',
                 'latency': 'Sample-to-command latency'}
     for key, caption in captions.items():
         if key in figures:

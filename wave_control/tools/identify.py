@@ -161,6 +161,28 @@ def plot_spectrum(result: ChainIdentification, path: Path) -> Path:
     return path
 
 
+def bode_of_fit(bag: Path | str, result: ChainIdentification, options: IdentifyOptions,
+                path: Path) -> dict[str, Any]:
+    """The Bode plot of the impulse record over the nominal and the fitted model."""
+    from wave_control.tools.bode import frequency_response, hold_of
+
+    rig = RigConfig.from_params(params_from_file(config_file(options.rig_params),
+                                                 'motor_driver', RIG_PARAMS))
+    observer = ObserverConfig.from_params(params_from_file(
+        config_file(options.observer_params), 'torque_observer', OBSERVER_PARAMS))
+    topics = read_bag(bag)
+    motor = _find(topics, MOTOR_STATES, options.namespace)
+    if motor is None:
+        return {}
+    found = frequency_response(motor, _find(topics, OBSERVER_STATES, options.namespace), rig,
+                               observer, path, identified_stiffness_n_m=_floats(
+                                   result.stiffness_n_m),
+                               hold=hold_of(read_custom_data(bag), options.hold_stiffness_n_m_rad
+                                            if result.boundary == 'closed_loop' else 0.0),
+                               title=f'impulse test ({result.boundary}): measured and fitted')
+    return found
+
+
 def identify(bag: Path | str, out: Path | str, options: IdentifyOptions) -> dict[str, Any]:
     """Identify, write the estimator YAML, the spectrum PNG and a JSON summary beside it."""
     result = identify_bag(bag, options)
@@ -173,6 +195,8 @@ def identify(bag: Path | str, out: Path | str, options: IdentifyOptions) -> dict
                         encoding='utf-8')
     plot_spectrum(result, out_path.with_suffix('.png'))
     summary = {'identification': metrics(result)}
+    summary['frequency_response'] = bode_of_fit(bag, result, options,
+                                                out_path.with_name(out_path.stem + '_bode.png'))
     out_path.with_suffix('.json').write_text(json.dumps(summary, indent=2) + '\n',
                                              encoding='utf-8')
     return summary

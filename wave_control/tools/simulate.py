@@ -201,6 +201,7 @@ def scenario_metadata(scenario: Scenario) -> dict[str, str]:
         hold = scenario.hold
         data.update({
             'wave_control.hold_stiffness_n_m_rad': repr(hold.stiffness_n_m_rad),
+            'wave_control.hold_damping_n_m_s_rad': repr(hold.damping_n_m_s_rad),
             'wave_control.pulse_start_s': repr(hold.pulse_start_s),
             'wave_control.pulse_width_s': repr(hold.pulse_width_s),
         })
