@@ -32,6 +32,8 @@ def test_chirp_peaks_match_the_nominal_and_identified_modes(tmp_path: Path):
         np.testing.assert_allclose(found['model_modes_rad_s'][name][:2], measured, rtol=0.01)
     assert (tmp_path / 'an' / 'bode.png').stat().st_size > 20_000
     assert '## Frequency response' in (tmp_path / 'an' / 'report.md').read_text()
+    page = (tmp_path / 'an' / 'report.html').read_text()
+    assert '<h2>Frequency response</h2>' in page and page.count('data:image/png;base64,') >= 4
     fit = json.loads((tmp_path / 'imp' / 'identified.json').read_text())
     assert fit['frequency_response']['input'].startswith('pulse')
     held = fit['frequency_response']['model_modes_rad_s']['identified'][:3]

@@ -114,6 +114,8 @@ def test_compare_reports_runs_side_by_side(runs, tmp_path):
     table = (tmp_path / 'cmp' / 'comparison.md').read_text()
     assert table.count('short recommended') == 2
     assert (tmp_path / 'cmp' / 'comparison.png').stat().st_size > 10_000
+    page = (tmp_path / 'cmp' / 'comparison.html').read_text()
+    assert page.count('short recommended') == 2 and 'data:image/png;base64,' in page
 
 
 def test_realtime_experiment_runs_on_the_wall_clock(tmp_path):

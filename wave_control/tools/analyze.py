@@ -2,8 +2,8 @@
 
 Works on any rosbag2 (mcap or sqlite3) with the contract topics, whoever recorded it: signals
 are aligned by ``header.stamp``; commands are matched to samples by the ``stamp=<ns>`` label
-when present. Writes ``DIR/metrics.json`` (the contract's keys), PNG figures and
-``DIR/report.md``.
+when present. Writes ``DIR/metrics.json`` (the contract's keys), PNG figures,
+``DIR/report.md`` and ``DIR/report.html`` (the same, self-contained: figures embedded).
 """
 
 from __future__ import annotations
@@ -231,7 +231,8 @@ def write_report(path: Path, bag: Path | str, metrics: dict[str, Any],
             '']
     if 'frequency_response' in metrics:
         f = metrics['frequency_response']
-        rows = [(f'{name} model modes (motor free)', ', '.join(f'{w:.3f}' for w in modes)
+        where = 'under the hold loop' if f['input'].startswith('pulse') else 'motor free'
+        rows = [(f'{name} model modes ({where})', ', '.join(f'{w:.3f}' for w in modes)
                  + ' rad/s') for name, modes in f['model_modes_rad_s'].items()]
         rows += [('measured resonances (τ̂/τ)', ', '.join(
                      f'{w:.3f}' for w in f['measured_peaks_tau_hat_rad_s']) + ' rad/s'),
@@ -265,4 +266,7 @@ def write_report(path: Path, bag: Path | str, metrics: dict[str, Any],
                 relative = relative.relative_to(path.parent)
             lines += [f'### {caption}', '', f'![{key}]({relative})', '']
     path.write_text('\n'.join(lines) + '\n', encoding='utf-8')
+    from wave_control.tools.html_report import write_html
+
+    write_html(path)
     return path

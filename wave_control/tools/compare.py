@@ -2,7 +2,8 @@
 
 Each input folder is the output of ``experiment`` or ``simulate`` (``metrics.json`` and
 ``bag/``). Writes ``comparison.md`` with a table of the step and estimation metrics and
-``comparison.png`` with the controlled mass of every run overlaid.
+``comparison.png`` with the controlled mass of every run overlaid, and ``comparison.html``
+(the same, self-contained).
 """
 
 from __future__ import annotations
@@ -63,4 +64,7 @@ def compare(folders: list[Path | str], out_dir: Path | str) -> Path:
     report = out / 'comparison.md'
     report.write_text('# Comparison\n\n' + '\n'.join(rows)
                       + '\n\n![controlled mass of every run](comparison.png)\n', encoding='utf-8')
+    from wave_control.tools.html_report import write_html
+
+    write_html(report)
     return report
