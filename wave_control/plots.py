@@ -168,3 +168,36 @@ def bode_plot(omega, measured, coherence, model_omega, models, modes, peaks, pat
     if title:
         axes[0].set_title(title)
     return save(fig, path)
+
+
+def controller_state_plot(time_s, names, values, path: Path) -> str:
+    """``controller/state`` over time: reference, estimate and error; the terms and the
+    command before and after limits (saturated samples shaded); mode and phase codes."""
+    import numpy as np
+
+    column = {name: values[:, i] for i, name in enumerate(names)}
+    fig, (top, middle, bottom) = plt.subplots(3, 1, sharex=True, figsize=(9, 8),
+                                              gridspec_kw={'height_ratios': [2, 3, 1]})
+    top.plot(time_s, column['reference_m'] * 1e3, 'tab:blue', lw=0.9, label='reference')
+    top.plot(time_s, column['estimate_m'] * 1e3, 'tab:orange', lw=0.9, label='estimate')
+    top.plot(time_s, column['error_m'] * 1e3, 'tab:red', lw=0.7, alpha=0.7, label='error')
+    top.set_ylabel('position [mm]')
+    for key, style in (('p_n_m', '-'), ('i_n_m', '-'), ('d_n_m', '-'),
+                       ('feedforward_n_m', '-')):
+        middle.plot(time_s, column[key] * 1e3, ls=style, lw=0.8, label=key[:-4])
+    middle.plot(time_s, column['command_before_limits_n_m'] * 1e3, 'k:', lw=1.0,
+                label='command before limits')
+    middle.plot(time_s, column['command_n_m'] * 1e3, 'k', lw=1.0, label='command')
+    saturated = column['saturated'] > 0.5
+    if np.any(saturated):
+        middle.fill_between(time_s, 0, 1, where=saturated, color='tab:red', alpha=0.12,
+                            transform=middle.get_xaxis_transform(), label='saturated')
+    middle.set_ylabel('torque [mN m]')
+    bottom.step(time_s, column['mode'], where='post', label='mode (hold, pid, wave, position)')
+    bottom.step(time_s, column['phase'], where='post', label='phase (hold, impulse, closed)')
+    bottom.set_ylabel('code')
+    bottom.set_xlabel('time [s]')
+    for ax in (top, middle, bottom):
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize='small', loc='upper right', ncol=2)
+    return save(fig, path)

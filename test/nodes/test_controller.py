@@ -7,6 +7,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
+from wave_control.core.controller_state import STATE_NAMES
 from wave_control.io.scenario import scenario_from_mapping
 from wave_control.tools.simulate import run_closed
 
@@ -26,12 +27,17 @@ def _graph_ready(probe) -> bool:
 def test_full_graph_in_lockstep_gives_the_batch_commands(start_node, probe):
     scenario = scenario_from_mapping({'simulate': {
         'duration_s': 2.0, 'control': 'closed_loop', 'reference': [[0.0, 0.05]]}})
-    expected = run_closed(scenario).run.torque_command_n_m
+    batch = run_closed(scenario)
+    expected = batch.run.torque_command_n_m
     period = scenario.rig.period_ns
     commands: dict[int, float] = {}
+    states: dict[int, JointState] = {}
     probe.node.create_subscription(
         Float64MultiArray, 'motor/effort_command',
         lambda m: commands.__setitem__(_label_stamp(m) // period, m.data[0]), 5000)
+    probe.node.create_subscription(
+        JointState, 'controller/state', lambda m: states.__setitem__(
+            (m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec) // period, m), 5000)
     start_node('torque_observer', {})
     start_node('position_estimator', {})
     controller = start_node('controller', {'reference_m': 0.05})
@@ -49,11 +55,29 @@ def test_full_graph_in_lockstep_gives_the_batch_commands(start_node, probe):
     assert np.max(np.abs(expected)) > 1e-3
     assert np.max(np.abs(got - expected)) <= 1e-12
 
+    # controller/state: one per command, stamped with its sample, the batch's terms, and
+    # P + I + D (+ feed-forward, 0 in pid) = the command before limits on every sample.
+    assert probe.spin_until(lambda: len(states) >= scenario.samples, 10.0)
+    assert sorted(states) == list(range(scenario.samples))
+    names = list(states[0].name)
+    assert names == list(STATE_NAMES)
+    table = np.array([states[k].position for k in range(scenario.samples)])
+    column = {name: table[:, i] for i, name in enumerate(names)}
+    total = column['p_n_m'] + column['i_n_m'] + column['d_n_m'] + column['feedforward_n_m']
+    np.testing.assert_allclose(total, column['command_before_limits_n_m'], rtol=1e-12,
+                               atol=1e-15)
+    assert np.all(column['feedforward_n_m'] == 0.0) and np.all(column['mode'] == 1.0)
+    np.testing.assert_array_equal(column['command_n_m'], got)
+    assert np.max(np.abs(table - batch.controller_state)) <= 1e-12
+
     graph = probe.node.get_subscriber_names_and_types_by_node('controller', '/')
     topics = {name for name, _ in graph}
     assert {'/estimator/joint_states', '/observer/joint_states',
             '/controller/reference'} <= topics
     assert not any('encoders' in name for name in topics)
+    published = {name for name, _ in
+                 probe.node.get_publisher_names_and_types_by_node('controller', '/')}
+    assert {'/motor/effort_command', '/controller/state'} <= published
 
 
 def _state(stamp_ns: int, names: list[str], position: list[float], velocity: list[float],

@@ -53,11 +53,33 @@ def runs(tmp_path_factory):
 def test_lockstep_experiment_equals_simulate(runs):
     root, _ = runs
     live, batch = read_bag(root / 'live' / 'bag'), read_bag(root / 'batch' / 'bag')
-    for topic in ('/encoders/joint_states', '/estimator/joint_states'):
+    for topic in ('/encoders/joint_states', '/estimator/joint_states', '/controller/state'):
         a, b = live[topic], batch[topic]
         np.testing.assert_array_equal(a.stamp_ns, b.stamp_ns)  # nothing lost, same samples
         assert np.max(np.abs(a.position - b.position)) <= 1e-9
     assert len(live['/encoders/joint_states'].stamp_ns) == 5000
+
+
+def test_controller_state_terms_sum_to_the_command_before_limits(runs):
+    """On every sample of the recorded lockstep run (hold, impulse, pid phases)."""
+    root, _ = runs
+    state = read_bag(root / 'live' / 'bag')['/controller/state']
+    column = {name: state.position[:, i] for i, name in enumerate(state.names)}
+    assert len(state.stamp_ns) == 5000
+    total = column['p_n_m'] + column['i_n_m'] + column['d_n_m'] + column['feedforward_n_m']
+    np.testing.assert_allclose(total, column['command_before_limits_n_m'], rtol=1e-12,
+                               atol=1e-15)
+    assert set(column['mode']) == {0.0, 1.0}  # hold, then pid
+    assert set(column['phase']) == {0.0, 2.0}
+    commands = read_bag(root / 'live' / 'bag')['/motor/effort_command']
+    by_stamp = {int(label[6:]): row[0] for label, row in zip(commands.row_labels, commands.data,
+                                                             strict=True)}
+    np.testing.assert_array_equal(column['command_n_m'],
+                                  [by_stamp[int(s)] for s in state.stamp_ns])
+    metrics = json.loads((root / 'live' / 'metrics.json').read_text())
+    assert metrics['controller']['samples'] == 5000
+    assert (root / 'live' / 'controller_state.png').stat().st_size > 10_000
+    assert 'data:image/png;base64,' in (root / 'live' / 'report.html').read_text()
 
 
 def test_experiment_leaves_a_report_with_every_mass_and_the_step(runs):

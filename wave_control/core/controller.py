@@ -21,6 +21,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any, NamedTuple
 
+from wave_control.core.controller_state import ControllerTerms, terms
 from wave_control.core.errors import ParameterError
 from wave_control.core.hold import HOLD_PARAMS, HoldConfig, HoldLoop
 from wave_control.core.params import ParamSpec, resolve
@@ -157,6 +158,7 @@ class Controller:
         self.start_time_s: float | None = None
         self.phase = 'hold'
         self._last_time: float | None = None
+        self.terms: ControllerTerms | None = None  # the last sample's (controller/state)
         self.configure(config)
 
     def configure(self, config: ControllerConfig) -> None:
@@ -222,6 +224,8 @@ class Controller:
         isfinite = math.isfinite
         if not (isfinite(sample.motor_position_rad) and isfinite(sample.motor_velocity_rad_s)
                 and isfinite(sample.reflected_torque_n_m) and isfinite(sample.reference_m)):
+            self.terms = terms(self._mode, self.phase, sample.reference_m, math.nan, 0.0, 0.0,
+                               0.0, 0.0, 0.0)
             return 0.0
         dt = (sample.time_s - self._last_time) if self._last_time is not None else (
             self._period_s)
@@ -239,10 +243,21 @@ class Controller:
                                           sample.motor_position_rad, sample.motor_velocity_rad_s)
             if self.phase == 'impulse':
                 torque += c['pulse.amplitude_n_m']
-            return self._limit(torque)
+            hold = self.hold.config
+            p = -hold.stiffness_n_m_rad * (sample.motor_position_rad - self.hold.reference_rad)
+            d = -hold.damping_n_m_s_rad * sample.motor_velocity_rad_s
+            command = self._limit(torque)
+            self.terms = terms(self._mode, self.phase, reference, self._estimate(sample), p,
+                               0.0, d, torque - p - d, command, torque)
+            return command
         mode = self._mode
         if mode == 'pid':
-            return self._limit(self._torque_constant * self._pid(sample, reference, dt))
+            command = self._limit(self._torque_constant * self._pid(sample, reference, dt))
+            k_tn = self._torque_constant
+            p, i, d = self.pid.terms
+            self.terms = terms(mode, self.phase, reference, self._estimate(sample), k_tn * p,
+                               k_tn * i, k_tn * d, 0.0, command, k_tn * (p + i + d))
+            return command
         actuator = r * sample.motor_position_rad
         if mode == 'wave':
             if not self._wave_started:
@@ -254,11 +269,18 @@ class Controller:
                                       momentum)
         else:
             target = reference
-        torque = (c['inner.stiffness_n_m_rad'] * (target / r - sample.motor_position_rad)
-                  - c['inner.damping_n_m_s_rad'] * sample.motor_velocity_rad_s)
-        if c['inner.reflected_feedforward']:
-            torque += sample.reflected_torque_n_m
-        return self._limit(torque)
+        p = c['inner.stiffness_n_m_rad'] * (target / r - sample.motor_position_rad)
+        d = -c['inner.damping_n_m_s_rad'] * sample.motor_velocity_rad_s
+        feedforward = sample.reflected_torque_n_m if c['inner.reflected_feedforward'] else 0.0
+        command = self._limit(p + d + feedforward)
+        self.terms = terms(mode, self.phase, reference, self._estimate(sample), p, 0.0, d,
+                           feedforward, command)
+        return command
+
+    def _estimate(self, sample: ControlInput) -> float:
+        """The estimated position of the target mass [m] (NaN when it is not given)."""
+        index = self._target_index
+        return float(sample.positions_m[index]) if index < len(sample.positions_m) else math.nan
 
     def _pid(self, sample: ControlInput, reference: float, dt: float) -> float:
         index = self._target_index
@@ -267,6 +289,7 @@ class Controller:
                                  f'{len(sample.positions_m)} masses')
         position = sample.positions_m[index]
         if not math.isfinite(position):
+            self.pid.terms = (0.0, 0.0, 0.0)
             return 0.0
         error = reference - position
         where = self._derivative_on

@@ -69,6 +69,7 @@ class Pid:
         self.derivative = 0.0
         self._last_error: float | None = None
         self.command = 0.0
+        self.terms = (0.0, 0.0, 0.0)  # the last sample's (p, i, d) terms, their sum unclamped
 
     def set_gains(self, gains: PidGains) -> None:
         """New gains from the next sample on; the integral term is kept (bumpless)."""
@@ -85,6 +86,7 @@ class Pid:
         """Command for one sample; ``error_dot`` replaces the differenced error if given."""
         if not dt > 0.0 or not math.isfinite(error) or (
                 error_dot is not None and not math.isfinite(error_dot)):
+            self.terms = (0.0, 0.0, 0.0)
             return 0.0
         g = self.gains
         error = self._deadband(error)
@@ -110,6 +112,7 @@ class Pid:
             self.integral_term = candidate
         self.integral_term = min(max(self.integral_term, g.i_min), g.i_max)
         unsaturated = p_term + self.integral_term + d_term
+        self.terms = (p_term, self.integral_term, d_term)
         command = min(max(unsaturated, g.u_min), g.u_max)
         if g.antiwindup == 'back_calculation' and g.i != 0.0:
             tracking = g.tracking_time_s or (math.sqrt(g.d / g.i) if g.d > 0 and g.i > 0

@@ -13,6 +13,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from wave_control.core.controller import ControlInput, Controller
+from wave_control.core.controller_state import STATE_NAMES
 from wave_control.core.estimators import PositionEstimator
 from wave_control.core.observer import TorqueObserver
 from wave_control.core.record import RunRecord
@@ -74,6 +75,8 @@ class ClosedLoopRecord:
     components_n_m: np.ndarray
     reference_m: np.ndarray
     phase: list[str]
+    controller_state: np.ndarray | None = None
+    """One row of :class:`~wave_control.core.controller_state.ControllerTerms` a sample."""
 
 
 @dataclass(frozen=True)
@@ -114,6 +117,7 @@ def run_closed_loop(rig: Rig, count: int, *, observer: TorqueObserver,
     components = np.zeros((count, n))
     references = np.zeros(count)
     phases: list[str] = []
+    states = np.full((count, len(STATE_NAMES)), np.nan)
     changes = sorted(load_changes, key=lambda c: c.time_s)
 
     def command(k: int, motor: MotorSample, truth: TruthSample, tau_hat: float) -> float:
@@ -134,8 +138,10 @@ def run_closed_loop(rig: Rig, count: int, *, observer: TorqueObserver,
         torque = controller.update(ControlInput(t, motor.position_rad, motor.velocity_rad_s,
                                                 tau_hat, positions, velocities, x_ref))
         phases.append(controller.phase)
+        if controller.terms is not None:
+            states[k] = controller.terms
         return torque
 
     record = run_pipeline(rig, count, command, observer)
     return ClosedLoopRecord(record, estimates, estimate_velocities, components, references,
-                            phases)
+                            phases, states)

@@ -8,6 +8,7 @@ OBSERVER_STATES = 'observer/joint_states'
 ESTIMATOR_STATES = 'estimator/joint_states'
 MODAL_TORQUES = 'estimator/modal_torques'
 REFERENCE = 'controller/reference'
+CONTROLLER_STATE = 'controller/state'
 DIAGNOSTICS = '/diagnostics'
 CLOCK = '/clock'
 

@@ -37,6 +37,7 @@ CONTRACT_TOPICS = {
     'estimator/joint_states': 'sensor_msgs/msg/JointState',
     'estimator/modal_torques': 'std_msgs/msg/Float64MultiArray',
     'controller/reference': 'std_msgs/msg/Float64MultiArray',
+    'controller/state': 'sensor_msgs/msg/JointState',
     '/diagnostics': 'diagnostic_msgs/msg/DiagnosticArray',
 }
 _STAMPED = {'sensor_msgs/msg/JointState', 'diagnostic_msgs/msg/DiagnosticArray'}

@@ -2,7 +2,10 @@
 
 Subscribes ``estimator/joint_states`` and ``observer/joint_states`` (paired by stamp) and
 ``controller/reference`` (``[x_ref]`` m); publishes ``motor/effort_command`` (``[τ]`` N m,
-``layout.dim[0].label = stamp=<ns>`` of the sample it answers) and ``/diagnostics``. In mode
+``layout.dim[0].label = stamp=<ns>`` of the sample it answers), ``controller/state`` (a
+JointState stamped with that sample: the entries of
+:data:`~wave_control.core.controller_state.STATE_NAMES` in ``position``, published after the
+command) and ``/diagnostics``. In mode
 ``hold`` it still waits for the estimate (``hold_needs_estimate``), so that in lockstep the
 estimator stays in the loop. It never subscribes to ``encoders/…``.
 
@@ -28,10 +31,12 @@ from wave_control.core.controller import (
     Controller,
     ControllerConfig,
 )
+from wave_control.core.controller_state import STATE_NAMES, terms
 from wave_control.core.errors import ParameterError
 from wave_control.core.pairing import StampPairer
 from wave_control.core.params import ParamSpec
 from wave_control.io.topics import (
+    CONTROLLER_STATE,
     EFFORT_COMMAND,
     ESTIMATOR_STATES,
     MOTOR_JOINT,
@@ -56,6 +61,8 @@ NODE_PARAMS: tuple[ParamSpec, ...] = (
     ParamSpec(name='hold_needs_estimate', default=True,
               description='in mode hold also wait for the estimate (keeps the estimator in '
                           'the lockstep loop); false: answer the observer alone'),
+    ParamSpec(name='publish_state', default=True,
+              description='publish controller/state (the terms of every command)'),
     *PAIRING_PARAMS,
 )
 _CONTROLLER_NAMES = {spec.name for spec in CONTROLLER_PARAMS}
@@ -90,6 +97,9 @@ class ControllerNode(BusNode):
         self.create_subscription(Float64MultiArray, REFERENCE, self._on_reference, qos)
         self._command = Float64MultiArray(data=[0.0])
         self._command.layout.dim = [MultiArrayDimension(label='', size=1, stride=1)]
+        self._state_pub = (self.create_publisher(JointState, CONTROLLER_STATE, qos)
+                           if values['publish_state'] else None)
+        self._state = JointState(name=list(STATE_NAMES))
         self._diagnostics = Diagnostics(self)
         self._error_text = ''
         self._seen = (0, 0)  # (observer samples, commands) at the last diagnostics
@@ -156,6 +166,7 @@ class ControllerNode(BusNode):
     def _answer(self, stamp: int, observed: tuple[float, float, float],
                 estimate: tuple[list[float], list[float]]) -> None:
         positions, velocities = estimate
+        torque_from_controller = False
         if not all(math.isfinite(v) for v in (*positions, *velocities)):
             torque = 0.0
             self.counters['zero_torque_nonfinite'] += 1
@@ -169,10 +180,20 @@ class ControllerNode(BusNode):
             torque = self.controller.update(ControlInput(
                 stamp * 1e-9, position, velocity, tau_hat, positions, velocities,
                 self.reference_m))
+            torque_from_controller = True
         self._command.data = [torque]
         self._command.layout.dim[0].label = f'stamp={stamp}'
         self._command_pub.publish(self._command)
         self.counters['commands'] += 1
+        if self._state_pub is not None:
+            state = self.controller.terms if torque_from_controller else None
+            if state is None:
+                state = terms(self._values['mode'], self.controller.phase, self.reference_m,
+                              math.nan, 0.0, 0.0, 0.0, 0.0, torque)
+            self._state.header.stamp.sec, self._state.header.stamp.nanosec = divmod(
+                stamp, 1_000_000_000)
+            self._state.position = list(state)
+            self._state_pub.publish(self._state)
 
     def _publish_diagnostics(self) -> None:
         values: dict[str, object] = dict(self.counters)

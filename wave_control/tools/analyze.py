@@ -21,6 +21,7 @@ from wave_control.core.rig import RIG_PARAMS, RigConfig
 from wave_control.io.bag import FloatSeries, JointSeries, read_bag, read_custom_data
 from wave_control.io.scenario import params_from_file
 from wave_control.io.topics import (
+    CONTROLLER_STATE,
     EFFORT_COMMAND,
     ENCODER_STATES,
     ESTIMATOR_STATES,
@@ -163,6 +164,12 @@ def analyze(bag: Path | str, out_dir: Path | str, *, rig_params: str = 'motor_dr
             est_column = estimator.names.index(target) if estimator is not None else None
             figures['step'] = plots.step_response(encoders, estimator, target, est_column,
                                                   steps, metrics['step'], out / 'step.png')
+    state = topics.get(absolute(CONTROLLER_STATE, namespace))
+    if isinstance(state, JointSeries) and len(state.stamp_ns):
+        metrics['controller'] = controller_state_metrics(state)
+        figures['controller'] = plots.controller_state_plot(state.time_s, state.names,
+                                                            state.position,
+                                                            out / 'controller_state.png')
     found = None
     if identification:
         found = json.loads(Path(identification).read_text())['identification']
@@ -187,6 +194,16 @@ def analyze(bag: Path | str, out_dir: Path | str, *, rig_params: str = 'motor_dr
     (out / 'metrics.json').write_text(json.dumps(metrics, indent=2) + '\n', encoding='utf-8')
     write_report(out / 'report.md', bag, metrics, figures)
     return metrics
+
+
+def controller_state_metrics(state: JointSeries) -> dict[str, Any]:
+    """Samples, saturated samples and the largest |p + i + d + ff − before limits| [N m]."""
+    column = {name: state.position[:, i] for i, name in enumerate(state.names)}
+    total = (column['p_n_m'] + column['i_n_m'] + column['d_n_m']
+             + column['feedforward_n_m'])
+    return {'samples': len(state.stamp_ns), 'saturated_samples': int(np.sum(
+        column['saturated'] > 0.5)), 'terms_sum_error_max_n_m': float(np.max(np.abs(
+            total - column['command_before_limits_n_m'])))}
 
 
 def _table(rows: list[tuple[str, str]]) -> str:
@@ -239,6 +256,12 @@ def write_report(path: Path, bag: Path | str, metrics: dict[str, Any],
                  ('measured resonances (θ/τ)', ', '.join(
                      f'{w:.3f}' for w in f['measured_peaks_angle_rad_s']) + ' rad/s')]
         lines += ['## Frequency response', '', _table(rows), '']
+    if 'controller' in metrics:
+        c = metrics['controller']
+        lines += ['## Controller (`controller/state`)', '', _table([
+            ('samples', str(c['samples'])), ('saturated samples', str(c['saturated_samples'])),
+            ('max |p + i + d + ff − command before limits|',
+             f"{c['terms_sum_error_max_n_m']:.3g} N m")]), '']
     if 'loop' in metrics:
         lo = metrics['loop']
         lines += ['## Loop timing', '', _table([
@@ -258,6 +281,8 @@ def write_report(path: Path, bag: Path | str, metrics: dict[str, Any],
                 'step': 'Step response of the controlled mass and its estimate (figs 11-12)',
                 'bode': 'Frequency response: motor torque to motor angle and to τ̂ (measured, '
                         'nominal and identified models, modes marked)',
+                'controller': 'Controller terms (controller/state): reference, estimate, error, '
+                              'P, I, D, feed-forward, command before and after limits',
                 'latency': 'Sample-to-command latency'}
     for key, caption in captions.items():
         if key in figures:

@@ -20,6 +20,7 @@ from wave_control.core.controller import (
     Controller,
     ControllerConfig,
 )
+from wave_control.core.controller_state import STATE_NAMES
 from wave_control.core.estimators import ESTIMATOR_PARAMS, EstimatorConfig, PositionEstimator
 from wave_control.core.identification import ChainIdentification, identify_chain
 from wave_control.core.observer import OBSERVER_PARAMS, ObserverConfig, TorqueObserver
@@ -99,6 +100,7 @@ def run_experiment_batch(config: ExperimentConfig, out_dir: Path) -> BatchExperi
     est_x, est_v, parts = np.zeros((count, n)), np.zeros((count, n)), np.zeros((count, n))
     references = np.zeros(count)
     phases: list[str] = []
+    states = np.full((count, len(STATE_NAMES)), np.nan)
     pending = list(config.events)
     identified: Path | None = None
     for k in range(count):
@@ -139,11 +141,13 @@ def run_experiment_batch(config: ExperimentConfig, out_dir: Path) -> BatchExperi
         est_x[k], est_v[k], parts[k] = positions, velocities, components
         references[k] = reference
         phases.append(controller.phase)
+        if controller.terms is not None:
+            states[k] = controller.terms
         rig.advance(torque)
     run = RunRecord(time_s=rows[:, 0], motor_position_rad=rows[:, 1],
                     motor_velocity_rad_s=rows[:, 2], motor_current_a=rows[:, 3],
                     motor_effort_n_m=rows[:, 4], torque_command_n_m=rows[:, 7],
                     mass_positions_m=truth_x, mass_velocities_m_s=truth_v,
                     reflected_torque_n_m=rows[:, 5], reflected_torque_estimate_n_m=rows[:, 6])
-    return BatchExperiment(ClosedLoopRecord(run, est_x, est_v, parts, references, phases),
-                           identified)
+    return BatchExperiment(ClosedLoopRecord(run, est_x, est_v, parts, references, phases,
+                                            states), identified)

@@ -16,6 +16,7 @@ import numpy as np
 
 from wave_control.config import config_file
 from wave_control.core.controller import Controller
+from wave_control.core.controller_state import STATE_NAMES
 from wave_control.core.estimators import PositionEstimator
 from wave_control.core.estimators.factoriser import band_labels
 from wave_control.core.hold import HoldLoop
@@ -34,6 +35,7 @@ from wave_control.io.bag import BagWriter, float_array, joint_state
 from wave_control.io.experiment_config import ExperimentConfig, is_experiment, load_experiment
 from wave_control.io.scenario import Scenario, load_scenario
 from wave_control.io.topics import (
+    CONTROLLER_STATE,
     EFFORT_COMMAND,
     ENCODER_STATES,
     ESTIMATOR_STATES,
@@ -111,6 +113,10 @@ def write_bag(record: RunRecord, path: Path, *, period_ns: int, storage: str = '
         keys.append(OBSERVER_STATES)
     if closed is not None:
         keys += [ESTIMATOR_STATES, MODAL_TORQUES, REFERENCE]
+    state = closed.controller_state if closed is not None else None
+    if state is not None:
+        keys.append(CONTROLLER_STATE)
+    states = 0
     topics = {key: absolute(key, namespace) for key in keys}
     stamps = sample_stamps_ns(len(record.time_s), period_ns)
     references = 0
@@ -141,9 +147,15 @@ def write_bag(record: RunRecord, path: Path, *, period_ns: int, storage: str = '
                     references += 1
             bag.write(topics[EFFORT_COMMAND], float_array(
                 [record.torque_command_n_m[k]], stamp_label(stamp)), stamp)
+            if state is not None and not np.isnan(state[k, -1]):
+                bag.write(topics[CONTROLLER_STATE], joint_state(stamp, STATE_NAMES, state[k],
+                                                                ()), stamp)
+                states += 1
     counts = dict.fromkeys(topics.values(), len(stamps))
     if closed is not None:
         counts[topics[REFERENCE]] = references
+    if state is not None:
+        counts[topics[CONTROLLER_STATE]] = states
     return counts
 
 
