@@ -63,7 +63,11 @@ setup(
         'pypi-ros': ['ros-jazzy-rclpy[fastrtps]', 'ros-jazzy-common-interfaces'],
         # The motor_driver's canopen backend (a CiA 402 drive over python-can).
         'canopen': ['canopen>=2.3', 'python-can>=4.3'],
+        # wave-control live: the Foxglove WebSocket server.
+        'live': ['foxglove-sdk>=0.30'],
         'test': [
+            'foxglove-sdk>=0.30',
+            'websockets>=13',
             'canopen>=2.3',
             'python-can>=4.3',
             'pytest',

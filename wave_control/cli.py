@@ -42,6 +42,17 @@ def _identify(args: argparse.Namespace) -> int:
     return 0
 
 
+def _live(args: argparse.Namespace) -> int:
+    from wave_control.tools.live import LiveOptions, live
+
+    if args.speed <= 0 or args.rate_hz < 0:
+        raise WaveControlError('--speed must be > 0 and --rate-hz >= 0')
+    return live(LiveOptions(host=args.host, port=args.port, rate_hz=args.rate_hz,
+                            namespace=args.namespace, bag=args.bag, speed=args.speed,
+                            paused=args.paused, wait_for_client=not args.no_wait,
+                            duration_s=args.duration))
+
+
 def _recover(args: argparse.Namespace) -> int:
     from wave_control.io.recording import recover
 
@@ -209,6 +220,20 @@ def build_parser() -> argparse.ArgumentParser:
     rec.add_argument('bag', help='the damaged rosbag2 folder')
     rec.add_argument('--out', default=None, help='new bag folder (default BAG_recovered)')
     rec.set_defaults(run=_recover)
+    liv = commands.add_parser('live', help='serve the graph (or a bag) to Foxglove over '
+                                           'WebSocket')
+    liv.add_argument('--bag', default=None, help='replay this rosbag2 instead of the graph')
+    liv.add_argument('--host', default='127.0.0.1', help='address to listen on')
+    liv.add_argument('--port', type=int, default=8765, help='port (0: any free one, printed)')
+    liv.add_argument('--rate-hz', type=float, default=100.0,
+                     help='at most this many messages a second per topic (0: all)')
+    liv.add_argument('--speed', type=float, default=1.0, help='replay speed (x recorded)')
+    liv.add_argument('--paused', action='store_true', help='replay: wait for Play in Foxglove')
+    liv.add_argument('--no-wait', action='store_true',
+                     help='replay: start at once, not at the first subscription')
+    liv.add_argument('--duration', type=float, default=None, help='live: stop after seconds')
+    liv.add_argument('--namespace', default='/', help='namespace of the topics')
+    liv.set_defaults(run=_live)
     return parser
 
 

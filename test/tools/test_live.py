@@ -1,0 +1,183 @@
+"""``wave-control live``: a Foxglove WebSocket client sees the bag's and the graph's values."""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import signal
+import struct
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from wave_control.io.bag import TYPESTORE, read_bag
+
+pytest.importorskip('foxglove')
+websockets = pytest.importorskip('websockets.sync.client')
+WANTED = ('/motor/joint_states', '/controller/state')
+pytestmark = pytest.mark.filterwarnings('ignore:connect\\(\\) must be used')
+
+
+def _start_live(tmp_path: Path, *args: str) -> tuple[subprocess.Popen, int]:
+    log = tmp_path / 'live.log'
+    process = subprocess.Popen([sys.executable, '-m', 'wave_control', 'live', '--port', '0',
+                                *args], stdout=open(log, 'wb'),  # noqa: SIM115
+                               stderr=subprocess.STDOUT, env=os.environ.copy())
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline:
+        found = re.search(r'ws://127\.0\.0\.1:(\d+)', log.read_text(errors='replace'))
+        if found:
+            return process, int(found.group(1))
+        assert process.poll() is None, log.read_text()
+        time.sleep(0.1)
+    raise AssertionError(log.read_text())
+
+
+def _stop(process: subprocess.Popen) -> None:
+    if process.poll() is None:
+        process.send_signal(signal.SIGINT)
+        try:
+            process.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            process.kill()
+            process.wait(timeout=5)
+
+
+class Client:
+    """A foxglove.sdk.v1 WebSocket client: subscribes to topics, decodes CDR messages."""
+
+    def __init__(self, port: int) -> None:
+        self.ws = websockets.connect(f'ws://127.0.0.1:{port}', subprotocols=['foxglove.sdk.v1'],
+                                     open_timeout=20)
+        self.channels: dict[int, dict] = {}
+        self.subscriptions: dict[int, dict] = {}
+        self.messages: dict[str, dict[int, object]] = {topic: {} for topic in WANTED}
+
+    def poll(self, until, timeout: float) -> bool:
+        """Read until ``until()`` or ``timeout`` s; subscribe once both topics are advertised."""
+        from websockets.exceptions import ConnectionClosed
+
+        deadline = time.monotonic() + timeout
+        while not until() and time.monotonic() < deadline:
+            try:
+                frame = self.ws.recv(timeout=0.2)
+            except TimeoutError:
+                continue
+            except ConnectionClosed:
+                break
+            if isinstance(frame, str):
+                message = json.loads(frame)
+                if message['op'] == 'advertise':
+                    self.channels.update({c['id']: c for c in message['channels']})
+                    self._subscribe()
+            elif frame[0] == 0x01:  # message data: subscription id, log time, payload
+                sid, log_time = struct.unpack_from('<IQ', frame, 1)
+                channel = self.subscriptions[sid]
+                assert channel['encoding'] == 'cdr' and channel['schemaEncoding'] == 'ros2msg'
+                msg = TYPESTORE.deserialize_cdr(bytes(frame[13:]), channel['schemaName'])
+                stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+                assert log_time == stamp
+                self.messages[channel['topic']][stamp] = msg
+        return until()
+
+    def _subscribe(self) -> None:
+        wanted = [c for c in self.channels.values() if c['topic'] in WANTED]
+        if self.subscriptions or len(wanted) < len(WANTED):
+            return
+        self.subscriptions = dict(enumerate(wanted))
+        self.ws.send(json.dumps({'op': 'subscribe', 'subscriptions': [
+            {'id': i, 'channelId': c['id']} for i, c in self.subscriptions.items()]}))
+
+    def close(self) -> None:
+        self.ws.close()
+
+
+def _closed_loop_scenario(path: Path, duration_s: float) -> Path:
+    path.write_text(yaml.safe_dump({'simulate': {
+        'duration_s': duration_s, 'control': 'closed_loop', 'reference': [[0.1, 0.05]]}}))
+    return path
+
+
+def test_replay_of_a_bag_gives_its_values_decimated(tmp_path: Path):
+    scenario = _closed_loop_scenario(tmp_path / 'step.yaml', 1.5)
+    result = subprocess.run([sys.executable, '-m', 'wave_control', 'simulate', str(scenario),
+                             '--out', str(tmp_path / 'run')], capture_output=True, text=True,
+                            timeout=120, check=False)
+    assert result.returncode == 0, result.stderr
+    bag = read_bag(tmp_path / 'run' / 'bag')
+    process, port = _start_live(tmp_path, '--bag', str(tmp_path / 'run' / 'bag'), '--speed',
+                                '2')
+    client = Client(port)
+    try:
+        expected = list(range(0, 1_500_000_000, 10_000_000))  # 100 Hz of the 1 kHz samples
+        assert client.poll(lambda: all(len(client.messages[t]) >= len(expected)
+                                       for t in WANTED), 60.0), {
+            t: len(m) for t, m in client.messages.items()}
+    finally:
+        client.close()
+        _stop(process)
+    for topic in WANTED:
+        got = client.messages[topic]
+        assert sorted(got) == expected
+        series = bag[topic]
+        rows = np.searchsorted(series.stamp_ns, expected)
+        np.testing.assert_array_equal(np.array([got[s].position for s in expected]),
+                                      series.position[rows])
+        assert list(got[0].name) == series.names
+
+
+def test_live_graph_values_equal_the_batch_run(start_node, probe, tmp_path: Path):
+    """A lockstep graph and ``live``: what the client decodes is what the graph computed (the
+    lockstep graph equals ``simulate``), decimated to 100 Hz; ``live`` subscribes best-effort."""
+    from rclpy.qos import ReliabilityPolicy
+
+    from wave_control.core.controller_state import STATE_NAMES
+    from wave_control.io.scenario import scenario_from_mapping
+    from wave_control.tools.simulate import run_closed
+
+    scenario = scenario_from_mapping({'simulate': {
+        'duration_s': 1.5, 'control': 'closed_loop', 'reference': [[0.0, 0.05]]}})
+    batch = run_closed(scenario)
+    start_node('torque_observer', {})
+    start_node('position_estimator', {})
+    start_node('controller', {'reference_m': 0.05})
+    assert probe.wait_ready('torque_observer', 'position_estimator', 'controller')
+    process, port = _start_live(tmp_path)
+    client = Client(port)
+    try:
+        assert client.poll(lambda: bool(client.subscriptions), 30.0)
+        assert probe.spin_until(lambda: probe.node.count_subscribers('/controller/state') >= 1
+                                and probe.node.count_subscribers('/motor/joint_states') >= 3,
+                                30.0)
+        infos = probe.node.get_subscriptions_info_by_topic('/controller/state')
+        # the only subscriber there is live's, and it is best-effort (never slows the graph)
+        assert [i.qos_profile.reliability for i in infos] == [ReliabilityPolicy.BEST_EFFORT]
+        probe.spin_for(0.5)
+        driver = start_node('motor_driver', {'mode': 'lockstep', 'duration_s': 1.5,
+                                             'start_min_subscribers': 2})
+        assert driver.wait(60.0) == 0, driver.output()
+        client.poll(lambda: False, 2.0)
+    finally:
+        client.close()
+        _stop(process)
+    period = scenario.rig.period_ns
+    for topic in WANTED:
+        got = client.messages[topic]
+        assert len(got) >= 10, (topic, len(got))
+        stamps = np.array(sorted(got))
+        assert np.all(np.diff(stamps) >= 10_000_000)  # decimated to 100 Hz by the stamps
+        index = stamps // period
+        values = np.array([got[s].position for s in stamps])
+        if topic == '/motor/joint_states':
+            np.testing.assert_allclose(values[:, 0], batch.run.motor_position_rad[index],
+                                       rtol=0, atol=1e-12)
+        else:
+            assert list(got[stamps[0]].name) == list(STATE_NAMES)
+            np.testing.assert_allclose(values, batch.controller_state[index], rtol=0,
+                                       atol=1e-12)
