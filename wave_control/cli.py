@@ -120,7 +120,8 @@ def _bench(args: argparse.Namespace) -> int:
 
     rates = [float(r) for r in args.rates.split(',')]
     print(table(bench(duration_s=args.duration, rates=rates, out=Path(args.out),
-                      realtime_priority=args.realtime_priority, runs=args.runs)))
+                      realtime_priority=args.realtime_priority, runs=args.runs,
+                      with_live=args.with_live)))
     print(f'wrote {args.out}/bench.json')
     return 0
 
@@ -203,6 +204,8 @@ def build_parser() -> argparse.ArgumentParser:
     ben.add_argument('--realtime-priority', type=int, default=0, choices=range(0, 98),
                      metavar='0-97', help='SCHED_FIFO priority of the nodes (the driver one '
                      'above); 0 = the normal scheduler')
+    ben.add_argument('--with-live', action='store_true',
+                     help='run `live` and a WebSocket client beside the graph')
     ben.set_defaults(run=_bench)
     flt = commands.add_parser('faults', help='inject faults into a live graph, print a table')
     flt.add_argument('--out', default='out/faults', help='folder for faults.json, bags, logs')

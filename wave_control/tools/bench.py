@@ -18,6 +18,8 @@ import os
 import random
 import re
 import subprocess
+import sys
+import threading
 import time
 from pathlib import Path
 from typing import Any
@@ -45,8 +47,11 @@ def _cpu_seconds(pid: int) -> float | None:
 
 
 def graph_run(*, composed: bool, rate_hz: float, duration_s: float, out: Path,
-              realtime_priority: int = 0) -> dict[str, Any]:
+              realtime_priority: int = 0, with_live: bool = False) -> dict[str, Any]:
     """One run of the live graph; returns its loop figures.
+
+    ``with_live``: ``wave-control live`` runs beside the graph, with a WebSocket client (a
+    thread of the bench) subscribed to every topic it serves.
 
     ``realtime_priority`` > 0: every node (and the bench's own listener) on SCHED_FIFO at
     that priority, the driver one above it so its clock preempts the pipeline.
@@ -95,7 +100,11 @@ def graph_run(*, composed: bool, rate_hz: float, duration_s: float, out: Path,
     processes: dict[str, subprocess.Popen] = {}
     names = ('composed',) if composed else NODES
     cpu: dict[str, float] = {}
+    watched: dict[str, int] = {}
+    stop_watch = threading.Event()
     try:
+        if with_live:
+            processes['live'] = _start_live(out, env, stop_watch, watched)
         for name in names:
             log = open(out / f'{name}.log', 'wb')  # noqa: SIM115 - closed with the process
             processes[name] = subprocess.Popen(
@@ -128,6 +137,7 @@ def graph_run(*, composed: bool, rate_hz: float, duration_s: float, out: Path,
                     process.wait(timeout=10)
                 except subprocess.TimeoutExpired:
                     process.kill()
+        stop_watch.set()
         tool.close()
     driver_log = (out / f"{'composed' if composed else 'motor_driver'}.log").read_text(
         errors='replace')
@@ -155,7 +165,28 @@ def graph_run(*, composed: bool, rate_hz: float, duration_s: float, out: Path,
         'driver_latency_p99_s': float(at_driver['p99']) * 1e-3 if at_driver else None,
         'driver_latency_max_s': float(at_driver['max']) * 1e-3 if at_driver else None,
         'cpu_fraction': {k: v / duration_s for k, v in cpu.items()},
+        **({'live_messages': dict(watched)} if with_live else {}),
     }
+
+
+def _start_live(out: Path, env: dict[str, str], stop: threading.Event,
+                counts: dict[str, int]) -> subprocess.Popen:
+    """``wave-control live`` on a free port, and a client thread counting what it serves."""
+    from wave_control.tools.live import watch
+
+    log_path = out / 'live.log'
+    log = open(log_path, 'wb')  # noqa: SIM115 - closed with the process
+    process = subprocess.Popen([sys.executable, '-m', 'wave_control', 'live', '--port', '0'],
+                               env=env, stdout=log, stderr=subprocess.STDOUT)
+    deadline = time.monotonic() + 60.0
+    while time.monotonic() < deadline:
+        found = re.search(r'ws://[\d.]+:(\d+)', log_path.read_text(errors='replace'))
+        if found:
+            threading.Thread(target=watch, args=(int(found.group(1)), stop, counts),
+                             daemon=True).start()
+            return process
+        time.sleep(0.1)
+    raise RuntimeError(f'live did not start: {log_path.read_text(errors="replace")}')
 
 
 def batch_throughput(seconds: float = 5.0) -> float:
@@ -229,7 +260,7 @@ def median_row(rows: list[dict[str, Any]]) -> dict[str, Any]:
 
 
 def bench(*, duration_s: float, rates: list[float], out: Path, realtime_priority: int = 0,
-          runs: int = 1) -> dict[str, Any]:
+          runs: int = 1, with_live: bool = False) -> dict[str, Any]:
     """All the figures, medians over ``runs`` runs; also written to ``out/bench.json``.
 
     The JSON keeps every run under ``runs``; ``graph`` and the scalar figures are medians.
@@ -243,7 +274,8 @@ def bench(*, duration_s: float, rates: list[float], out: Path, realtime_priority
                     f"{'composed' if composed else 'processes'}_{rate:g}")
                 results['graph'].append(graph_run(composed=composed, rate_hz=rate,
                                                   duration_s=duration_s, out=folder,
-                                                  realtime_priority=realtime_priority))
+                                                  realtime_priority=realtime_priority,
+                                                  with_live=with_live))
         results['batch_samples_per_s'] = batch_throughput()
         results['per_sample_cost_us'] = per_sample_cost_us()
         results['per_sample_cost_chosen_method_us'] = per_sample_cost_us(all_methods=False)

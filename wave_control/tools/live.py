@@ -336,3 +336,34 @@ def _play(messages: Iterable[tuple[str, str, int, bytes]], origin_bag: int, serv
 def live(options: LiveOptions) -> int:
     """Serve the graph, or replay a bag (``options.bag``)."""
     return replay_bag(options) if options.bag else serve_graph(options)
+
+
+def watch(port: int, stop: threading.Event, counts: dict[str, int],
+          host: str = '127.0.0.1') -> None:
+    """A Foxglove-like client (``foxglove.sdk.v1``): subscribe to every channel, count the
+    messages per topic until ``stop`` is set (``bench --with-live`` runs it in a thread)."""
+    import json
+
+    from websockets.exceptions import ConnectionClosed
+    from websockets.sync.client import connect
+
+    channels: dict[int, str] = {}
+    with connect(f'ws://{host}:{port}', subprotocols=['foxglove.sdk.v1'],
+                 open_timeout=30) as socket:
+        while not stop.is_set():
+            try:
+                frame = socket.recv(timeout=0.2)
+            except TimeoutError:
+                continue
+            except ConnectionClosed:
+                return
+            if isinstance(frame, str):
+                message = json.loads(frame)
+                if message['op'] == 'advertise':
+                    new = {c['id']: c['topic'] for c in message['channels']}
+                    socket.send(json.dumps({'op': 'subscribe', 'subscriptions': [
+                        {'id': i, 'channelId': i} for i in new]}))
+                    channels.update(new)
+            elif frame[0] == 0x01:
+                topic = channels.get(struct.unpack_from('<I', frame, 1)[0], '?')
+                counts[topic] = counts.get(topic, 0) + 1

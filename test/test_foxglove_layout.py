@@ -1,0 +1,37 @@
+"""The shipped Foxglove layout: valid, every plotted path on a topic ``live`` serves."""
+
+from __future__ import annotations
+
+import json
+import re
+
+from wave_control.config import config_file
+from wave_control.core.controller_state import STATE_NAMES
+from wave_control.tools.live import TOPICS
+
+
+def _leaves(node):
+    if isinstance(node, str):
+        yield node
+    else:
+        yield from _leaves(node['first'])
+        yield from _leaves(node['second'])
+
+
+def test_layout_panels_and_paths():
+    layout = json.loads(config_file('foxglove/wave_control.json').read_text(encoding='utf-8'))
+    panels = layout['configById']
+    assert set(_leaves(layout['layout'])) == set(panels)
+    served = {f'/{t}' if not t.startswith('/') else t for t in TOPICS}
+    paths = [p['value'] for key, panel in panels.items() if key.startswith('Plot!')
+             for p in panel['paths']]
+    for path in paths:
+        found = re.fullmatch(r'(/[\w/]+)\.(position|velocity|effort|data)\[(\d+)\]', path)
+        assert found and found.group(1) in served, path
+        if found.group(1) == '/controller/state':
+            assert int(found.group(3)) < len(STATE_NAMES)
+    for i in range(3):  # positions vs estimates per mass
+        assert f'/encoders/joint_states.position[{i}]' in paths
+        assert f'/estimator/joint_states.position[{i}]' in paths
+    assert '/observer/joint_states.effort[0]' in paths
+    assert panels['DiagnosticSummary!diag']['topicToRender'] == '/diagnostics'
