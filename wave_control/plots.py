@@ -137,12 +137,12 @@ def bode_plot(omega, measured, coherence, model_omega, models, modes, peaks, pat
         mag, phase = axes[2 * index], axes[2 * index + 1]
         response = measured[key]
         mag.loglog(omega, np.abs(response), 'k', lw=0.9, label='measured (Welch H1)')
-        phase.semilogx(omega, np.degrees(np.unwrap(np.angle(response))), 'k', lw=0.8)
+        phase.semilogx(omega, np.degrees(np.angle(response)), 'k', lw=0.8)
         for name, pair in models.items():
             color, style = styles.get(name, ('tab:purple', ':'))
             mag.loglog(model_omega, np.abs(pair[index]), color=color, ls=style, lw=1.0,
                        label=f'{name} model')
-            phase.semilogx(model_omega, np.degrees(np.unwrap(np.angle(pair[index]))),
+            phase.semilogx(model_omega, np.degrees(np.angle(pair[index])),
                            color=color, ls=style, lw=0.9)
         for i, w in enumerate(modes):
             mag.axvline(w, color='tab:red', ls=':', lw=0.9,
@@ -154,6 +154,7 @@ def bode_plot(omega, measured, coherence, model_omega, models, modes, peaks, pat
                      + ' rad/s)')
         mag.set_ylabel(label)
         phase.set_ylabel('phase [°]')
+        phase.set_yticks([-180, -90, 0, 90, 180])
         for ax in (mag, phase):
             ax.grid(True, which='both', alpha=0.3)
         mag.legend(fontsize='small', loc='best')
