@@ -45,12 +45,18 @@ def _identify(args: argparse.Namespace) -> int:
 def _live(args: argparse.Namespace) -> int:
     from wave_control.tools.live import LiveOptions, live
 
+    from wave_control.tools.live import TOPICS
+
     if args.speed <= 0 or args.rate_hz < 0:
         raise WaveControlError('--speed must be > 0 and --rate-hz >= 0')
+    topics = tuple(t.strip() for t in args.topics.split(',') if t.strip())
+    unknown = [t for t in topics if t not in TOPICS]
+    if unknown:
+        raise WaveControlError(f'--topics: unknown {unknown}; allowed {sorted(TOPICS)}')
     return live(LiveOptions(host=args.host, port=args.port, rate_hz=args.rate_hz,
                             namespace=args.namespace, bag=args.bag, speed=args.speed,
                             paused=args.paused, wait_for_client=not args.no_wait,
-                            duration_s=args.duration))
+                            duration_s=args.duration, topics=topics))
 
 
 def _recover(args: argparse.Namespace) -> int:
@@ -236,6 +242,8 @@ def build_parser() -> argparse.ArgumentParser:
                      help='replay: start at once, not at the first subscription')
     liv.add_argument('--duration', type=float, default=None, help='live: stop after seconds')
     liv.add_argument('--namespace', default='/', help='namespace of the topics')
+    liv.add_argument('--topics', default='',
+                     help='live: comma-separated topics to serve (default: every contract one)')
     liv.set_defaults(run=_live)
     return parser
 

@@ -260,7 +260,7 @@ def write_report(path: Path, bag: Path | str, metrics: dict[str, Any],
         c = metrics['controller']
         lines += ['## Controller (`controller/state`)', '', _table([
             ('samples', str(c['samples'])), ('saturated samples', str(c['saturated_samples'])),
-            ('max |p + i + d + ff − command before limits|',
+            ('largest error of p + i + d + ff against the command before limits',
              f"{c['terms_sum_error_max_n_m']:.3g} N m")]), '']
     if 'loop' in metrics:
         lo = metrics['loop']

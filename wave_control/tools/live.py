@@ -57,6 +57,7 @@ class LiveOptions:
     paused: bool = False
     wait_for_client: bool = True
     duration_s: float | None = None
+    topics: tuple[str, ...] = ()  # live: only these (names of TOPICS); empty = all
 
 
 def header_stamp_ns(cdr: bytes) -> int:
@@ -169,12 +170,13 @@ def serve_graph(options: LiveOptions, *, ready: Any = None) -> int:
 
         return message_class, on_message
 
-    for name, msgtype in TOPICS.items():
+    chosen = {name: TOPICS[name] for name in options.topics} if options.topics else TOPICS
+    for name, msgtype in chosen.items():
         topic = _absolute(name, options.namespace)
         server.channel(topic, msgtype)  # advertised before any message arrives
         message_class, callback = handler(topic, msgtype)
         tool.node.create_subscription(message_class, topic, callback, qos, raw=True)
-    print(f'live: serving {len(TOPICS)} topics on ws://{options.host}:{server.port} '
+    print(f'live: serving {len(chosen)} topics on ws://{options.host}:{server.port} '
           f'(foxglove.sdk.v1), at most {options.rate_hz:g} Hz a topic', flush=True)
     if ready is not None:
         ready(server)
