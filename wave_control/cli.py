@@ -43,9 +43,7 @@ def _identify(args: argparse.Namespace) -> int:
 
 
 def _live(args: argparse.Namespace) -> int:
-    from wave_control.tools.live import LiveOptions, live
-
-    from wave_control.tools.live import TOPICS
+    from wave_control.tools.live import TOPICS, LiveOptions, live
 
     if args.speed <= 0 or args.rate_hz < 0:
         raise WaveControlError('--speed must be > 0 and --rate-hz >= 0')
