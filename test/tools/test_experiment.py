@@ -59,7 +59,7 @@ def runs(tmp_path_factory):
 def test_lockstep_experiment_equals_simulate(runs):
     root, _ = runs
     live, batch = read_bag(root / 'live' / 'bag'), read_bag(root / 'batch' / 'bag')
-    for topic in ('/encoders/joint_states', '/estimator/joint_states'):
+    for topic in ('/encoders/joint_states', '/estimator/joint_states', '/controller/state'):
         a, b = live[topic], batch[topic]
         np.testing.assert_array_equal(a.stamp_ns, b.stamp_ns)  # nothing lost, same samples
         assert np.max(np.abs(a.position - b.position)) <= 1e-9
@@ -89,6 +89,26 @@ def test_lockstep_experiment_on_the_composed_graph_gives_the_same_series(runs):
     a, b = (json.loads((root / name / 'identified.json').read_text())
             for name in ('composed', 'live'))
     assert a == b
+def test_controller_state_terms_sum_to_the_command_before_limits(runs):
+    """On every sample of the recorded lockstep run (hold, impulse, pid phases)."""
+    root, _ = runs
+    state = read_bag(root / 'live' / 'bag')['/controller/state']
+    column = {name: state.position[:, i] for i, name in enumerate(state.names)}
+    assert len(state.stamp_ns) == 5000
+    total = column['p_n_m'] + column['i_n_m'] + column['d_n_m'] + column['feedforward_n_m']
+    np.testing.assert_allclose(total, column['command_before_limits_n_m'], rtol=1e-12,
+                               atol=1e-15)
+    assert set(column['mode']) == {0.0, 1.0}  # hold, then pid
+    assert set(column['phase']) == {0.0, 2.0}
+    commands = read_bag(root / 'live' / 'bag')['/motor/effort_command']
+    by_stamp = {int(label[6:]): row[0] for label, row in zip(commands.row_labels, commands.data,
+                                                             strict=True)}
+    np.testing.assert_array_equal(column['command_n_m'],
+                                  [by_stamp[int(s)] for s in state.stamp_ns])
+    metrics = json.loads((root / 'live' / 'metrics.json').read_text())
+    assert metrics['controller']['samples'] == 5000
+    assert (root / 'live' / 'controller_state.png').stat().st_size > 10_000
+    assert 'data:image/png;base64,' in (root / 'live' / 'report.html').read_text()
 
 
 def test_experiment_leaves_a_report_with_every_mass_and_the_step(runs):
@@ -149,6 +169,8 @@ def test_compare_reports_runs_side_by_side(runs, tmp_path):
     table = (tmp_path / 'cmp' / 'comparison.md').read_text()
     assert table.count('short recommended') == 2
     assert (tmp_path / 'cmp' / 'comparison.png').stat().st_size > 10_000
+    page = (tmp_path / 'cmp' / 'comparison.html').read_text()
+    assert page.count('short recommended') == 2 and 'data:image/png;base64,' in page
 
 
 def test_realtime_experiment_runs_on_the_wall_clock(tmp_path):

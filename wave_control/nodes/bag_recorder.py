@@ -54,6 +54,7 @@ CONTRACT_TOPICS = {
     'estimator/joint_states': 'sensor_msgs/msg/JointState',
     'estimator/modal_torques': 'std_msgs/msg/Float64MultiArray',
     'controller/reference': 'std_msgs/msg/Float64MultiArray',
+    'controller/state': 'sensor_msgs/msg/JointState',
     '/diagnostics': 'diagnostic_msgs/msg/DiagnosticArray',
 }
 _INFINITE = (2_147_483_647, 4_294_967_295)  # rmw's infinite duration, as rosbag2 writes it

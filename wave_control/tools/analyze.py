@@ -5,8 +5,8 @@
 
 Works on any rosbag2 (mcap or sqlite3) with the contract topics, whoever recorded it: signals
 are aligned by ``header.stamp``; commands are matched to samples by the ``stamp=<ns>`` label
-when present. Writes ``DIR/metrics.json`` (the contract's keys), PNG figures and
-``DIR/report.md``.
+when present. Writes ``DIR/metrics.json`` (the contract's keys), PNG figures,
+``DIR/report.md`` and ``DIR/report.html`` (the same, self-contained: figures embedded).
 """
 
 from __future__ import annotations
@@ -25,6 +25,7 @@ from wave_control.io.bag import FloatSeries, JointSeries, read_bag, read_custom_
 from wave_control.io.scenario import params_from_file
 from wave_control.io.topics import (
     absolute,
+    CONTROLLER_STATE,
     EFFORT_COMMAND,
     ENCODER_STATES,
     ESTIMATOR_STATES,
@@ -101,8 +102,13 @@ def reference_time_s(log_time_ns: int, clock: JointSeries) -> float:
 
 def analyze(bag: Path | str, out_dir: Path | str, *, rig_params: str = 'motor_driver.yaml',
             mass: str | None = None, namespace: str = '/',
-            identification: str | None = None) -> dict[str, Any]:
-    """Compute the metrics, write figures and the report; returns the metrics."""
+            identification: str | None = None, observer_params: str = 'torque_observer.yaml',
+            bode: bool | None = None) -> dict[str, Any]:
+    """Compute the metrics, write figures and the report; returns the metrics.
+
+    ``bode``: draw the frequency response (``bode.png``); ``None`` = when the run is open
+    loop or a hold test (a chirp or an impulse: no ``controller/reference`` away from 0).
+    """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     topics = read_bag(bag)
@@ -165,15 +171,45 @@ def analyze(bag: Path | str, out_dir: Path | str, *, rig_params: str = 'motor_dr
             est_column = estimator.names.index(target) if estimator is not None else None
             figures['step'] = plots.step_response(encoders, estimator, target, est_column,
                                                   steps, metrics['step'], out / 'step.png')
+    state = topics.get(absolute(CONTROLLER_STATE, namespace))
+    if isinstance(state, JointSeries) and len(state.stamp_ns):
+        metrics['controller'] = controller_state_metrics(state)
+        figures['controller'] = plots.controller_state_plot(state.time_s, state.names,
+                                                            state.position,
+                                                            out / 'controller_state.png')
+    found = None
     if identification:
         found = json.loads(Path(identification).read_text())['identification']
         metrics['identification'] = found
         spectrum = Path(identification).with_suffix('.png')
         if spectrum.is_file():
             figures['spectrum'] = str(spectrum)
+    if bode is None:
+        bode = custom.get('wave_control.control') in ('open_loop', 'hold') or (
+            reference is None or not any(len(d) and d[0] != 0.0 for d in reference.data))
+    if bode and motor is not None and len(motor.stamp_ns) > 1000:
+        from wave_control.io.scenario import observer_from_file
+        from wave_control.tools.bode import frequency_response, hold_of
+
+        observer_config = observer_from_file(observer_params)
+        metrics['frequency_response'] = frequency_response(
+            motor, observer, rig, observer_config, out / 'bode.png',
+            identified_stiffness_n_m=found.get('stiffness_n_m') if found else None,
+            hold=hold_of(custom), title='measured and modelled responses')
+        figures['bode'] = metrics['frequency_response'].pop('figure')
     (out / 'metrics.json').write_text(json.dumps(metrics, indent=2) + '\n', encoding='utf-8')
     write_report(out / 'report.md', bag, metrics, figures)
     return metrics
+
+
+def controller_state_metrics(state: JointSeries) -> dict[str, Any]:
+    """Samples, saturated samples and the largest |p + i + d + ff − before limits| [N m]."""
+    column = {name: state.position[:, i] for i, name in enumerate(state.names)}
+    total = (column['p_n_m'] + column['i_n_m'] + column['d_n_m']
+             + column['feedforward_n_m'])
+    return {'samples': len(state.stamp_ns), 'saturated_samples': int(np.sum(
+        column['saturated'] > 0.5)), 'terms_sum_error_max_n_m': float(np.max(np.abs(
+            total - column['command_before_limits_n_m'])))}
 
 
 def _table(rows: list[tuple[str, str]]) -> str:
@@ -216,6 +252,22 @@ def write_report(path: Path, bag: Path | str, metrics: dict[str, Any],
              + ' N/m'),
             ('fixed-base a_i', ', '.join(f'{a:.5f}' for a in i.get('coefficients_a', [])))]),
             '']
+    if 'frequency_response' in metrics:
+        f = metrics['frequency_response']
+        where = 'under the hold loop' if f['input'].startswith('pulse') else 'motor free'
+        rows = [(f'{name} model modes ({where})', ', '.join(f'{w:.3f}' for w in modes)
+                 + ' rad/s') for name, modes in f['model_modes_rad_s'].items()]
+        rows += [('measured resonances (τ̂/τ)', ', '.join(
+                     f'{w:.3f}' for w in f['measured_peaks_tau_hat_rad_s']) + ' rad/s'),
+                 ('measured resonances (θ/τ)', ', '.join(
+                     f'{w:.3f}' for w in f['measured_peaks_angle_rad_s']) + ' rad/s')]
+        lines += ['## Frequency response', '', _table(rows), '']
+    if 'controller' in metrics:
+        c = metrics['controller']
+        lines += ['## Controller (`controller/state`)', '', _table([
+            ('samples', str(c['samples'])), ('saturated samples', str(c['saturated_samples'])),
+            ('largest error of p + i + d + ff against the command before limits',
+             f"{c['terms_sum_error_max_n_m']:.3g} N m")]), '']
     if 'loop' in metrics:
         lo = metrics['loop']
         lines += ['## Loop timing', '', _table([
@@ -233,6 +285,10 @@ def write_report(path: Path, bag: Path | str, metrics: dict[str, Any],
                 'spectrum': 'Impulse spectrum with the identified modes (fig 6)',
                 'positions': 'Estimated vs encoder position of every mass (figs 7-9)',
                 'step': 'Step response of the controlled mass and its estimate (figs 11-12)',
+                'bode': 'Frequency response: motor torque to motor angle and to τ̂ (measured, '
+                        'nominal and identified models, modes marked)',
+                'controller': 'Controller terms (controller/state): reference, estimate, error, '
+                              'P, I, D, feed-forward, command before and after limits',
                 'latency': 'Sample-to-command latency'}
     for key, caption in captions.items():
         if key in figures:
@@ -241,4 +297,7 @@ def write_report(path: Path, bag: Path | str, metrics: dict[str, Any],
                 relative = relative.relative_to(path.parent)
             lines += [f'### {caption}', '', f'![{key}]({relative})', '']
     path.write_text('\n'.join(lines) + '\n', encoding='utf-8')
+    from wave_control.tools.html_report import write_html
+
+    write_html(path)
     return path
