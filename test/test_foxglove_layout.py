@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """The shipped Foxglove layout: valid, every plotted path on a topic ``live`` serves."""
 
 from __future__ import annotations

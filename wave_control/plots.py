@@ -123,7 +123,8 @@ def step_response(encoders, estimator, target: str, estimate_column, steps, metr
 
 def bode_plot(omega, measured, coherence, model_omega, models, modes, peaks, path: Path, *,
               title: str = '', modes_label: str = 'model modes') -> str:
-    """Bode plot: measured θ/τ and τ̂/τ (with coherence) over the models, modes marked.
+    """
+    Bode plot: measured θ/τ and τ̂/τ (with coherence) over the models, modes marked.
 
     ``measured``/``coherence``: ``{'angle': …, 'tau_hat': …}`` at ``omega`` [rad/s];
     ``models``: ``{name: (θ/τ, τ̂/τ)}`` at ``model_omega``; ``modes`` [rad/s] are marked with
@@ -174,8 +175,12 @@ def bode_plot(omega, measured, coherence, model_omega, models, modes, peaks, pat
 
 
 def controller_state_plot(time_s, names, values, path: Path) -> str:
-    """``controller/state`` over time: reference, estimate and error; the terms and the
-    command before and after limits (saturated samples shaded); mode and phase codes."""
+    """
+    Plot ``controller/state`` over time.
+
+    Reference, estimate and error; the terms and the command before and after limits
+    (saturated samples shaded); mode and phase codes.
+    """
     import numpy as np
 
     column = {name: values[:, i] for i, name in enumerate(names)}

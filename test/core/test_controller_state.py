@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """The controller's terms (``controller/state``) in every mode and phase."""
 
 from __future__ import annotations

@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """The chain model's frequency responses and the measured-response estimators."""
 
 from __future__ import annotations

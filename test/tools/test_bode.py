@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """Bode plots of ``analyze`` and ``identify`` on the shipped chirp and impulse scenarios."""
 
 from __future__ import annotations

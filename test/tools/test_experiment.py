@@ -89,6 +89,8 @@ def test_lockstep_experiment_on_the_composed_graph_gives_the_same_series(runs):
     a, b = (json.loads((root / name / 'identified.json').read_text())
             for name in ('composed', 'live'))
     assert a == b
+
+
 def test_controller_state_terms_sum_to_the_command_before_limits(runs):
     """On every sample of the recorded lockstep run (hold, impulse, pid phases)."""
     root, _ = runs

@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """``report.html``: every table and figure of the Markdown report, self-contained."""
 
 from __future__ import annotations

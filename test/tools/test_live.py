@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """``wave-control live``: a Foxglove WebSocket client sees the bag's and the graph's values."""
 
 from __future__ import annotations
@@ -133,8 +135,12 @@ def test_replay_of_a_bag_gives_its_values_decimated(tmp_path: Path):
 
 
 def test_live_graph_values_equal_the_batch_run(start_node, probe, tmp_path: Path):
-    """A lockstep graph and ``live``: what the client decodes is what the graph computed (the
-    lockstep graph equals ``simulate``), decimated to 100 Hz; ``live`` subscribes best-effort."""
+    """
+    Serve a lockstep graph with ``live``: the client decodes what the graph computed.
+
+    The lockstep graph equals ``simulate``; decimated to 100 Hz; ``live`` subscribes
+    best-effort.
+    """
     from rclpy.qos import ReliabilityPolicy
 
     from wave_control.core.controller_state import STATE_NAMES

@@ -388,7 +388,7 @@ class Controller:
         return command
 
     def _estimate(self, sample: ControlInput) -> float:
-        """The estimated position of the target mass [m] (NaN when it is not given)."""
+        """Return the estimated position of the target mass [m] (NaN when it is not given)."""
         index = self._target_index
         return float(sample.positions_m[index]) if index < len(sample.positions_m) else math.nan
 

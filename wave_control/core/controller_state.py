@@ -1,4 +1,7 @@
-"""What the controller did on one sample: the terms published on ``controller/state``.
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+What the controller did on one sample: the terms published on ``controller/state``.
 
 Every term is a torque [N m] at the motor, so that ``p + i + d + feedforward`` is the command
 before limits (the PID's output clamp and the torque limit) in every mode: in ``pid`` the
@@ -41,7 +44,8 @@ STATE_NAMES: tuple[str, ...] = ControllerTerms._fields
 def terms(mode: str, phase: str, reference_m: float, estimate_m: float, p: float, i: float,
           d: float, feedforward: float, command: float,
           before: float | None = None) -> ControllerTerms:
-    """The terms of a sample whose command after limits is ``command`` [N m].
+    """
+    Return the terms of a sample whose command after limits is ``command`` [N m].
 
     ``before``: the command before limits as the controller computed it (default the sum of
     the terms; they agree to rounding, and ``saturated`` compares it with ``command``).

@@ -1,4 +1,7 @@
-"""Frequency responses: measured from a record, and of the chain model with the observer.
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Frequency responses: measured from a record, and of the chain model with the observer.
 
 Measured (:func:`measured_response`): the H1 estimate ``P_uy / P_uu`` (Welch averages of
 ``scipy.signal.csd`` / ``welch``) with its coherence, from the motor torque ``u`` [N m] to the
@@ -38,8 +41,11 @@ class MeasuredResponse:
 
 def measured_response(u: NDArray[np.float64], y: NDArray[np.float64], rate_hz: float, *,
                       segment_s: float = 4.0, pad_factor: int = 8) -> MeasuredResponse:
-    """Welch H1 ``P_uy/P_uu`` and coherence of ``y`` to ``u`` (segments of ``segment_s``,
-    each zero-padded ``pad_factor`` times for a smooth curve)."""
+    """
+    Return the Welch H1 ``P_uy/P_uu`` and the coherence of ``y`` to ``u``.
+
+    Segments of ``segment_s``, each zero-padded ``pad_factor`` times for a smooth curve.
+    """
     u = np.asarray(u, dtype=float)
     y = np.asarray(y, dtype=float)
     nperseg = int(min(len(u), round(segment_s * rate_hz)))
@@ -79,7 +85,8 @@ def _one_mode_fit(omega: NDArray[np.float64], response: NDArray[np.complex128]) 
 def resonance_peaks(u: NDArray[np.float64], y: NDArray[np.float64], rate_hz: float,
                     near_rad_s: NDArray[np.float64] | list[float], *, search: float = 0.1,
                     span: float = 0.05, angle: bool = False) -> NDArray[np.float64]:
-    """Measured resonances [rad/s] near each of ``near_rad_s`` (NaN where none is seen).
+    """
+    Measured resonances [rad/s] near each of ``near_rad_s`` (NaN where none is seen).
 
     The coarse peak is the largest local maximum of ``|Y/U|`` (``|Y/U|·ω²`` for the motor
     angle, ``angle=True``: it takes the rigid mode's 1/ω² away) within ``±search`` of the
@@ -129,7 +136,8 @@ class ChainModel:
 def model_responses(model: ChainModel, omega_rad_s: NDArray[np.float64], *, g_rad_s: float,
                     nominal_inertia_kg_m2: float, nominal_damping_n_m_s_rad: float,
                     ) -> tuple[NDArray[np.complex128], NDArray[np.complex128]]:
-    """(θ/τ [rad/(N m)], τ̂/τ) of the model at ``omega_rad_s`` (the observer's g, J_mn, B_mn).
+    """
+    (θ/τ [rad/(N m)], τ̂/τ) of the model at ``omega_rad_s`` (the observer's g, J_mn, B_mn).
 
     Under a hold loop (``hold_*`` of the model) τ is the torque added to the loop's (the
     pulse) and the motor's torque is ``τ − (K_h + D_h s) θ``, which the observer sees.

@@ -32,6 +32,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.serialization import serialize_message
 
 from wave_control.io.recording import RecordingError, SafeBagWriter
+from wave_control.io.topics import DIAGNOSTICS
 from wave_control.nodes._diagnostics import Diagnostics, ERROR, OK
 from wave_control.nodes._local_bus import BusNode, LocalBus
 from wave_control.nodes._params import declare
@@ -111,7 +112,7 @@ class InProcessRecorderNode(BusNode):
             self._types[resolved] = msgtype
             self._gaps[resolved] = 0
             self._writer.add_topic(resolved, msgtype)
-            if resolved in local or resolved == '/diagnostics':
+            if resolved in local or resolved == DIAGNOSTICS:
                 bus.add_tap(resolved, lambda msg, t=resolved: self._queue.append(
                     (t, serialize_message(msg), time.time_ns())))
             else:  # published elsewhere (the experiment's reference): over DDS, raw
@@ -140,7 +141,7 @@ class InProcessRecorderNode(BusNode):
                 topic, raw, now = queue.popleft()
                 if self._types[topic] == JOINT_STATE:
                     raw = raw[:joint_state_cdr_size(raw)]
-                if self._types[topic] in _STAMPED and topic != '/diagnostics':
+                if self._types[topic] in _STAMPED and topic != DIAGNOSTICS:
                     stamp = header_stamp_ns(raw)
                     last = self._last_stamp.get(topic)
                     if last is not None and stamp - last > self._gap_ns:

@@ -40,6 +40,17 @@ from rosbags.interfaces import (
 
 from wave_control.core.errors import WaveControlError
 from wave_control.io.recording import RecordingError, SafeBagWriter
+from wave_control.io.topics import (
+    CONTROLLER_STATE,
+    DIAGNOSTICS,
+    EFFORT_COMMAND,
+    ENCODER_STATES,
+    ESTIMATOR_STATES,
+    MODAL_TORQUES,
+    MOTOR_STATES,
+    OBSERVER_STATES,
+    REFERENCE,
+)
 from wave_control.nodes import _qos as qos
 from wave_control.nodes._diagnostics import Diagnostics, ERROR, OK
 from wave_control.nodes._params import declare
@@ -47,15 +58,15 @@ from wave_control.nodes._runner import make_executor
 from wave_control.nodes.specs import NODE_SPECS
 
 CONTRACT_TOPICS = {
-    'motor/joint_states': 'sensor_msgs/msg/JointState',
-    'motor/effort_command': 'std_msgs/msg/Float64MultiArray',
-    'encoders/joint_states': 'sensor_msgs/msg/JointState',
-    'observer/joint_states': 'sensor_msgs/msg/JointState',
-    'estimator/joint_states': 'sensor_msgs/msg/JointState',
-    'estimator/modal_torques': 'std_msgs/msg/Float64MultiArray',
-    'controller/reference': 'std_msgs/msg/Float64MultiArray',
-    'controller/state': 'sensor_msgs/msg/JointState',
-    '/diagnostics': 'diagnostic_msgs/msg/DiagnosticArray',
+    MOTOR_STATES: 'sensor_msgs/msg/JointState',
+    EFFORT_COMMAND: 'std_msgs/msg/Float64MultiArray',
+    ENCODER_STATES: 'sensor_msgs/msg/JointState',
+    OBSERVER_STATES: 'sensor_msgs/msg/JointState',
+    ESTIMATOR_STATES: 'sensor_msgs/msg/JointState',
+    MODAL_TORQUES: 'std_msgs/msg/Float64MultiArray',
+    REFERENCE: 'std_msgs/msg/Float64MultiArray',
+    CONTROLLER_STATE: 'sensor_msgs/msg/JointState',
+    DIAGNOSTICS: 'diagnostic_msgs/msg/DiagnosticArray',
 }
 _INFINITE = (2_147_483_647, 4_294_967_295)  # rmw's infinite duration, as rosbag2 writes it
 _STAMPED = {'sensor_msgs/msg/JointState', 'diagnostic_msgs/msg/DiagnosticArray'}
@@ -155,7 +166,7 @@ class BagRecorderNode(Node):
             return
         now = self.get_clock().now().nanoseconds
         self._counts[topic] += 1
-        if self._types[topic] in _STAMPED and len(raw) >= 12 and topic != '/diagnostics':
+        if self._types[topic] in _STAMPED and len(raw) >= 12 and topic != DIAGNOSTICS:
             stamp = header_stamp_ns(raw)
             last = self._last_stamp.get(topic)
             if last is not None and stamp - last > self._gap_ns:

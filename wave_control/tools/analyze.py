@@ -104,7 +104,8 @@ def analyze(bag: Path | str, out_dir: Path | str, *, rig_params: str = 'motor_dr
             mass: str | None = None, namespace: str = '/',
             identification: str | None = None, observer_params: str = 'torque_observer.yaml',
             bode: bool | None = None) -> dict[str, Any]:
-    """Compute the metrics, write figures and the report; returns the metrics.
+    """
+    Compute the metrics, write figures and the report; returns the metrics.
 
     ``bode``: draw the frequency response (``bode.png``); ``None`` = when the run is open
     loop or a hold test (a chirp or an impulse: no ``controller/reference`` away from 0).
@@ -203,7 +204,7 @@ def analyze(bag: Path | str, out_dir: Path | str, *, rig_params: str = 'motor_dr
 
 
 def controller_state_metrics(state: JointSeries) -> dict[str, Any]:
-    """Samples, saturated samples and the largest |p + i + d + ff − before limits| [N m]."""
+    """Count samples, saturated samples; the largest |p + i + d + ff − before limits| [N m]."""
     column = {name: state.position[:, i] for i, name in enumerate(state.names)}
     total = (column['p_n_m'] + column['i_n_m'] + column['d_n_m']
              + column['feedforward_n_m'])

@@ -29,6 +29,7 @@ from typing import Any
 import numpy as np
 import yaml
 
+from wave_control.io.topics import absolute, DIAGNOSTICS, EFFORT_COMMAND, MOTOR_STATES
 from wave_control.io.yaml_params import ros_parameter_file
 from wave_control.nodes._realtime import make_realtime
 from wave_control.tools._ros import private_domain, ToolNode
@@ -98,14 +99,14 @@ def graph_run(*, composed: bool, rate_hz: float, duration_s: float, out: Path,
     stamps: list[int] = []
     latencies: list[float] = []
     qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
-    node.create_subscription(JointState, 'motor/joint_states', lambda m: stamps.append(
+    node.create_subscription(JointState, MOTOR_STATES, lambda m: stamps.append(
         m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec), qos)
 
     def on_command(msg: Float64MultiArray) -> None:
         if msg.layout.dim and msg.layout.dim[0].label.startswith('stamp='):
             latencies.append(node.get_clock().now().nanoseconds - int(msg.layout.dim[0].label[6:]))
 
-    commands = node.create_subscription(Float64MultiArray, 'motor/effort_command', on_command,
+    commands = node.create_subscription(Float64MultiArray, EFFORT_COMMAND, on_command,
                                         qos)
     processes: dict[str, subprocess.Popen] = {}
     names = ('composed',) if composed else NODES
@@ -126,14 +127,14 @@ def graph_run(*, composed: bool, rate_hz: float, duration_s: float, out: Path,
             if name == 'bag_recorder':  # up before the graph, as experiment starts it
                 wait_until = time.monotonic() + 30.0
                 while time.monotonic() < wait_until and \
-                        node.count_publishers('/diagnostics') == 0:
+                        node.count_publishers(DIAGNOSTICS) == 0:
                     spinner.spin_once(timeout_sec=0.05)
             if not composed and name == 'controller':
                 # the consumers up and heard before the driver starts
                 wait_until = time.monotonic() + 30.0
                 while time.monotonic() < wait_until and (
                         commands.get_publisher_count() == 0
-                        or node.count_subscribers('/motor/joint_states') < 3):
+                        or node.count_subscribers(absolute(MOTOR_STATES)) < 3):
                     spinner.spin_once(timeout_sec=0.05)
                 time.sleep(0.5)
         driver = processes['composed' if composed else 'motor_driver']

@@ -1,4 +1,7 @@
-"""Bode plots of a recording for ``analyze`` and ``identify``: measured over the models.
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Bode plots of a recording for ``analyze`` and ``identify``: measured over the models.
 
 The measured responses from the motor torque (``motor/joint_states`` effort) to the motor
 angle and to τ̂_ref (``observer/joint_states``, or the observer core run over the motor
@@ -28,7 +31,7 @@ from wave_control.io.bag import JointSeries
 
 
 def nominal_model(rig: RigConfig) -> ChainModel:
-    """The chain model of the rig parameters (loads included)."""
+    """Return the chain model of the rig parameters (loads included)."""
     return ChainModel(masses_kg=tuple(float(m) for m in rig.total_masses_kg),
                       stiffness_n_m=tuple(rig.stiffness_n_m),
                       damping_n_s_m=tuple(rig.damping_n_s_m), inertia_kg_m2=rig.inertia_kg_m2,
@@ -57,7 +60,8 @@ def frequency_response(motor: JointSeries, observed: JointSeries | None, rig: Ri
                        identified_stiffness_n_m: list[float] | None = None,
                        hold: tuple[float, float] | None = None,
                        title: str = '') -> dict[str, Any]:
-    """Draw the Bode plot to ``path``; return the modes and the measured peaks [rad/s].
+    """
+    Draw the Bode plot to ``path``; return the modes and the measured peaks [rad/s].
 
     ``hold``: (K_h [N m/rad], D_h [N m s/rad]) of the hold loop the record was taken under;
     the input is then the torque added to the loop, ``u + K_h θ + D_h ω``.

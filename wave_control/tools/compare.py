@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from wave_control.io.bag import read_bag
+from wave_control.io.topics import absolute, ENCODER_STATES, MOTOR_STATES, REFERENCE
 from wave_control.tools.analyze import reference_time_s
 
 
@@ -48,17 +49,17 @@ def compare(folders: list[Path | str], out_dir: Path | str) -> Path:
                     f"{fmt(step.get('rise_time_s'), 1, ' s')} | "
                     f"{fmt(step.get('steady_state_error_m'), 1e3, ' mm')} | "
                     f"{fmt(est.get('rms_error_m'), 1e3, ' mm')} |")
-        topics = read_bag(folder / 'bag', ['/encoders/joint_states', '/motor/joint_states',
-                                           '/controller/reference'])
-        encoders = topics['/encoders/joint_states']
+        topics = read_bag(folder / 'bag', [absolute(ENCODER_STATES), absolute(MOTOR_STATES),
+                                           absolute(REFERENCE)])
+        encoders = topics[absolute(ENCODER_STATES)]
         column = encoders.names.index(mass) if mass in encoders.names else -1
         start = 0.0
-        reference = topics.get('/controller/reference')
+        reference = topics.get(absolute(REFERENCE))
         if reference is not None:
             nonzero = [t for t, d in zip(reference.log_time_ns, reference.data, strict=True)
                        if len(d) and d[0] != 0.0]
             if nonzero:
-                start = reference_time_s(nonzero[0], topics['/motor/joint_states'])
+                start = reference_time_s(nonzero[0], topics[absolute(MOTOR_STATES)])
         keep = encoders.time_s >= start - 0.2
         ax.plot(encoders.time_s[keep] - start, encoders.position[keep, column] * 1e3,
                 label=label)

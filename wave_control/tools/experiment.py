@@ -40,6 +40,17 @@ import yaml
 
 from wave_control.core.errors import WaveControlError
 from wave_control.io.experiment_config import Event, ExperimentConfig, load_experiment
+from wave_control.io.topics import (
+    absolute,
+    DIAGNOSTICS,
+    EFFORT_COMMAND,
+    ENCODER_STATES,
+    ESTIMATOR_STATES,
+    MODAL_TORQUES,
+    MOTOR_STATES,
+    OBSERVER_STATES,
+    REFERENCE,
+)
 from wave_control.io.yaml_params import ros_parameter_file
 from wave_control.tools._ros import private_domain, ToolNode
 
@@ -163,9 +174,9 @@ class Conductor(ToolNode):
         self.driver: dict[str, str] = {}  # the driver's last /diagnostics values
         self.driver_level = 0
         self.driver_message = ''
-        self.node.create_subscription(DiagnosticArray, '/diagnostics', self._on_diagnostics, 100)
+        self.node.create_subscription(DiagnosticArray, DIAGNOSTICS, self._on_diagnostics, 100)
         qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
-        self._reference = self.node.create_publisher(Float64MultiArray, 'controller/reference',
+        self._reference = self.node.create_publisher(Float64MultiArray, REFERENCE,
                                                      qos)
 
     def publish_reference(self, value: float) -> None:
@@ -215,7 +226,7 @@ class Conductor(ToolNode):
         rows: list[tuple[int, float]] = []
         while True:
             rows, latest = [], -1
-            for _, raw in read_so_far(bag, '/observer/joint_states'):
+            for _, raw in read_so_far(bag, absolute(OBSERVER_STATES)):
                 msg = TYPESTORE.deserialize_cdr(raw, 'sensor_msgs/msg/JointState')
                 stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec - origin
                 latest = max(latest, stamp)
@@ -256,9 +267,9 @@ class Conductor(ToolNode):
 
 
 CONTRACT_EDGES = (  # topic, publishers, subscriptions (the recorder included): processes
-    ('/motor/joint_states', 1, 3), ('/encoders/joint_states', 1, 1),
-    ('/observer/joint_states', 1, 3), ('/estimator/joint_states', 1, 2),
-    ('/estimator/modal_torques', 1, 1), ('/motor/effort_command', 1, 2),
+    (absolute(MOTOR_STATES), 1, 3), (absolute(ENCODER_STATES), 1, 1),
+    (absolute(OBSERVER_STATES), 1, 3), (absolute(ESTIMATOR_STATES), 1, 2),
+    (absolute(MODAL_TORQUES), 1, 1), (absolute(EFFORT_COMMAND), 1, 2),
 )
 
 
@@ -266,7 +277,7 @@ def _graph_matched(conductor: Conductor, graph: str) -> bool:
     """Return the topics matched as this graph needs them (composed: its path is in-process)."""
     node = conductor.node
     edges = CONTRACT_EDGES if graph == 'processes' else ()
-    return node.count_subscribers('/controller/reference') >= 2 and all(
+    return node.count_subscribers(absolute(REFERENCE)) >= 2 and all(
         node.count_publishers(topic) >= pubs and node.count_subscribers(topic) >= subs
         for topic, pubs, subs in edges)
 

@@ -37,6 +37,15 @@ from typing import Any
 import yaml
 
 from wave_control.core.errors import WaveControlError
+from wave_control.io.topics import (
+    absolute,
+    DIAGNOSTICS,
+    EFFORT_COMMAND,
+    ESTIMATOR_STATES,
+    MOTOR_STATES,
+    OBSERVER_STATES,
+    REFERENCE,
+)
 from wave_control.io.yaml_params import ros_parameter_file
 from wave_control.nodes._joint_input import stamp_ns
 from wave_control.tools._ros import private_domain, ToolNode
@@ -84,12 +93,12 @@ class _Probe(ToolNode):
         self.window = [0.0, 0]  # driver: torque applied, periods held, since window_reset
         self.motor_stamps: set[int] = set()
         self.recent: dict[str, list[Any]] = {}
-        self._types = {'motor/joint_states': JointState, 'observer/joint_states': JointState,
-                       'estimator/joint_states': JointState,
-                       'motor/effort_command': Float64MultiArray,
-                       'controller/reference': Float64MultiArray}
+        self._types = {MOTOR_STATES: JointState, OBSERVER_STATES: JointState,
+                       ESTIMATOR_STATES: JointState,
+                       EFFORT_COMMAND: Float64MultiArray,
+                       REFERENCE: Float64MultiArray}
         self._publishers: dict[str, Any] = {}
-        self.node.create_subscription(DiagnosticArray, '/diagnostics', self._on_diagnostics,
+        self.node.create_subscription(DiagnosticArray, DIAGNOSTICS, self._on_diagnostics,
                                       1000)
         for topic, kind in self._types.items():
             self.node.create_subscription(
@@ -118,7 +127,7 @@ class _Probe(ToolNode):
         recent = self.recent.setdefault(topic, [])
         recent.append(msg)
         del recent[:-20]
-        if topic == 'motor/joint_states' and list(msg.name) == ['motor_joint'] and all(
+        if topic == MOTOR_STATES and list(msg.name) == ['motor_joint'] and all(
                 len(a) == 1 and math.isfinite(a[0])
                 for a in (msg.position, msg.velocity, msg.effort)):
             self.motor_stamps.add(stamp_ns(msg))
@@ -317,7 +326,7 @@ class FaultCampaign:
             return
         bag, killed_at = self.killed_bag
         recovered = recover(bag)
-        stamps = _motor_stamps(read_bag(recovered['bag'], ['/motor/joint_states']))
+        stamps = _motor_stamps(read_bag(recovered['bag'], [absolute(MOTOR_STATES)]))
         first = min(stamps)
         expected = {s for s in self.probe.motor_stamps if first <= s <= killed_at}
         row = self.killed_row
@@ -331,19 +340,19 @@ class FaultCampaign:
     def rogue_inputs(self) -> None:
         """Garbage on every subscribed topic, from an extra publisher."""
         subscribers = {
-            'motor/joint_states': (('torque_observer', ''), ('position_estimator', 'motor_')),
-            'observer/joint_states': (('position_estimator', 'observer_'),
-                                      ('controller', 'observer_')),
-            'estimator/joint_states': (('controller', 'estimator_'),),
+            MOTOR_STATES: (('torque_observer', ''), ('position_estimator', 'motor_')),
+            OBSERVER_STATES: (('position_estimator', 'observer_'),
+                              ('controller', 'observer_')),
+            ESTIMATOR_STATES: (('controller', 'estimator_'),),
         }
         for topic, readers in subscribers.items():
             for fault, messages in self._joint_faults(topic):
                 self._inject(topic, fault, messages, readers)
         for fault, messages in self._command_faults():
-            self._inject('motor/effort_command', fault, messages, (('motor_driver', ''),))
+            self._inject(EFFORT_COMMAND, fault, messages, (('motor_driver', ''),))
         start = self.probe.window_reset()
         for _ in range(20):  # finite but huge: accepted, and clipped by the drive
-            self.probe.publish('motor/effort_command', _command([1.0e6]))
+            self.probe.publish(EFFORT_COMMAND, _command([1.0e6]))
             self.probe.spin(0.001)
         self.probe.fresh(('motor_driver',), 2)
         asked = self.probe.value('motor_driver', 'torque_command_max_n_m')
@@ -354,7 +363,7 @@ class FaultCampaign:
                 ('wrong length', [_command([0.01, 0.02]), _command([])]),
                 ('out of range (1 km)', [_command([1000.0])]),
                 ('10x flood', [_command([math.nan])] * round(self.rate_hz * 10 * 0.5))):
-            self._inject('controller/reference', fault, messages,
+            self._inject(REFERENCE, fault, messages,
                          (('controller', 'rejected_reference'),), counter_is_key=True)
 
     def _joint_faults(self, topic: str) -> list[tuple[str, list[Any]]]:
@@ -396,7 +405,7 @@ class FaultCampaign:
             ('stamp from the past', [_command([0.2], f'stamp={latest - 10**10}')]),
             ('duplicated/reordered commands',
              [_command(list(m.data), m.layout.dim[0].label if m.layout.dim else None)
-              for m in self.probe.recent['motor/effort_command'][-10:][::-1]]),
+              for m in self.probe.recent[EFFORT_COMMAND][-10:][::-1]]),
             ('10x flood', flood),
         ]
 
@@ -422,7 +431,7 @@ class FaultCampaign:
         delta = {n: after[n] - before[n] for n in nodes}
         need = 1 if flood else len(messages)
         ok = all(d >= need for d in delta.values())
-        if 'duplicated' in fault and topic == 'motor/effort_command':
+        if 'duplicated' in fault and topic == EFFORT_COMMAND:
             ok = all(d >= 1 for d in delta.values())  # the newest may still be current
         detail = ', '.join(f'{n} rejected {d}' for n, d in delta.items())
         if flood:
@@ -541,7 +550,7 @@ class FaultCampaign:
             path = bag if (bag / 'metadata.yaml').is_file() else \
                 bag.with_name(bag.name + '_recovered')
             if path.exists():
-                recorded |= _motor_stamps(read_bag(path, ['/motor/joint_states']))
+                recorded |= _motor_stamps(read_bag(path, [absolute(MOTOR_STATES)]))
         covered = (min(recorded), max(recorded)) if recorded else (0, 0)
         for row in self.rows:
             if row.samples_lost is None and row.window_ns is not None:
@@ -562,7 +571,7 @@ def _run(command: list[str], env: dict[str, str], timeout: float = 20.0) -> tupl
 
 
 def _motor_stamps(series: dict[str, Any]) -> set[int]:
-    motor = series.get('/motor/joint_states')
+    motor = series.get(absolute(MOTOR_STATES))
     if motor is None:
         return set()
     finite = [s for s, p in zip(motor.stamp_ns.tolist(), motor.position[:, 0].tolist(),

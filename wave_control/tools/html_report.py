@@ -1,4 +1,7 @@
-"""A Markdown report as one self-contained HTML file (figures embedded as base64 PNG).
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+A Markdown report as one self-contained HTML file (figures embedded as base64 PNG).
 
 The reports are written in a small subset of Markdown (headings, pipe tables, images,
 paragraphs, inline code); this converts exactly that subset, with no dependency, so that
@@ -48,7 +51,7 @@ def _cells(line: str) -> list[str]:
 
 
 def markdown_to_html(text: str, *, base: Path, title: str = 'wave_control report') -> str:
-    """The HTML page of a report in the subset of Markdown the tools write."""
+    """Return the HTML page of a report in the subset of Markdown the tools write."""
     body: list[str] = []
     lines = text.splitlines()
     i = 0

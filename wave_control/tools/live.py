@@ -1,4 +1,7 @@
-"""``wave-control live``: the graph's topics (or a bag) over the Foxglove WebSocket protocol.
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+``wave-control live``: the graph's topics (or a bag) over the Foxglove WebSocket protocol.
 
 Live: a separate process with its own node subscribes to the contract topics **best-effort
 with a queue of** ``QUEUE_DEPTH`` (a reliable publisher never waits for it, so the control
@@ -27,19 +30,30 @@ import time
 from typing import Any
 
 from wave_control.io.bag import TYPESTORE
+from wave_control.io.topics import (
+    CONTROLLER_STATE,
+    DIAGNOSTICS,
+    EFFORT_COMMAND,
+    ENCODER_STATES,
+    ESTIMATOR_STATES,
+    MODAL_TORQUES,
+    MOTOR_STATES,
+    OBSERVER_STATES,
+    REFERENCE,
+)
 
 QUEUE_DEPTH = 5
 BACKLOG = 20_000  # messages queued per client before the oldest are dropped (a slow client)
 TOPICS: dict[str, str] = {
-    'motor/joint_states': 'sensor_msgs/msg/JointState',
-    'motor/effort_command': 'std_msgs/msg/Float64MultiArray',
-    'encoders/joint_states': 'sensor_msgs/msg/JointState',
-    'observer/joint_states': 'sensor_msgs/msg/JointState',
-    'estimator/joint_states': 'sensor_msgs/msg/JointState',
-    'estimator/modal_torques': 'std_msgs/msg/Float64MultiArray',
-    'controller/reference': 'std_msgs/msg/Float64MultiArray',
-    'controller/state': 'sensor_msgs/msg/JointState',
-    '/diagnostics': 'diagnostic_msgs/msg/DiagnosticArray',
+    MOTOR_STATES: 'sensor_msgs/msg/JointState',
+    EFFORT_COMMAND: 'std_msgs/msg/Float64MultiArray',
+    ENCODER_STATES: 'sensor_msgs/msg/JointState',
+    OBSERVER_STATES: 'sensor_msgs/msg/JointState',
+    ESTIMATOR_STATES: 'sensor_msgs/msg/JointState',
+    MODAL_TORQUES: 'std_msgs/msg/Float64MultiArray',
+    REFERENCE: 'std_msgs/msg/Float64MultiArray',
+    CONTROLLER_STATE: 'sensor_msgs/msg/JointState',
+    DIAGNOSTICS: 'diagnostic_msgs/msg/DiagnosticArray',
 }
 STAMPED = {'sensor_msgs/msg/JointState', 'diagnostic_msgs/msg/DiagnosticArray'}
 
@@ -67,7 +81,8 @@ def header_stamp_ns(cdr: bytes) -> int:
 
 
 class Decimator:
-    """At most ``rate_hz`` messages a second per topic, by the messages' own time [ns].
+    """
+    At most ``rate_hz`` messages a second per topic, by the messages' own time [ns].
 
     A message is kept when a period has passed since the last one kept on its topic, or when
     its time goes backwards (a restarted clock: a new lockstep run, a seek).
@@ -110,11 +125,11 @@ class Server:
 
     @property
     def port(self) -> int:
-        """The port the server listens on."""
+        """Return the port the server listens on."""
         return self.server.port
 
     def channel(self, topic: str, msgtype: str) -> Any:
-        """The channel of ``topic`` (created on first use)."""
+        """Return the channel of ``topic`` (created on first use)."""
         channel = self.channels.get(topic)
         if channel is None:
             text = TYPESTORE.generate_msgdef(msgtype, ros_version=2)[0]
@@ -160,7 +175,7 @@ def serve_graph(options: LiveOptions, *, ready: Any = None) -> int:
         def on_message(cdr: bytes) -> None:
             if stamped:
                 stamp = header_stamp_ns(cdr)
-                if topic != '/diagnostics':
+                if topic != DIAGNOSTICS:
                     server.clock_ns = max(server.clock_ns, stamp)
             else:
                 stamp = server.clock_ns
@@ -196,7 +211,7 @@ def serve_graph(options: LiveOptions, *, ready: Any = None) -> int:
 
 
 def _message_class(msgtype: str) -> Any:
-    """The rclpy class of ``pkg/msg/Name``."""
+    """Return the rclpy class of ``pkg/msg/Name``."""
     import importlib
 
     package, kind, name = msgtype.split('/')
@@ -236,8 +251,8 @@ class _Playback:
                              request_id=request.request_id)
 
 
-def _bag_messages(bag: Path, start_ns: int | None = None) -> Iterator[tuple[str, str, int,
-                                                                             bytes]]:
+def _bag_messages(bag: Path, start_ns: int | None = None,
+                  ) -> Iterator[tuple[str, str, int, bytes]]:
     from rosbags.rosbag2 import Reader
 
     with Reader(bag) as reader:
@@ -342,8 +357,12 @@ def live(options: LiveOptions) -> int:
 
 def watch(port: int, stop: threading.Event, counts: dict[str, int],
           host: str = '127.0.0.1') -> None:
-    """A Foxglove-like client (``foxglove.sdk.v1``): subscribe to every channel, count the
-    messages per topic until ``stop`` is set (``bench --with-live`` runs it in a thread)."""
+    """
+    Run a Foxglove-like client (``foxglove.sdk.v1``) until ``stop`` is set.
+
+    It subscribes to every channel and counts the messages per topic (``bench --with-live``
+    runs it in a thread).
+    """
     import json
 
     from websockets.exceptions import ConnectionClosed
