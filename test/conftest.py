@@ -114,6 +114,24 @@ class Probe(ToolNode):
             client.remove_pending_request(future)
         raise AssertionError(f'no answer from {client.srv_name} in {attempts} x {timeout} s')
 
+    def set_parameter(self, node: str, name: str, value: Any) -> Any:
+        """
+        Set one parameter of a running node (the tools' client, resent if unanswered).
+
+        ``value`` is a Python value or an ``rcl_interfaces/ParameterValue``; returns the
+        ``SetParametersResult``.
+        """
+        from rcl_interfaces.msg import Parameter as ParameterMsg
+        from rcl_interfaces.msg import ParameterValue
+        from rcl_interfaces.srv import SetParameters
+        from rclpy.parameter import Parameter
+
+        client = self.parameter_client(node)
+        assert client is not None, f'{node} offers no parameter service'
+        message = (ParameterMsg(name=name, value=value) if isinstance(value, ParameterValue)
+                   else Parameter(name, value=value).to_parameter_msg())
+        return self.call(client, SetParameters.Request(parameters=[message])).results[0]
+
     def spin_for(self, seconds: float) -> None:
         """Spin for a while."""
         self.spin_until(lambda: False, seconds)

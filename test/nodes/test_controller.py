@@ -140,16 +140,13 @@ def test_missing_estimates_are_an_error_and_no_command(start_node, probe):
 
 
 def test_mode_gains_and_shaping_change_at_run_time(start_node, probe):
-    from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
-    from rcl_interfaces.srv import SetParameters
+    from rcl_interfaces.msg import ParameterType, ParameterValue
 
     node = start_node('controller', {})
-    client = probe.node.create_client(SetParameters, '/controller/set_parameters')
-    assert client.wait_for_service(timeout_sec=20.0), node.output()
+    assert probe.parameter_client('controller') is not None, node.output()
 
     def set_one(name: str, value: ParameterValue):
-        return probe.call(client, SetParameters.Request(
-            parameters=[Parameter(name=name, value=value)])).results[0]
+        return probe.set_parameter('controller', name, value)
 
     text = ParameterType.PARAMETER_STRING
     number = ParameterType.PARAMETER_DOUBLE

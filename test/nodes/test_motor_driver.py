@@ -7,12 +7,12 @@ from __future__ import annotations
 from diagnostic_msgs.msg import DiagnosticArray
 import numpy as np
 import pytest
-from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
-from rcl_interfaces.srv import SetParameters
+from rcl_interfaces.msg import ParameterType, ParameterValue
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
 from wave_control.io.scenario import scenario_from_mapping
+from wave_control.io.topics import stamp_label
 from wave_control.tools.simulate import open_loop_commands, run
 
 CHIRP = {'kind': 'chirp', 'amplitude_a': 0.05, 'f0_hz': 0.5, 'f1_hz': 8.0, 'sweep_s': 2.0}
@@ -21,7 +21,7 @@ CHIRP = {'kind': 'chirp', 'amplitude_a': 0.05, 'f0_hz': 0.5, 'f1_hz': 8.0, 'swee
 def _command(value: float, stamp_ns: int | None = None) -> Float64MultiArray:
     msg = Float64MultiArray(data=[value])
     if stamp_ns is not None:
-        msg.layout.dim = [MultiArrayDimension(label=f'stamp={stamp_ns}', size=1, stride=1)]
+        msg.layout.dim = [MultiArrayDimension(label=stamp_label(stamp_ns), size=1, stride=1)]
     return msg
 
 
@@ -154,10 +154,7 @@ def test_lost_commands_give_zero_torque_within_the_timeout(start_node, probe):
 
 
 def _set_parameter(probe, name: str, value: ParameterValue):
-    client = probe.node.create_client(SetParameters, '/motor_driver/set_parameters')
-    assert client.wait_for_service(timeout_sec=10.0)
-    return probe.call(client, SetParameters.Request(
-        parameters=[Parameter(name=name, value=value)])).results[0]
+    return probe.set_parameter('motor_driver', name, value)
 
 
 def test_runtime_parameter_changes_are_checked(start_node, probe):

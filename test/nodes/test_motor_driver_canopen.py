@@ -17,14 +17,13 @@ import time
 from diagnostic_msgs.msg import DiagnosticArray
 import numpy as np
 import pytest
-from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
-from rcl_interfaces.srv import SetParameters
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 from std_srvs.srv import Trigger
 
 from wave_control.core.metrics import step_metrics
 from wave_control.io.scenario import scenario_from_mapping
+from wave_control.io.topics import stamp_label
 from wave_control.tools.simulate import run_closed
 
 _CHANNELS = itertools.count()
@@ -71,7 +70,7 @@ class _Driver:
 
     def command(self, value: float, stamp: int) -> None:
         msg = Float64MultiArray(data=[value])
-        msg.layout.dim = [MultiArrayDimension(label=f'stamp={stamp}', size=1, stride=1)]
+        msg.layout.dim = [MultiArrayDimension(label=stamp_label(stamp), size=1, stride=1)]
         self.pub.publish(msg)
 
     def value(self, key: str) -> str:
@@ -83,11 +82,8 @@ class _Driver:
         return self.probe.call(client, request)
 
     def inject(self, fault: str) -> None:
-        value = ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=fault)
-        result = self.call(SetParameters, '/motor_driver/set_parameters',
-                           SetParameters.Request(parameters=[
-                               Parameter(name='canopen.emulator_fault', value=value)]))
-        assert result.results[0].successful, result.results[0].reason
+        result = self.probe.set_parameter('motor_driver', 'canopen.emulator_fault', fault)
+        assert result.successful, result.reason
 
 
 def _step(time_s, positions_m) -> dict:

@@ -5,14 +5,14 @@
 from __future__ import annotations
 
 import numpy as np
-from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
-from rcl_interfaces.srv import SetParameters
+from rcl_interfaces.msg import ParameterType, ParameterValue
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 import yaml
 
 from wave_control.core.estimators import EstimatorConfig, PositionEstimator
 from wave_control.io.scenario import scenario_from_mapping
+from wave_control.io.topics import stamp_label
 from wave_control.tools.simulate import open_loop_commands, run
 
 CHIRP = {'kind': 'chirp', 'amplitude_a': 0.05, 'f0_hz': 0.5, 'f1_hz': 8.0, 'sweep_s': 2.0}
@@ -23,10 +23,7 @@ def _stamp_ns(msg) -> int:
 
 
 def _set(probe, node: str, name: str, value: ParameterValue):
-    client = probe.node.create_client(SetParameters, f'/{node}/set_parameters')
-    assert client.wait_for_service(timeout_sec=10.0)
-    return probe.call(client, SetParameters.Request(
-        parameters=[Parameter(name=name, value=value)])).results[0]
+    return probe.set_parameter(node, name, value)
 
 
 def test_pipeline_online_equals_batch_and_never_reads_encoders(start_node, probe, tmp_path):
@@ -53,7 +50,7 @@ def test_pipeline_online_equals_batch_and_never_reads_encoders(start_node, probe
         k = _stamp_ns(msg) // period
         estimates[k] = list(msg.position)
         command = Float64MultiArray(data=[float(commands[k]) if k < len(commands) else 0.0])
-        command.layout.dim = [MultiArrayDimension(label=f'stamp={_stamp_ns(msg)}', size=1)]
+        command.layout.dim = [MultiArrayDimension(label=stamp_label(_stamp_ns(msg)), size=1)]
         pub.publish(command)
 
     sub = probe.node.create_subscription(JointState, 'estimator/joint_states', answer, 10)

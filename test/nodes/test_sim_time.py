@@ -18,6 +18,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
 from wave_control.io.bag import read_bag
+from wave_control.io.topics import stamp_label
 
 DURATION_NS = 1_000_000_000  # one simulated second in lockstep
 
@@ -28,7 +29,7 @@ def _stamp_ns(stamp) -> int:
 
 def _command(stamp_ns: int) -> Float64MultiArray:
     msg = Float64MultiArray(data=[0.0])
-    msg.layout.dim = [MultiArrayDimension(label=f'stamp={stamp_ns}', size=1, stride=1)]
+    msg.layout.dim = [MultiArrayDimension(label=stamp_label(stamp_ns), size=1, stride=1)]
     return msg
 
 

@@ -6,13 +6,13 @@ from __future__ import annotations
 
 from diagnostic_msgs.msg import DiagnosticArray
 import numpy as np
-from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
-from rcl_interfaces.srv import SetParameters
+from rcl_interfaces.msg import ParameterType, ParameterValue
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
 from wave_control.core.observer import ObserverConfig, TorqueObserver
 from wave_control.io.scenario import scenario_from_mapping
+from wave_control.io.topics import stamp_label
 from wave_control.tools.simulate import open_loop_commands, run
 
 CHIRP = {'kind': 'chirp', 'amplitude_a': 0.05, 'f0_hz': 0.5, 'f1_hz': 8.0, 'sweep_s': 2.0}
@@ -37,7 +37,7 @@ def test_online_observer_equals_batch_core(start_node, probe):
         k = _stamp_ns(msg) // period
         observed[k] = (msg.position[0], msg.velocity[0], msg.effort[0])
         command = Float64MultiArray(data=[float(commands[k]) if k < len(commands) else 0.0])
-        command.layout.dim = [MultiArrayDimension(label=f'stamp={_stamp_ns(msg)}', size=1)]
+        command.layout.dim = [MultiArrayDimension(label=stamp_label(_stamp_ns(msg)), size=1)]
         pub.publish(command)
 
     sub = probe.node.create_subscription(JointState, 'observer/joint_states', answer, 10)
@@ -97,14 +97,9 @@ def test_bad_motor_samples_are_rejected_and_counted(start_node, probe):
     assert values['resets'] == '0'
     assert node.process.poll() is None
 
-    client = probe.node.create_client(SetParameters, '/torque_observer/set_parameters')
-    assert client.wait_for_service(timeout_sec=10.0)
-
     def set_g(value: float):
-        return probe.call(client, SetParameters.Request(parameters=[Parameter(
-            name='g_dist_rad_s',
-            value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=value))]
-        )).results[0]
+        return probe.set_parameter('torque_observer', 'g_dist_rad_s', ParameterValue(
+            type=ParameterType.PARAMETER_DOUBLE, double_value=value))
 
     refused = set_g(-5.0)
     assert not refused.successful and 'g_dist_rad_s' in refused.reason
