@@ -36,11 +36,6 @@ DELAY_COMPENSATION_PARAMS: tuple[ParamSpec, ...] = (
               high=1000.0, runtime=True,
               description='predict the state this many sample periods ahead (the delay from '
                           'a sample to its command acting at the drive); 0 = off'),
-    ParamSpec(name='delay_compensation.inertia_kg_m2', default=6.42e-6, unit='kg m^2',
-              low=0.0, low_exclusive=True, high=10.0, runtime=True, source='the paper (J_m)',
-              description='motor inertia of the prediction'),
-    ParamSpec(name='delay_compensation.damping_n_m_s_rad', default=1.0e-5, unit='N m s/rad',
-              low=0.0, high=10.0, runtime=True, description='motor damping of the prediction'),
     ParamSpec(name='delay_compensation.chain', default=True, runtime=True,
               description='also move the estimated chain positions ahead by their velocities'),
 )
@@ -54,7 +49,12 @@ def split_delay_params(values: Mapping[str, Any]) -> tuple[dict[str, Any], dict[
 
 @dataclass(frozen=True, kw_only=True)
 class DelayCompensationConfig:
-    """Prediction horizon [periods], motor inertia [kg m²] and damping [N m s/rad]."""
+    """
+    Prediction horizon [periods], motor inertia [kg m²] and damping [N m s/rad].
+
+    The motor's are the nominal ones the controller holds (``nominal.inertia_kg_m2``,
+    ``nominal.damping_n_m_s_rad``, from its chain file): one name per quantity.
+    """
 
     periods: float = 0.0
     inertia_kg_m2: float = 6.42e-6
@@ -62,13 +62,13 @@ class DelayCompensationConfig:
     chain: bool = True
 
     @classmethod
-    def from_params(cls, values: Mapping[str, Any] | None = None) -> DelayCompensationConfig:
-        """Build from flat ``delay_compensation.*`` names (checked against their specs)."""
+    def from_params(cls, values: Mapping[str, Any] | None = None, *,
+                    inertia_kg_m2: float = 6.42e-6, damping_n_m_s_rad: float = 1.0e-5,
+                    ) -> DelayCompensationConfig:
+        """Build from flat ``delay_compensation.*`` names and the nominal motor [SI]."""
         p = resolve(DELAY_COMPENSATION_PARAMS, values or {})
-        return cls(periods=p['delay_compensation.periods'],
-                   inertia_kg_m2=p['delay_compensation.inertia_kg_m2'],
-                   damping_n_m_s_rad=p['delay_compensation.damping_n_m_s_rad'],
-                   chain=p['delay_compensation.chain'])
+        return cls(periods=p['delay_compensation.periods'], inertia_kg_m2=inertia_kg_m2,
+                   damping_n_m_s_rad=damping_n_m_s_rad, chain=p['delay_compensation.chain'])
 
 
 class DelayCompensator:

@@ -271,7 +271,9 @@ def scenario_from_mapping(document: Mapping[str, Any], base: Path | None = None)
         transport_delay_periods=float(sim['transport_delay_periods']),
         jitter_periods=float(sim['jitter_periods']),
         delay_seed=int(sim['delay_seed']),
-        delay_compensation=DelayCompensationConfig.from_params(compensation),
+        delay_compensation=DelayCompensationConfig.from_params(
+            compensation, inertia_kg_m2=controller.inertia_kg_m2,
+            damping_n_m_s_rad=controller.motor_damping_n_m_s_rad),
     )
 
 

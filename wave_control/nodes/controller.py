@@ -98,8 +98,8 @@ class ControllerNode(BusNode):
         self._estimator_fingerprint: str | None = None
         self._fingerprint_warned = ''
         self._delay_values = split_delay_params(values)[1]
-        self.compensator = DelayCompensator(DelayCompensationConfig.from_params(
-            self._delay_values), 1.0 / values['rate_hz'])
+        self.compensator = DelayCompensator(self._compensation(config, self._delay_values),
+                                            1.0 / values['rate_hz'])
         self.done = False
         self.reference_m = values['reference_m']
         self._hold_needs_estimate = values['hold_needs_estimate']
@@ -151,7 +151,10 @@ class ControllerNode(BusNode):
                 '(restart the node for another chain)')
         delay = split_delay_params(changes)[1]
         delay_values = {**self._delay_values, **delay}
-        compensation = DelayCompensationConfig.from_params(delay_values) if delay else None
+        motor = (config.inertia_kg_m2, config.motor_damping_n_m_s_rad)
+        changed = delay or motor != (self.controller.config.inertia_kg_m2,
+                                     self.controller.config.motor_damping_n_m_s_rad)
+        compensation = self._compensation(config, delay_values) if changed else None
 
         def apply() -> None:
             self.controller.configure(config)
@@ -167,6 +170,14 @@ class ControllerNode(BusNode):
             self.get_logger().info(f'controller changed at run time: {sorted(changes)}')
 
         return apply
+
+    @staticmethod
+    def _compensation(config: ControllerConfig, values: Mapping[str, Any],
+                      ) -> DelayCompensationConfig:
+        """Return the delay compensation of ``values``, on the controller's nominal motor."""
+        return DelayCompensationConfig.from_params(
+            values, inertia_kg_m2=config.inertia_kg_m2,
+            damping_n_m_s_rad=config.motor_damping_n_m_s_rad)
 
     def _on_diagnostics(self, msg: DiagnosticArray) -> None:
         """Note the estimator's chain fingerprint (same namespace) to compare with ours."""
