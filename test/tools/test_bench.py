@@ -36,3 +36,53 @@ def test_several_runs_report_medians_and_ranges():
     assert row['on_time_fraction'] == 0.98 and row['cpu_fraction'] == {'composed': 0.6}
     assert row['driver_latency_p99_s'] is None  # a figure missing in a run has no median
     assert row['range'] == {'on_time_fraction': [0.97, 0.99], 'latency_p99_s': [0.01, 0.03]}
+
+
+TINY = {  # a hold phase, identification and a short step: every phase kind, a few seconds
+    'name': 'tiny', 'mode': 'lockstep',
+    'params': {'position_estimator': {'method': 'kalman', 'all_methods': False},
+               'controller': {'pid': {'derivative_on': 'actuator_velocity'}}},
+    'phases': [{'impulse_test': {'duration_s': 2.2}}, {'identify': {'window_s': 1.5}},
+               {'closed_loop': {'duration_s': 1.5, 'mode': 'pid', 'reference': [[0.2, 0.01]]}}],
+}
+
+
+def test_bench_experiment_sets_realtime_beside_lockstep(tmp_path):
+    """``bench --experiment``: the realtime run (composed, in-process recorder) and the
+    lockstep run of the same file, loop figures, CPU, step and estimation side by side."""
+    import yaml
+
+    config = tmp_path / 'tiny.yaml'
+    config.write_text(yaml.safe_dump(TINY))
+    result = subprocess.run([sys.executable, '-m', 'wave_control', 'bench', '--experiment',
+                             str(config), '--recorder', 'inprocess', '--out', str(tmp_path)],
+                            capture_output=True, text=True, timeout=400, check=False)
+    assert result.returncode == 0, result.stdout + result.stderr
+    print(result.stdout)
+    figures = json.loads((tmp_path / 'experiment.json').read_text())
+    realtime, lockstep = figures['realtime'], figures['lockstep']
+    assert realtime['experiment']['graph'] == 'composed'
+    assert realtime['experiment']['recorder'] == 'inprocess'
+    assert lockstep['experiment']['graph'] == 'processes'
+    assert realtime['realtime']['samples'] > 1000 and realtime['realtime']['cpu_fraction']
+    assert 'realtime' not in lockstep
+    for line in ('cycles on time', 'late commands', 'latency p50', 'overshoot',
+                 'estimation RMS mass_3'):
+        assert line in result.stdout, line
+
+
+def test_experiment_repeat_counts_the_runs_that_complete(tmp_path):
+    import yaml
+
+    document = {**TINY, 'mode': 'realtime'}
+    config = tmp_path / 'tiny.yaml'
+    config.write_text(yaml.safe_dump(document))
+    result = subprocess.run([sys.executable, '-m', 'wave_control', 'experiment', str(config),
+                             '--repeat', '2', '--out', str(tmp_path / 'rep')],
+                            capture_output=True, text=True, timeout=400, check=False)
+    print(result.stdout)
+    summary = json.loads((tmp_path / 'rep' / 'repeat.json').read_text())
+    assert summary['repeat'] == 2 and len(summary['runs']) == 2
+    assert f"completed {summary['completed']} of 2 runs" in result.stdout
+    assert result.returncode == (0 if summary['completed'] == 2 else 1)
+    assert all(run['completed'] or run['reason'] for run in summary['runs'])

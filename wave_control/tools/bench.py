@@ -247,7 +247,8 @@ def median_row(rows: list[dict[str, Any]]) -> dict[str, Any]:
 
 
 def bench(*, duration_s: float, rates: list[float], out: Path, realtime_priority: int = 0,
-          runs: int = 1, recorder: str = 'none') -> dict[str, Any]:
+          runs: int = 1, recorder: str = 'none',
+          graphs: tuple[str, ...] = ('processes', 'composed')) -> dict[str, Any]:
     """All the figures, medians over ``runs`` runs; also written to ``out/bench.json``.
 
     The JSON keeps every run under ``runs``; ``graph`` and the scalar figures are medians.
@@ -255,7 +256,7 @@ def bench(*, duration_s: float, rates: list[float], out: Path, realtime_priority
     every: list[dict[str, Any]] = []
     for run in range(runs):
         results: dict[str, Any] = {'graph': []}
-        for composed in (False, True):
+        for composed in [g == 'composed' for g in ('processes', 'composed') if g in graphs]:
             for rate in rates:
                 folder = out / (f'run{run + 1}' if runs > 1 else '') / (
                     f"{'composed' if composed else 'processes'}_{rate:g}")

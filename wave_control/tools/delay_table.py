@@ -6,9 +6,9 @@ and the hold loop of the impulse test (0.2 N m/rad, a 80 ms 0.25 N m pulse) run 
 ``simulate``'s closed loop, without and with the controller's delay compensation
 (``delay_compensation.periods`` = the delay). The step gives overshoot, settling time and
 steady-state error; the hold loop the motor's swing (peak to peak) in the second after the
-pulse against the undelayed loop's, and the last second's against that one; it is called
-stable when the swing stays within 2× the undelayed one and does not grow. Figures, not
-assertions.
+pulse against the undelayed loop's, and the last second's against that one: ``stable``
+within 2× the undelayed swing, ``degraded`` beyond that but dying out, ``unstable`` beyond
+it and not dying out (a limit cycle at the torque limit). Figures, not assertions.
 """
 
 from __future__ import annotations
@@ -72,7 +72,7 @@ def hold_row(delay: float, jitter: float, compensate: bool, seed: int = 1,
     ratio = float(np.ptp(last) / max(np.ptp(after), 1e-12))
     # the chain rings for seconds under the hold (that is the impulse test): stable is the
     # motor's swing not growing, and staying near the undelayed one
-    return {'stable': ratio < 1.0, 'swing_ratio': ratio,
+    return {'stable': ratio < 0.8, 'swing_ratio': ratio,
             'swing_after_pulse_rad': float(np.ptp(after))}
 
 
@@ -86,7 +86,10 @@ def delay_table(delays: list[float], *, jitter: float = 0.0, seed: int = 1) -> d
             key = 'compensated' if compensate else 'plain'
             hold = hold_row(delay, jitter, compensate, seed)
             hold['swing_vs_undelayed'] = hold['swing_after_pulse_rad'] / nominal
-            hold['stable'] = hold['stable'] and hold['swing_vs_undelayed'] < 2.0
+            big = hold['swing_vs_undelayed'] >= 2.0
+            hold['state'] = ('unstable' if big and not hold['stable'] else
+                             'degraded' if big else 'stable')
+            hold['stable'] = hold['state'] == 'stable'
             row[key] = {'step': step_row(delay, jitter, compensate, seed), 'hold': hold}
         rows.append(row)
     return {'rows': rows, 'rate_hz': 1000.0}
@@ -104,7 +107,7 @@ def format_table(result: dict[str, Any]) -> str:
                 f"{cell['steady_state_error_m'] * 1e3:.3f} mm")
 
     def hold(cell: dict[str, Any]) -> str:
-        return (f"{'stable' if cell['stable'] else 'UNSTABLE'} | "
+        return (f"{cell['state']} | "
                 f"{cell['swing_vs_undelayed']:.2f} | {cell['swing_ratio']:.2f}")
 
     lines = ['| delay [ms] | jitter [ms] | compensation | overshoot | settling | steady-state '
