@@ -137,7 +137,8 @@ def _bench(args: argparse.Namespace) -> int:
     rates = [float(r) for r in args.rates.split(',')]
     print(table(bench(duration_s=args.duration, rates=rates, out=Path(args.out),
                       realtime_priority=args.realtime_priority, runs=args.runs,
-                      recorder=args.recorder, graphs=tuple(args.graphs.split(',')))))
+                      recorder=args.recorder, graphs=tuple(args.graphs.split(',')),
+                      backend=args.backend)))
     print(f'wrote {args.out}/bench.json')
     return 0
 
@@ -247,6 +248,9 @@ def build_parser() -> argparse.ArgumentParser:
                      help='record the graph runs too: a bag_recorder process, or inside '
                      'composed (composed --record); with --experiment: the realtime run\'s '
                      'recorder (default: the experiment\'s)')
+    ben.add_argument('--backend', choices=('sim', 'canopen'), default='sim',
+                     help="the driver's backend; canopen: the emulated CiA 402 drive on a "
+                     'virtual bus (needs the canopen extra)')
     ben.add_argument('--graphs', default='processes,composed',
                      help='which graphs to run: processes, composed or both (comma-separated)')
     ben.add_argument('--experiment', default='', metavar='FILE',

@@ -45,13 +45,16 @@ def _cpu_seconds(pid: int) -> float | None:
 
 
 def graph_run(*, composed: bool, rate_hz: float, duration_s: float, out: Path,
-              realtime_priority: int = 0, recorder: str = 'none') -> dict[str, Any]:
+              realtime_priority: int = 0, recorder: str = 'none',
+              backend: str = 'sim') -> dict[str, Any]:
     """One run of the live graph; returns its loop figures.
 
     ``realtime_priority`` > 0: every node (and the bench's own listener) on SCHED_FIFO at
     that priority, the driver one above it so its clock preempts the pipeline.
     ``recorder``: ``none``, ``process`` (a ``bag_recorder`` process, as ``experiment`` runs it)
     or ``inprocess`` (``composed --record``; separate processes get the process instead).
+    ``backend``: ``sim``, or ``canopen`` against the emulated CiA 402 drive on python-can's
+    virtual bus in the driver's process (every sample one RPDO, one SYNC and two TPDOs).
     """
     if recorder == 'inprocess' and not composed:
         recorder = 'process'
@@ -74,6 +77,9 @@ def graph_run(*, composed: bool, rate_hz: float, duration_s: float, out: Path,
                        **pipeline_priority},
     }
     out.mkdir(parents=True, exist_ok=True)
+    if backend == 'canopen':
+        params['motor_driver'].update({'backend': 'canopen', 'canopen.interface': 'virtual',
+                                       'canopen.emulate': True})
     if recorder != 'none':
         import shutil
 
@@ -156,8 +162,10 @@ def graph_run(*, composed: bool, rate_hz: float, duration_s: float, out: Path,
     span = (s[-1] - s[0]) * 1e-9 if len(s) > 1 else float('nan')
     late = steps > 1.5 * period_ns
     return {
-        'mode': 'composed' if composed else f'{len(NODES)} processes',
+        'mode': ('composed' if composed else f'{len(NODES)} processes')
+        + (' canopen' if backend == 'canopen' else ''),
         'recorder': recorder,
+        'backend': backend,
         'requested_hz': rate_hz,
         'scheduler': f'SCHED_FIFO {realtime_priority}' if realtime_priority and not refused
         else 'SCHED_OTHER',
@@ -248,7 +256,8 @@ def median_row(rows: list[dict[str, Any]]) -> dict[str, Any]:
 
 def bench(*, duration_s: float, rates: list[float], out: Path, realtime_priority: int = 0,
           runs: int = 1, recorder: str = 'none',
-          graphs: tuple[str, ...] = ('processes', 'composed')) -> dict[str, Any]:
+          graphs: tuple[str, ...] = ('processes', 'composed'),
+          backend: str = 'sim') -> dict[str, Any]:
     """All the figures, medians over ``runs`` runs; also written to ``out/bench.json``.
 
     The JSON keeps every run under ``runs``; ``graph`` and the scalar figures are medians.
@@ -263,7 +272,7 @@ def bench(*, duration_s: float, rates: list[float], out: Path, realtime_priority
                 results['graph'].append(graph_run(composed=composed, rate_hz=rate,
                                                   duration_s=duration_s, out=folder,
                                                   realtime_priority=realtime_priority,
-                                                  recorder=recorder))
+                                                  recorder=recorder, backend=backend))
         results['batch_samples_per_s'] = batch_throughput()
         results['per_sample_cost_us'] = per_sample_cost_us()
         results['per_sample_cost_chosen_method_us'] = per_sample_cost_us(all_methods=False)
