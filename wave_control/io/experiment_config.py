@@ -5,7 +5,8 @@ An experiment YAML looks like::
     name: recommended
     mode: lockstep                  # lockstep (repeatable) | realtime (wall clock)
     graph: composed                 # composed (one process) | processes; default by mode
-    recorder: inprocess             # inprocess (composed only) | process; default by graph
+    recorder: inprocess             # inprocess (composed only) | process; default: inprocess
+                                    # on composed, process on processes
     storage: mcap                   # the recorder's storage
     params:                         # overrides of the package's config/<node>.yaml
       position_estimator: {method: kalman}
@@ -74,7 +75,8 @@ class ExperimentConfig:
         """The recorder this run uses (the file's, or the default of its graph and mode)."""
         if self.recorder:
             return self.recorder
-        return 'process'
+        # inside composed it costs less CPU and nothing on the loop (README, "Recording")
+        return 'inprocess' if self.chosen_graph == 'composed' else 'process'
 
     def node_params(self, node: str) -> dict[str, Any]:
         """Flat parameters of ``node`` (package defaults overlaid with the experiment's)."""
