@@ -248,9 +248,10 @@ def build_parser() -> argparse.ArgumentParser:
                      help='record the graph runs too: a bag_recorder process, or inside '
                      'composed (composed --record); with --experiment: the realtime run\'s '
                      'recorder (default: the experiment\'s)')
-    ben.add_argument('--backend', choices=('sim', 'canopen'), default='sim',
-                     help="the driver's backend; canopen: the emulated CiA 402 drive on a "
-                     'virtual bus (needs the canopen extra)')
+    ben.add_argument('--backend', choices=('sim', 'canopen', 'canopen-direct'), default='sim',
+                     help="the driver's backend; canopen: the emulated CiA 402 drive on "
+                     "python-can's virtual bus, canopen-direct: on the in-process direct bus "
+                     '(both need the canopen extra)')
     ben.add_argument('--graphs', default='processes,composed',
                      help='which graphs to run: processes, composed or both (comma-separated)')
     ben.add_argument('--experiment', default='', metavar='FILE',

@@ -49,6 +49,10 @@ class DriveError(WaveControlError):
 def connect_network(*, interface: str, channel: str, bitrate: int) -> canopen.Network:
     """A canopen network on a python-can bus (the bitrate is not given to ``virtual``)."""
     network = canopen.Network()
+    if interface == 'direct':  # the emulated drive in this process (io/canopen_direct.py)
+        from wave_control.io.canopen_direct import connect_direct
+
+        return connect_direct(network, channel)
     kwargs: dict[str, object] = {'interface': interface, 'channel': channel}
     if interface != 'virtual':
         kwargs['bitrate'] = bitrate

@@ -55,7 +55,12 @@ class EmulatedDrive:
         self._previous_counts = 0
         self._lock = threading.Lock()
         self.network = canopen.Network()
-        self.network.connect(interface=interface, channel=channel)
+        if interface == 'direct':
+            from wave_control.io.canopen_direct import connect_direct
+
+            connect_direct(self.network, channel)
+        else:
+            self.network.connect(interface=interface, channel=channel)
         self.node = canopen.LocalNode(node_id, str(eds))
         self.network.add_node(self.node)
         self.node.set_data(0x6075, 0, _u32(round(units.rated_current_a * 1000)))

@@ -17,7 +17,9 @@ from wave_control.core.rig import MotorSample, Rig, RigConfig, TruthSample
 
 CANOPEN_PARAMS: tuple[ParamSpec, ...] = (
     ParamSpec(name='canopen.interface', default='socketcan',
-              description='python-can interface (socketcan, pcan, kvaser, virtual, ...)'),
+              description='python-can interface (socketcan, pcan, kvaser, virtual, ...); '
+                          'direct: the emulated drive in this process, no bus thread '
+                          '(canopen.emulate only)'),
     ParamSpec(name='canopen.channel', default='can0', description='python-can channel'),
     ParamSpec(name='canopen.bitrate', default=1_000_000, unit='bit/s', low=10_000,
               high=1_000_000, description='CAN bitrate (not used by the virtual interface)'),

@@ -54,7 +54,8 @@ def graph_run(*, composed: bool, rate_hz: float, duration_s: float, out: Path,
     ``recorder``: ``none``, ``process`` (a ``bag_recorder`` process, as ``experiment`` runs it)
     or ``inprocess`` (``composed --record``; separate processes get the process instead).
     ``backend``: ``sim``, or ``canopen`` against the emulated CiA 402 drive on python-can's
-    virtual bus in the driver's process (every sample one RPDO, one SYNC and two TPDOs).
+    virtual bus in the driver's process (every sample one RPDO, one SYNC and two TPDOs), or
+    ``canopen-direct``: the same on the in-process direct bus (``io/canopen_direct.py``).
     """
     if recorder == 'inprocess' and not composed:
         recorder = 'process'
@@ -77,8 +78,9 @@ def graph_run(*, composed: bool, rate_hz: float, duration_s: float, out: Path,
                        **pipeline_priority},
     }
     out.mkdir(parents=True, exist_ok=True)
-    if backend == 'canopen':
-        params['motor_driver'].update({'backend': 'canopen', 'canopen.interface': 'virtual',
+    if backend.startswith('canopen'):
+        interface = 'direct' if backend == 'canopen-direct' else 'virtual'
+        params['motor_driver'].update({'backend': 'canopen', 'canopen.interface': interface,
                                        'canopen.emulate': True})
     if recorder != 'none':
         import shutil
@@ -163,7 +165,7 @@ def graph_run(*, composed: bool, rate_hz: float, duration_s: float, out: Path,
     late = steps > 1.5 * period_ns
     return {
         'mode': ('composed' if composed else f'{len(NODES)} processes')
-        + (' canopen' if backend == 'canopen' else ''),
+        + ('' if backend == 'sim' else f' {backend}'),
         'recorder': recorder,
         'backend': backend,
         'requested_hz': rate_hz,

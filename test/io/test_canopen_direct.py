@@ -1,0 +1,34 @@
+"""The in-process direct CAN channel: the emulated drive answers every SYNC in the sender's
+thread, through the same PDOs as on python-can's virtual bus."""
+
+from __future__ import annotations
+
+import pytest
+
+pytest.importorskip('canopen')
+
+from wave_control.core.params import resolve
+from wave_control.core.rig import RigConfig
+from wave_control.nodes._drive_backends import CANOPEN_PARAMS, CanopenBackend
+
+
+@pytest.mark.parametrize('interface', ['direct', 'virtual'])
+def test_emulated_drive_closes_the_cycle(interface):
+    values = resolve(CANOPEN_PARAMS, {'canopen.interface': interface, 'canopen.emulate': True,
+                                      'canopen.channel': f'test_{interface}'})
+    backend = CanopenBackend(RigConfig.from_params({}), values)
+    try:
+        assert backend.sample() is not None
+        samples = []
+        for _ in range(200):
+            backend.advance(0.05)
+            sample = backend.sample()
+            if sample is not None:
+                samples.append(sample[0])
+        assert len(samples) >= 190  # the virtual bus may miss a SYNC deadline under load
+        if interface == 'direct':
+            assert len(samples) == 200  # answered before send returns: never late
+        assert samples[-1].velocity_rad_s > samples[0].velocity_rad_s > -1e-9  # it turns
+        assert backend.emulator.applied[-1] == pytest.approx(0.05, rel=1e-2)
+    finally:
+        backend.close()
