@@ -104,7 +104,7 @@ def test_inprocess_recording_gives_the_separate_recorders_bag(start_node, probe,
     the same topics, every sample in both, no gaps."""
     from rosbags.rosbag2 import Reader
 
-    from wave_control.io.bag import read_bag
+    from wave_control.io.bag import read_bag, read_custom_data
 
     samples = 1200
     separate = start_node('bag_recorder', {'output': str(tmp_path / 'separate')})
@@ -139,6 +139,6 @@ def test_inprocess_recording_gives_the_separate_recorders_bag(start_node, probe,
     for name in bags:
         with Reader(tmp_path / name) as reader:
             topics[name] = {c.topic for c in reader.connections}
-            gaps = json.loads(reader.metadata['custom_data']['wave_control.gaps'])
-            assert all(gaps[t] == 0 for t in SAMPLE_TOPICS if t in gaps), (name, gaps)
+        gaps = json.loads(read_custom_data(tmp_path / name)['wave_control.gaps'])
+        assert all(gaps[t] == 0 for t in SAMPLE_TOPICS), (name, gaps)
     assert topics['inprocess'] == topics['separate']

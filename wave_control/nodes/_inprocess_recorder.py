@@ -12,12 +12,14 @@ queue. Counts and stamp gaps go into the bag's metadata as ``bag_recorder`` writ
 
 Receive times are the wall time of the publish. While the writer thread runs, the process's
 GIL switch interval is shortened (:data:`SWITCH_INTERVAL_S`) so that the loop thread, woken
-for its tick, gets the interpreter within that time even while the writer is busy.
+for its tick, gets the interpreter within that time even while the writer is busy; the writer
+thread stays on the normal scheduler, niced, when the process goes on SCHED_FIFO.
 """
 
 from __future__ import annotations
 
 import json
+import os
 import struct
 import sys
 import threading
@@ -45,6 +47,8 @@ SWITCH_INTERVAL_S = 1e-4
 """GIL switch interval while recording in-process (Python's default is 5 ms)."""
 
 WRITER_PERIOD_S = 0.02
+WRITER_NICE = 10
+"""Nice value of the writer thread (after SCHED_FIFO is taken off it)."""
 """The writer thread wakes this often to drain the queue."""
 
 
@@ -72,6 +76,18 @@ def joint_state_cdr_size(raw: bytes) -> int:
         if count:
             pos = ((pos + 7) & ~7) + 8 * count
     return 4 + pos
+
+
+def _background() -> None:
+    """Keep the calling thread on the normal scheduler, niced: ``realtime_priority`` puts
+    every thread of the process on SCHED_FIFO (this one too, if it already runs), and the
+    writer must never preempt the loop."""
+    try:
+        if os.sched_getscheduler(0) != os.SCHED_OTHER:
+            os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
+            os.setpriority(os.PRIO_PROCESS, threading.get_native_id(), WRITER_NICE)
+    except (AttributeError, OSError):  # not Linux, or not allowed: leave it
+        pass
 
 
 class InProcessRecorderNode(BusNode):
@@ -127,6 +143,7 @@ class InProcessRecorderNode(BusNode):
 
     def _run(self) -> None:
         while not self._stop.wait(WRITER_PERIOD_S):
+            _background()
             self._drain()
 
     def _drain(self) -> None:
