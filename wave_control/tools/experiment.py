@@ -540,8 +540,9 @@ def _repeat_line(run: dict[str, Any]) -> str:
     parts = [f"run {run['run']:2d}: completed"]
     step = run.get('step') or {}
     if step.get('overshoot_percent') is not None:
+        settling = step.get('settling_time_s')
         parts.append(f"overshoot {step['overshoot_percent']:.2f} %, settling "
-                     f"{step.get('settling_time_s')} s")
+                     f"{'—' if settling is None else f'{settling:.3f}'} s")
     rt = run.get('realtime') or {}
     if rt:
         p99 = rt.get('latency_p99_s')
