@@ -12,8 +12,8 @@ queue. Counts and stamp gaps go into the bag's metadata as ``bag_recorder`` writ
 
 Receive times are the wall time of the publish. While the writer thread runs, the process's
 GIL switch interval is shortened (:data:`SWITCH_INTERVAL_S`) so that the loop thread, woken
-for its tick, gets the interpreter within that time even while the writer is busy; the writer
-thread stays on the normal scheduler, niced, when the process goes on SCHED_FIFO.
+for its tick, gets the interpreter within that time even while the writer is busy; when the
+process goes on SCHED_FIFO the writer thread takes the lowest real-time priority.
 """
 
 from __future__ import annotations
@@ -47,8 +47,8 @@ SWITCH_INTERVAL_S = 1e-4
 """GIL switch interval while recording in-process (Python's default is 5 ms)."""
 
 WRITER_PERIOD_S = 0.02
-WRITER_NICE = 10
-"""Nice value of the writer thread (after SCHED_FIFO is taken off it)."""
+WRITER_PRIORITY = 1
+"""SCHED_FIFO priority of the writer thread when the process runs on SCHED_FIFO."""
 """The writer thread wakes this often to drain the queue."""
 
 
@@ -79,13 +79,14 @@ def joint_state_cdr_size(raw: bytes) -> int:
 
 
 def _background() -> None:
-    """Keep the calling thread on the normal scheduler, niced: ``realtime_priority`` puts
-    every thread of the process on SCHED_FIFO (this one too, if it already runs), and the
-    writer must never preempt the loop."""
+    """Under ``realtime_priority`` (every thread of the process on SCHED_FIFO, this one too)
+    put the writer on the lowest real-time priority: below the control path, which preempts
+    it, but above every normal process, so that it runs and gives the GIL back at once when
+    the loop wants it (on the normal scheduler it could hold the GIL while preempted)."""
     try:
-        if os.sched_getscheduler(0) != os.SCHED_OTHER:
-            os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
-            os.setpriority(os.PRIO_PROCESS, threading.get_native_id(), WRITER_NICE)
+        if os.sched_getscheduler(0) == os.SCHED_FIFO and \
+                os.sched_getparam(0).sched_priority != WRITER_PRIORITY:
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(WRITER_PRIORITY))
     except (AttributeError, OSError):  # not Linux, or not allowed: leave it
         pass
 
