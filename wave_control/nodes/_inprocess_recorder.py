@@ -15,13 +15,15 @@ queue. Counts and stamp gaps go into the bag's metadata as ``bag_recorder`` writ
 
 Receive times are the wall time of the publish. While the writer thread runs, the process's
 GIL switch interval is shortened (:data:`SWITCH_INTERVAL_S`) so that the loop thread, woken
-for its tick, gets the interpreter within that time even while the writer is busy.
+for its tick, gets the interpreter within that time even while the writer is busy; when the
+process goes on SCHED_FIFO the writer thread takes the lowest real-time priority.
 """
 
 from __future__ import annotations
 
 from collections import deque
 import json
+import os
 import struct
 import sys
 import threading
@@ -49,6 +51,8 @@ SWITCH_INTERVAL_S = 1e-4
 """GIL switch interval while recording in-process (Python's default is 5 ms)."""
 
 WRITER_PERIOD_S = 0.02
+WRITER_PRIORITY = 1
+"""SCHED_FIFO priority of the writer thread when the process runs on SCHED_FIFO."""
 """The writer thread wakes this often to drain the queue."""
 
 
@@ -77,6 +81,19 @@ def joint_state_cdr_size(raw: bytes) -> int:
         if count:
             pos = ((pos + 7) & ~7) + 8 * count
     return 4 + pos
+
+
+def _background() -> None:
+    """Under ``realtime_priority`` (every thread of the process on SCHED_FIFO, this one too)
+    put the writer on the lowest real-time priority: below the control path, which preempts
+    it, but above every normal process, so that it runs and gives the GIL back at once when
+    the loop wants it (on the normal scheduler it could hold the GIL while preempted)."""
+    try:
+        if os.sched_getscheduler(0) == os.SCHED_FIFO and \
+                os.sched_getparam(0).sched_priority != WRITER_PRIORITY:
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(WRITER_PRIORITY))
+    except (AttributeError, OSError):  # not Linux, or not allowed: leave it
+        pass
 
 
 class InProcessRecorderNode(BusNode):
@@ -132,6 +149,7 @@ class InProcessRecorderNode(BusNode):
 
     def _run(self) -> None:
         while not self._stop.wait(WRITER_PERIOD_S):
+            _background()
             self._drain()
 
     def _drain(self) -> None:

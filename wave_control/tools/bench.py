@@ -51,7 +51,7 @@ def _cpu_seconds(pid: int) -> float | None:
 
 def graph_run(*, composed: bool, rate_hz: float, duration_s: float, out: Path,
               realtime_priority: int = 0, recorder: str = 'none',
-              with_live: bool = False) -> dict[str, Any]:
+              with_live: bool = False, backend: str = 'sim') -> dict[str, Any]:
     """
     One run of the live graph; returns its loop figures.
 
@@ -62,6 +62,9 @@ def graph_run(*, composed: bool, rate_hz: float, duration_s: float, out: Path,
     that priority, the driver one above it so its clock preempts the pipeline.
     ``recorder``: ``none``, ``process`` (a ``bag_recorder`` process, as ``experiment`` runs it)
     or ``inprocess`` (``composed --record``; separate processes get the process instead).
+    ``backend``: ``sim``, or ``canopen`` against the emulated CiA 402 drive on python-can's
+    virtual bus in the driver's process (every sample one RPDO, one SYNC and two TPDOs), or
+    ``canopen-direct``: the same on the in-process direct bus (``io/canopen_direct.py``).
     """
     if recorder == 'inprocess' and not composed:
         recorder = 'process'
@@ -81,6 +84,10 @@ def graph_run(*, composed: bool, rate_hz: float, duration_s: float, out: Path,
                        **pipeline_priority},
     }
     out.mkdir(parents=True, exist_ok=True)
+    if backend.startswith('canopen'):
+        interface = 'direct' if backend == 'canopen-direct' else 'virtual'
+        params['motor_driver'].update({'backend': 'canopen', 'canopen.interface': interface,
+                                       'canopen.emulate': True})
     if recorder != 'none':
         import shutil
 
@@ -168,8 +175,10 @@ def graph_run(*, composed: bool, rate_hz: float, duration_s: float, out: Path,
     span = (s[-1] - s[0]) * 1e-9 if len(s) > 1 else float('nan')
     late = steps > 1.5 * period_ns
     return {
-        'mode': 'composed' if composed else f'{len(NODES)} processes',
+        'mode': ('composed' if composed else f'{len(NODES)} processes')
+        + ('' if backend == 'sim' else f' {backend}'),
         'recorder': recorder,
+        'backend': backend,
         'requested_hz': rate_hz,
         'scheduler': f'SCHED_FIFO {realtime_priority}' if realtime_priority and not refused
         else 'SCHED_OTHER',
@@ -283,7 +292,8 @@ def median_row(rows: list[dict[str, Any]]) -> dict[str, Any]:
 
 def bench(*, duration_s: float, rates: list[float], out: Path, realtime_priority: int = 0,
           runs: int = 1, recorder: str = 'none', with_live: bool = False,
-          ) -> dict[str, Any]:
+          graphs: tuple[str, ...] = ('processes', 'composed'),
+          backend: str = 'sim') -> dict[str, Any]:
     """
     All the figures, medians over ``runs`` runs; also written to ``out/bench.json``.
 
@@ -292,14 +302,15 @@ def bench(*, duration_s: float, rates: list[float], out: Path, realtime_priority
     every: list[dict[str, Any]] = []
     for run in range(runs):
         results: dict[str, Any] = {'graph': []}
-        for composed in (False, True):
+        for composed in [g == 'composed' for g in ('processes', 'composed') if g in graphs]:
             for rate in rates:
                 folder = out / (f'run{run + 1}' if runs > 1 else '') / (
                     f"{'composed' if composed else 'processes'}_{rate:g}")
                 results['graph'].append(graph_run(composed=composed, rate_hz=rate,
                                                   duration_s=duration_s, out=folder,
                                                   realtime_priority=realtime_priority,
-                                                  recorder=recorder, with_live=with_live))
+                                                  recorder=recorder, with_live=with_live,
+                                                  backend=backend))
         results['batch_samples_per_s'] = batch_throughput()
         results['per_sample_cost_us'] = per_sample_cost_us()
         results['per_sample_cost_chosen_method_us'] = per_sample_cost_us(all_methods=False)
