@@ -1,15 +1,21 @@
-"""The in-process direct CAN channel: the emulated drive answers every SYNC in the sender's
-thread, through the same PDOs as on python-can's virtual bus."""
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The in-process direct CAN channel.
+
+The emulated drive answers every SYNC in the sender's thread, through the same PDOs as on
+python-can's virtual bus.
+"""
 
 from __future__ import annotations
 
 import pytest
 
-pytest.importorskip('canopen')
-
 from wave_control.core.params import resolve
 from wave_control.core.rig import RigConfig
 from wave_control.nodes._drive_backends import CANOPEN_PARAMS, CanopenBackend
+
+pytest.importorskip('canopen')
 
 
 @pytest.mark.parametrize('interface', ['direct', 'virtual'])

@@ -50,8 +50,11 @@ TINY = {  # a hold phase, identification and a short step: every phase kind, a f
 
 
 def test_bench_experiment_sets_realtime_beside_lockstep(tmp_path):
-    """``bench --experiment``: the realtime run (composed, in-process recorder) and the
-    lockstep run of the same file, loop figures, CPU, step and estimation side by side."""
+    """
+    Run ``bench --experiment``: realtime (composed, in-process recorder) beside lockstep.
+
+    The same file: loop figures, CPU, step and estimation side by side.
+    """
     import yaml
 
     config = tmp_path / 'tiny.yaml'

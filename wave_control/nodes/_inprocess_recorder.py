@@ -84,10 +84,14 @@ def joint_state_cdr_size(raw: bytes) -> int:
 
 
 def _background() -> None:
-    """Under ``realtime_priority`` (every thread of the process on SCHED_FIFO, this one too)
-    put the writer on the lowest real-time priority: below the control path, which preempts
-    it, but above every normal process, so that it runs and gives the GIL back at once when
-    the loop wants it (on the normal scheduler it could hold the GIL while preempted)."""
+    """
+    Put the writer on the lowest real-time priority under ``realtime_priority``.
+
+    Every thread of the process is then on SCHED_FIFO, this one too: below the control path,
+    which preempts it, but above every normal process, so that it runs and gives the GIL back
+    at once when the loop wants it (on the normal scheduler it could hold the GIL while
+    preempted).
+    """
     try:
         if os.sched_getscheduler(0) == os.SCHED_FIFO and \
                 os.sched_getparam(0).sched_priority != WRITER_PRIORITY:
