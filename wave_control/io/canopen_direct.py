@@ -1,6 +1,7 @@
 # Copyright 2026 wave_control maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""A CAN "bus" inside one process that hands every frame straight to the other networks on it.
+"""
+A CAN "bus" inside one process that hands every frame straight to the other networks on it.
 
 For the emulated drive (``canopen.interface: direct`` with ``canopen.emulate: true``): with
 python-can's ``virtual`` bus every frame goes through a queue and a notifier thread on the
