@@ -1,0 +1,108 @@
+"""The whole chain from the motor alone (core/chain_fit.py), on seeded noisy hold-pulse tests."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from wave_control.core.chain import fixed_base_stiffness, natural_frequencies
+from wave_control.core.chain_fit import (
+    chain_from_jacobi,
+    default_window_s,
+    fit_chain,
+    jacobi_from_spectrum,
+)
+from wave_control.core.identification import pulse_interval
+from wave_control.io.scenario import scenario_from_mapping
+from wave_control.tools.simulate import run
+
+
+def random_chain(seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """A non-uniform chain of 2-6 masses (0.3-0.8 kg, springs 100-300 N/m before scaling)
+    whose fixed-base modes lie in 0.5-10 Hz."""
+    rng = np.random.default_rng(seed)
+    while True:
+        n = int(rng.integers(2, 7))
+        m = rng.uniform(0.3, 0.8, n)
+        k = rng.uniform(100.0, 300.0, n)
+        k *= (2 * np.pi * rng.uniform(0.5, 1.5) / natural_frequencies(m, k)[0]) ** 2
+        if natural_frequencies(m, k)[-1] <= 2 * np.pi * 10.0:
+            return m, k
+
+
+def hold_test(masses, stiffness, *, seed: int = 0, duration_s: float = 5.0,
+              inertia_factor: float = 1.0, torque_constant_factor: float = 1.0):
+    """The shipped identify_chain test (hold + 80 ms pulse) on a chain; the record."""
+    n = len(masses)
+    chain = {'masses_kg': list(map(float, masses)), 'stiffness_n_m': list(map(float, stiffness)),
+             'damping_n_s_m': [0.2] * n}
+    scenario = scenario_from_mapping({
+        'rig_params_file': 'motor_driver.yaml',
+        'rig': {'chain': {**chain, 'coulomb_friction_n': [0.0] * n, 'load_masses_kg': [0.0] * n},
+                'sensors': {'seed': seed},
+                'motor': {'inertia_kg_m2': 6.42e-6 * inertia_factor,
+                          'torque_constant_n_m_a': 0.105 * torque_constant_factor}},
+        'estimator': {'chain': chain,
+                      'identification': {'natural_frequencies_rad_s': [1.0 + i for i in range(n)]},
+                      'factoriser': {'band_to_mass': [float(i + 1) for i in range(n)]}},
+        'simulate': {'duration_s': duration_s, 'control': 'hold',
+                     'hold': {'stiffness_n_m_rad': 0.2, 'damping_n_m_s_rad': 1.6e-3},
+                     'pulse': {'amplitude_n_m': 0.25, 'width_s': 0.08, 'start_s': 0.5}}})
+    return run(scenario)
+
+
+def fit(record, n: int):
+    start, end = pulse_interval(record.torque_command_n_m)
+    return fit_chain(record.motor_effort_n_m, record.motor_position_rad, 1000.0, n=n,
+                     pulse_start=start, pulse_end=end, inertia_kg_m2=6.42e-6,
+                     damping_n_m_s_rad=1.0e-5, crank_radius_m=0.01)
+
+
+def test_lanczos_rebuilds_a_chain_from_its_spectrum_and_first_components():
+    masses = np.array([0.4, 0.7, 0.3, 0.55])
+    stiffness = np.array([150.0, 260.0, 90.0, 120.0])
+    scale = np.diag(1.0 / np.sqrt(masses))
+    lam, vectors = np.linalg.eigh(scale @ fixed_base_stiffness(stiffness) @ scale)
+    alpha, beta = jacobi_from_spectrum(lam, vectors[0] ** 2)
+    m, k = chain_from_jacobi(alpha, beta, masses[0], stiffness[0])
+    np.testing.assert_allclose(m, masses, rtol=1e-9)
+    np.testing.assert_allclose(k, stiffness, rtol=1e-9)
+
+
+def test_default_window_is_six_periods_of_the_slowest_mode():
+    assert default_window_s(2 * np.pi) == pytest.approx(6.0)
+    assert default_window_s(100.0) == 2.0 and default_window_s(0.01) == 30.0
+
+
+def test_the_papers_chain_within_one_percent_from_five_seconds():
+    found = fit(hold_test([0.5] * 3, [200.0] * 3), 3)
+    assert found.window_s[1] - found.window_s[0] <= 5.0
+    np.testing.assert_allclose(found.masses_kg, 0.5, rtol=1e-2)
+    np.testing.assert_allclose(found.stiffness_n_m, 200.0, rtol=1e-2)
+    np.testing.assert_allclose(found.damping_n_s_m, 0.2, rtol=0.25)
+    # The 1-sigma uncertainties are of the size of the errors (0.1-0.5 %).
+    assert np.all(found.masses_sigma_kg / found.masses_kg < 5e-3)
+    assert np.all(found.masses_sigma_kg > 0.0)
+
+
+@pytest.mark.parametrize('seed', [2, 3, 9])
+def test_random_non_uniform_chains_within_two_percent(seed: int):
+    masses, stiffness = random_chain(seed)
+    slowest = natural_frequencies(masses, stiffness)[0]
+    record = hold_test(masses, stiffness, seed=seed,
+                       duration_s=0.8 + default_window_s(slowest))
+    found = fit(record, len(masses))
+    np.testing.assert_allclose(found.masses_kg, masses, rtol=2e-2)
+    np.testing.assert_allclose(found.stiffness_n_m, stiffness, rtol=2e-2)
+
+
+def test_motor_constants_five_percent_off_nominal():
+    """J_m is fitted as a nuisance; a k_t error scales the whole chain (reported, no target)."""
+    j_off = fit(hold_test([0.5] * 3, [200.0] * 3, inertia_factor=1.05), 3)
+    np.testing.assert_allclose(j_off.masses_kg, 0.5, rtol=1e-2)
+    np.testing.assert_allclose(j_off.inertia_error_kg_m2, 0.05 * 6.42e-6, rtol=0.2)
+    k_off = fit(hold_test([0.5] * 3, [200.0] * 3, torque_constant_factor=1.05), 3)
+    print('J +5 %:', j_off.masses_kg, j_off.stiffness_n_m, 'k_t +5 %:', k_off.masses_kg,
+          k_off.stiffness_n_m)
+    np.testing.assert_allclose(k_off.masses_kg / j_off.masses_kg, 1 / 1.05, rtol=1e-2)
+    np.testing.assert_allclose(k_off.stiffness_n_m / j_off.stiffness_n_m, 1 / 1.05, rtol=1e-2)
