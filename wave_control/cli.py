@@ -25,13 +25,32 @@ def _simulate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _identify_chain(args: argparse.Namespace) -> int:
+    from wave_control.tools.identify_chain import identify_chain_bag
+
+    found = identify_chain_bag(args.bag, args.out, rig_params=args.rig_params,
+                               observer_params=args.observer_params, window_s=args.window_s,
+                               namespace=args.namespace)['chain_fit']
+    for name, unit in (('masses_kg', 'kg'), ('stiffness_n_m', 'N/m'), ('damping_n_s_m', 'N s/m')):
+        sigma = found[name.replace('_', '_sigma_', 1)]
+        print(f"{name.split('_')[0]}: " + ', '.join(
+            f'{v:.5g} ± {s:.2g}' for v, s in zip(found[name], sigma, strict=True)) + f' {unit}')
+    window = found['window_s']
+    print(f'from {window[1] - window[0]:.2f} s of motor data; wrote {args.out} (chain file) and '
+          'its .json')
+    return 0
+
+
 def _identify(args: argparse.Namespace) -> int:
     from wave_control.tools.identify import IdentifyOptions, identify
 
+    if args.fit == 'chain':
+        return _identify_chain(args)
     options = IdentifyOptions(
         boundary=args.boundary, hold_stiffness_n_m_rad=args.hold_stiffness,
         rig_params=args.rig_params, observer_params=args.observer_params,
-        window_s=args.window_s, settle_s=args.settle_s, namespace=args.namespace)
+        window_s=2.0 if args.window_s is None else args.window_s, settle_s=args.settle_s,
+        namespace=args.namespace)
     found = identify(args.bag, args.out, options)['identification']
     print(f"boundary {found['boundary']}: natural frequencies "
           + ', '.join(f'{w:.4f}' for w in found['natural_frequencies_rad_s'])
@@ -153,7 +172,13 @@ def build_parser() -> argparse.ArgumentParser:
                        help='motor_driver params file with the known masses')
     ident.add_argument('--observer-params', default='torque_observer.yaml',
                        help='torque_observer params (nominal J_mn, r, g_dist)')
-    ident.add_argument('--window-s', type=float, default=2.0, help='data used after the pulse')
+    ident.add_argument('--fit', choices=('stiffness', 'chain'), default='stiffness',
+                       help='stiffness: the springs for the known masses (a position_estimator '
+                            'file); chain: masses, springs and dampers from the motor alone '
+                            '(a chain file with 1-sigma uncertainties)')
+    ident.add_argument('--window-s', type=float, default=None,
+                       help='data used after the pulse (default: 2 s; --fit chain: six periods '
+                            'of the slowest mode, 2-30 s)')
     ident.add_argument('--settle-s', type=float, default=0.02, help='skipped after the pulse')
     ident.add_argument('--namespace', default='/', help='namespace of the recorded topics')
     ident.set_defaults(run=_identify)

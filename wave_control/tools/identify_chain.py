@@ -1,0 +1,138 @@
+"""``identify BAG --fit chain --out chain.yaml``: the whole chain from the motor's own signals.
+
+Reads ``motor/joint_states`` (angle, effort = k_tn i) and finds the test pulse in
+``motor/effort_command`` (or the bag's metadata); the nominal motor (J_mn, B_mn, k_tn, r)
+comes from the observer's parameter file and the number of masses from the rig parameter file
+(nothing else of the rig is used). Writes a chain file with the 1-sigma uncertainties, and a
+JSON summary beside it (with the truth, when the rig file given is the one simulated).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from wave_control.config import config_file
+from wave_control.core.chain_fit import ChainFit, fit_chain
+from wave_control.core.chain_model import ChainModel, NominalMotor
+from wave_control.core.errors import ConfigFileError
+from wave_control.core.identification import IdentificationError, pulse_interval
+from wave_control.core.observer import OBSERVER_PARAMS, ObserverConfig
+from wave_control.core.rig import RIG_PARAMS, RigConfig
+from wave_control.io.bag import read_bag, read_custom_data
+from wave_control.io.chain_file import write_chain
+from wave_control.io.scenario import params_from_file
+from wave_control.io.topics import EFFORT_COMMAND, MOTOR_STATES, absolute
+
+
+def _floats(values: Any) -> list[float]:
+    return [float(v) for v in values]
+
+
+def fit_bag(bag: Path | str, *, rig_params: str = 'motor_driver.yaml',
+            observer_params: str = 'torque_observer.yaml', window_s: float | None = None,
+            namespace: str = '/', masses: int | None = None,
+            ) -> tuple[ChainFit, ObserverConfig, dict[str, str]]:
+    """Fit the chain to a recorded test; returns the fit, the nominal motor and the metadata."""
+    custom = read_custom_data(bag)
+    observer = ObserverConfig.from_params(params_from_file(
+        config_file(observer_params), 'torque_observer', OBSERVER_PARAMS))
+    if masses is None:
+        masses = RigConfig.from_params(params_from_file(config_file(rig_params), 'motor_driver',
+                                                        RIG_PARAMS)).n
+    topics = read_bag(bag)
+    motor = topics.get(absolute(MOTOR_STATES, namespace))
+    if motor is None:
+        raise ConfigFileError(f"'{bag}' has no {MOTOR_STATES}")
+    stamps = motor.stamp_ns
+    rate_hz = 1e9 / float(np.median(np.diff(stamps)))
+    if 'wave_control.pulse_start_s' in custom:
+        start_s = float(custom['wave_control.pulse_start_s'])
+        end_s = start_s + float(custom['wave_control.pulse_width_s'])
+        start, end = (int(np.searchsorted(stamps, stamps[0] + round(t * 1e9)))
+                      for t in (start_s, end_s))
+    else:
+        commands = topics.get(absolute(EFFORT_COMMAND, namespace))
+        if commands is None:
+            raise IdentificationError(f"'{bag}' has no {EFFORT_COMMAND} to find the pulse in")
+        values = np.array([row[0] if len(row) else np.nan for row in commands.data])
+        first, last = pulse_interval(np.nan_to_num(values))
+        start, end = (int(np.searchsorted(stamps, commands.log_time_ns[min(i, len(values) - 1)]))
+                      for i in (first, last))
+    fit = fit_chain(motor.effort[:, 0], motor.position[:, 0], rate_hz, n=masses,
+                    pulse_start=start, pulse_end=end, inertia_kg_m2=observer.inertia_kg_m2,
+                    damping_n_m_s_rad=observer.damping_n_m_s_rad,
+                    crank_radius_m=observer.crank_radius_m, window_s=window_s)
+    return fit, observer, custom
+
+
+def chain_model(fit: ChainFit, observer: ObserverConfig, boundary: str) -> ChainModel:
+    """The chain file's model of a fit (with the identification block and uncertainties)."""
+    return ChainModel(
+        masses_kg=tuple(_floats(fit.masses_kg)),
+        stiffness_n_m=tuple(_floats(fit.stiffness_n_m)),
+        damping_n_s_m=tuple(_floats(fit.damping_n_s_m)),
+        nominal=NominalMotor(crank_radius_m=observer.crank_radius_m,
+                             inertia_kg_m2=observer.inertia_kg_m2,
+                             damping_n_m_s_rad=observer.damping_n_m_s_rad,
+                             torque_constant_n_m_a=observer.torque_constant_n_m_a),
+        identification={
+            'natural_frequencies_rad_s': _floats(fit.fixed_base_rad_s),
+            'measured_frequencies_rad_s': _floats(fit.clamped_rad_s),
+            'damping_ratios': _floats(fit.damping_ratio),
+            'boundary': boundary,
+            'method': 'chain',
+            'window_s': list(fit.window_s),
+            'uncertainty': {'masses_kg': _floats(fit.masses_sigma_kg),
+                            'stiffness_n_m': _floats(fit.stiffness_sigma_n_m),
+                            'damping_n_s_m': _floats(fit.damping_sigma_n_s_m)},
+        })
+
+
+def summary(fit: ChainFit, truth: RigConfig | None = None) -> dict[str, Any]:
+    """The JSON summary: the fit, its uncertainties, and the errors against a known truth."""
+    out: dict[str, Any] = {
+        'masses_kg': _floats(fit.masses_kg), 'masses_sigma_kg': _floats(fit.masses_sigma_kg),
+        'stiffness_n_m': _floats(fit.stiffness_n_m),
+        'stiffness_sigma_n_m': _floats(fit.stiffness_sigma_n_m),
+        'damping_n_s_m': _floats(fit.damping_n_s_m),
+        'damping_sigma_n_s_m': _floats(fit.damping_sigma_n_s_m),
+        'inertia_error_kg_m2': fit.inertia_error_kg_m2,
+        'damping_error_n_m_s_rad': fit.damping_error_n_m_s_rad,
+        'clamped_frequencies_rad_s': _floats(fit.clamped_rad_s),
+        'fixed_base_frequencies_rad_s': _floats(fit.fixed_base_rad_s),
+        'initial_masses_kg': _floats(fit.initial_masses_kg),
+        'initial_stiffness_n_m': _floats(fit.initial_stiffness_n_m),
+        'residual_rms_n_m': fit.residual_rms_n_m,
+        'window_s': list(fit.window_s),
+    }
+    if truth is not None and truth.n == len(fit.masses_kg):
+        masses = truth.total_masses_kg
+        out['truth'] = {'masses_kg': _floats(masses), 'stiffness_n_m': _floats(truth.stiffness_n_m),
+                        'masses_error_pct': _floats(100.0 * (fit.masses_kg / masses - 1.0)),
+                        'stiffness_error_pct': _floats(
+                            100.0 * (fit.stiffness_n_m / np.asarray(truth.stiffness_n_m) - 1.0))}
+    return out
+
+
+def identify_chain_bag(bag: Path | str, out: Path | str, *, rig_params: str = 'motor_driver.yaml',
+                       observer_params: str = 'torque_observer.yaml',
+                       window_s: float | None = None, namespace: str = '/',
+                       truth: RigConfig | None = None) -> dict[str, Any]:
+    """Fit, write the chain file ``out`` and ``out``'s .json; returns the summary."""
+    fit, observer, custom = fit_bag(bag, rig_params=rig_params, observer_params=observer_params,
+                                    window_s=window_s, namespace=namespace)
+    boundary = custom.get('wave_control.boundary', 'closed_loop')
+    model = chain_model(fit, observer, boundary)
+    out_path = Path(out)
+    write_chain(out_path, model, header=(
+        'wave_control chain model from `wave-control identify --fit chain` '
+        f'(motor signals only, {fit.window_s[1] - fit.window_s[0]:.2f} s of data)\n'
+        'identification.uncertainty: 1-sigma of each value (from the least-squares Jacobian)'))
+    result = {'chain_fit': summary(fit, truth)}
+    out_path.with_suffix('.json').write_text(json.dumps(result, indent=2) + '\n',
+                                             encoding='utf-8')
+    return result
