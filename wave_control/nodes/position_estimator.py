@@ -22,6 +22,7 @@ from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
 from wave_control.core.errors import ParameterError, WaveControlError
 from wave_control.core.estimators import ESTIMATOR_PARAMS, EstimatorConfig, PositionEstimator
+from wave_control.core.estimators.mismatch import MISMATCH_PARAMS, MismatchConfig
 from wave_control.core.pairing import StampPairer
 from wave_control.core.params import ParamSpec
 from wave_control.io.topics import (
@@ -53,12 +54,14 @@ class PositionEstimatorNode(BusNode):
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__('position_estimator', **kwargs)
-        values = declare(self, ESTIMATOR_PARAMS + NODE_PARAMS + REALTIME_PARAMS)
+        values = declare(self, ESTIMATOR_PARAMS + NODE_PARAMS + REALTIME_PARAMS + MISMATCH_PARAMS)
+        self._mismatch = MismatchConfig.from_params(values)
         self._values = {k: v for k, v in values.items() if k in _ESTIMATOR_NAMES}
         if values['identification_file']:
             self._values.update(identification_values(values['identification_file']))
         config = EstimatorConfig.from_params(self._values)
         self.estimator = PositionEstimator(config)
+        self.estimator.kalman.monitor_innovations(self._mismatch)
         self.done = False
         self._pairs = StampPairer(values['pairing_window'])
         self.counters = {'published': 0}
@@ -78,7 +81,8 @@ class PositionEstimatorNode(BusNode):
         self._modal.layout.dim = [MultiArrayDimension(
             label=','.join(self.estimator.labels), size=bands, stride=bands)]
         self._diagnostics = Diagnostics(self)
-        guard_changes(self, ESTIMATOR_PARAMS + NODE_PARAMS + REALTIME_PARAMS, self._apply_changes)
+        guard_changes(self, ESTIMATOR_PARAMS + NODE_PARAMS + REALTIME_PARAMS + MISMATCH_PARAMS,
+                      self._apply_changes)
         self.create_timer(values['diagnostics_period_s'], self._publish_diagnostics)
         self.get_logger().info(
             f'method {config.method}, masses {list(config.masses_kg)} kg, modes '
@@ -101,11 +105,16 @@ class PositionEstimatorNode(BusNode):
                 f"parameter 'chain.masses_kg' must keep {self.estimator.config.n} entries at "
                 'run time (restart the node for another chain)')
         self.estimator.reconfigure(config)
+        if any(name.startswith('mismatch.') for name in changes):
+            self._mismatch = MismatchConfig.from_params(
+                {**{f'mismatch.{k}': v for k, v in vars(self._mismatch).items()}, **changes})
+            self.estimator.kalman.monitor_innovations(self._mismatch)
         self._values = values
         self.get_logger().info(f'estimator changed at run time: {sorted(changes)}')
 
     def _reset(self) -> None:
         self.estimator = PositionEstimator(self.estimator.config)
+        self.estimator.kalman.monitor_innovations(self._mismatch)
         self._pairs.clear()
 
     # ----------------------------------------------------------------- samples
@@ -146,7 +155,15 @@ class PositionEstimatorNode(BusNode):
         values['frequencies_rad_s'] = [round(w, 4) for w in config.frequencies_rad_s]
         bad = self._motor_in.rejected + self._observer_in.rejected
         level = WARN if bad or self._pairs.dropped else OK
-        self._diagnostics.publish(level, f'{bad} samples rejected' if bad else 'running', values)
+        message = f'{bad} samples rejected' if bad else 'running'
+        monitor = self.estimator.kalman.monitor
+        if monitor is not None:  # the Kalman innovation test (core/estimators/mismatch.py)
+            values.update(model_mismatch=monitor.mismatch, nis_statistic=monitor.statistic,
+                          nis_threshold=monitor.threshold, nis_alarm_samples=monitor.alarms)
+            if monitor.mismatch:
+                level, message = WARN, (f'model_mismatch: NIS {monitor.statistic:.1f} > '
+                                        f'{monitor.threshold:.1f} over {monitor.window} samples')
+        self._diagnostics.publish(level, message, values)
 
 
 def main(args: list[str] | None = None) -> int:

@@ -17,6 +17,7 @@ import scipy.linalg
 from numpy.typing import NDArray
 
 from wave_control.core.estimators.config import EstimatorConfig
+from wave_control.core.estimators.mismatch import InnovationMonitor, MismatchConfig
 from wave_control.core.rig import RigConfig, continuous_model, discretise_zoh
 
 
@@ -59,8 +60,16 @@ class KalmanEstimator:
 
     def __init__(self, config: EstimatorConfig) -> None:
         self.state: NDArray[np.float64] | None = None
+        self.monitor: InnovationMonitor | None = None
+        self._mismatch_config: MismatchConfig | None = None
         self.configure(config)
         self._started = False
+
+    def monitor_innovations(self, config: MismatchConfig | None) -> None:
+        """Test every innovation against the model (``None``: stop); see ``mismatch.py``."""
+        self._mismatch_config = config
+        self.monitor = None if config is None else InnovationMonitor(
+            config, rate_hz=self.config.rate_hz, measurements=self.c.shape[0])
 
     def configure(self, config: EstimatorConfig) -> None:
         """New model and noise levels; the physical state (positions, velocities) is kept."""
@@ -79,7 +88,9 @@ class KalmanEstimator:
             noise.append(config.reflected_torque_noise_n_m**2)
         r = np.diag(noise)
         p = scipy.linalg.solve_discrete_are(self.a_d.T, c.T, q, r)
-        self.gain = p @ c.T @ np.linalg.inv(c @ p @ c.T + r)
+        self.innovation_covariance = c @ p @ c.T + r
+        self._s_inv = np.linalg.inv(self.innovation_covariance)
+        self.gain = p @ c.T @ self._s_inv
         self.c = c
         # The predict and correct steps folded into one affine map of (x, u, y):
         # x+ = (I - K C)(A x + b u) + K y.
@@ -96,6 +107,8 @@ class KalmanEstimator:
             resized = np.zeros(size)
             resized[:physical] = self.state[:physical]
             self.state = resized
+        if getattr(self, '_mismatch_config', None) is not None:  # a new model: a new test
+            self.monitor_innovations(self._mismatch_config)
 
     def update(self, effort_n_m: float, position_rad: float,
                tau_hat_n_m: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -107,13 +120,23 @@ class KalmanEstimator:
         work[size + 1] = position_rad
         if self.c.shape[0] == 2:
             work[size + 2] = tau_hat_n_m
-        if self._started:
+        if self.monitor is not None:
+            self._monitored(work, size)
+        elif self._started:
             self.state = self._step @ work
         else:
             self.state = self._first @ np.delete(work, size)
         self._started = True
         n = self.config.n
         return self.state[1:n + 1].copy(), self.state[n + 2:2 * n + 2].copy()
+
+    def _monitored(self, work: NDArray[np.float64], size: int) -> None:
+        """Predict, test the innovation (NIS), correct: the same update, in two steps."""
+        state = work[:size]
+        predicted = (self.a_d @ state + self.b_torque * work[size]) if self._started else state
+        innovation = work[size + 1:size + 1 + self.c.shape[0]] - self.c @ predicted
+        self.monitor.add(float(innovation @ self._s_inv @ innovation))
+        self.state = predicted + self.gain @ innovation
 
     def run(self, effort_n_m: NDArray[np.float64], position_rad: NDArray[np.float64],
             tau_hat_n_m: NDArray[np.float64]) -> tuple[NDArray[np.float64],

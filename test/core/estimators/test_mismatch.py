@@ -1,0 +1,83 @@
+"""Model-mismatch detection by the Kalman filter's innovations (seeded closed-loop runs)."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from wave_control.core.controller import Controller
+from wave_control.core.estimators import PositionEstimator
+from wave_control.core.estimators.mismatch import InnovationMonitor, MismatchConfig
+from wave_control.core.observer import TorqueObserver
+from wave_control.core.pipeline import LoadChange, run_closed_loop
+from wave_control.core.rig import Rig
+from wave_control.io.scenario import load_scenario
+
+
+def moving_run(duration_s: float, *, loads: list[float] | None = None, change_s: float = 0.0,
+               seed: int = 0) -> tuple[np.ndarray, InnovationMonitor]:
+    """Recommended closed loop (Kalman + collocated PID) following a 30 mm, 0.4 Hz sine; the
+    rig's loads change at ``change_s`` and the estimator is not told. Returns the per-sample
+    mismatch flags and the monitor."""
+    scenario = load_scenario('simulate/step_kalman_pid.yaml')
+    estimator = PositionEstimator(scenario.estimator)
+    kalman = estimator.kalman
+    kalman.monitor_innovations(MismatchConfig())
+    flags: list[bool] = []
+    update = kalman.update
+
+    def recorded(*args):
+        out = update(*args)
+        flags.append(kalman.monitor.mismatch)
+        return out
+
+    kalman.update = recorded
+    changes = [LoadChange(change_s, tuple(loads), None)] if loads else []
+    run_closed_loop(Rig(replace(scenario.rig, seed=seed)), round(duration_s * 1000),
+                    observer=TorqueObserver(scenario.observer), estimator=estimator,
+                    controller=Controller(scenario.controller),
+                    reference=lambda t: 0.03 * np.sin(2 * np.pi * 0.4 * t) if t > 0.5 else 0.0,
+                    load_changes=changes)
+    return np.asarray(flags), kalman.monitor
+
+
+def test_monitor_sums_a_window_against_the_chi_square_bound():
+    monitor = InnovationMonitor(MismatchConfig(window_s=0.01, false_alarm_probability=1e-3),
+                                rate_hz=1000.0, measurements=1)
+    assert monitor.window == 10 and monitor.threshold == pytest.approx(29.588, rel=1e-3)
+    for _ in range(9):
+        assert not monitor.add(5.0)  # not a full window yet
+    assert monitor.add(5.0) and monitor.statistic == pytest.approx(50.0)
+    for _ in range(10):
+        monitor.add(1.0)
+    assert not monitor.mismatch and monitor.statistic == pytest.approx(10.0)
+
+
+def test_monitoring_does_not_change_the_estimate():
+    scenario = load_scenario('simulate/step_kalman_pid.yaml')
+    rng = np.random.default_rng(1)
+    effort, angle = 0.01 * rng.standard_normal(500), np.cumsum(1e-3 * rng.standard_normal(500))
+    plain, monitored = (PositionEstimator(scenario.estimator).kalman for _ in range(2))
+    monitored.monitor_innovations(MismatchConfig())
+    np.testing.assert_allclose(monitored.run(effort, angle, 0 * effort)[0],
+                               plain.run(effort, angle, 0 * effort)[0], atol=1e-12)
+
+
+@pytest.mark.parametrize('mass', [1, 2, 3])
+def test_an_unannounced_half_kilogram_is_flagged_within_a_second(mass: int):
+    loads = [0.0, 0.0, 0.0]
+    loads[mass - 1] = 0.5
+    flags, _ = moving_run(7.0, loads=loads, change_s=5.0)
+    assert not flags[:5000].any()
+    first = np.flatnonzero(flags[5000:])
+    assert len(first) and first[0] < 1000
+    print(f'+0.5 kg on mass {mass}: model_mismatch after {first[0] / 1000:.3f} s')
+
+
+def test_no_false_alarm_in_ten_minutes_of_nominal_motion():
+    flags, monitor = moving_run(600.0, seed=3)
+    print(f'10 min nominal: {int(flags.sum())} alarm samples; last statistic '
+          f'{monitor.statistic:.1f}, threshold {monitor.threshold:.1f}')
+    assert not flags.any()
