@@ -61,6 +61,23 @@ def _identify(args: argparse.Namespace) -> int:
     return 0
 
 
+def _tune(args: argparse.Namespace) -> int:
+    from wave_control.tools.tune import tune_file
+
+    try:
+        found = tune_file(args.chain, args.out, args.spec)['tune']
+    except ValueError as exc:
+        print(f'wave-control tune: error: {exc}', file=sys.stderr)
+        return 2
+    step = found['predicted_step']
+    print(f"pid p {found['pid']['p']:.4g} A/m, d {found['pid']['d']:.4g} A s/m "
+          f"(derivative on the motor velocity); wave impedance "
+          f"{found['wave_impedance_n_s_m']:.4g} N s/m")
+    print(f"predicted step: overshoot {step['overshoot_percent']:.2f} %, settling "
+          f"{step['settling_time_s']} s; wrote {args.out} and its .json")
+    return 0
+
+
 def _recover(args: argparse.Namespace) -> int:
     from wave_control.io.recording import recover
 
@@ -225,6 +242,12 @@ def build_parser() -> argparse.ArgumentParser:
     can_.add_argument('--node-id', type=int, default=1, help="the drive's node id")
     can_.add_argument('--eds', default='canopen/cia402_drive.eds', help="the drive's EDS")
     can_.set_defaults(run=_canopen_check)
+    tun = commands.add_parser('tune', help='PID gains and wave impedance from a chain file')
+    tun.add_argument('chain', help='chain YAML (identify --fit chain writes one)')
+    tun.add_argument('--out', required=True, help='controller parameter YAML')
+    tun.add_argument('--spec', default='overshoot=2,settling=fast',
+                     help='overshoot=<%%>,settling=fast|<s>[,step=<m>]')
+    tun.set_defaults(run=_tune)
     rec = commands.add_parser('recover', help='make a bag whose writer was killed readable')
     rec.add_argument('bag', help='the damaged rosbag2 folder')
     rec.add_argument('--out', default=None, help='new bag folder (default BAG_recovered)')

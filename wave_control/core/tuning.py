@@ -1,0 +1,162 @@
+"""Controller gains from the chain model: collocated PID by optimisation over simulated steps.
+
+Method: the step of the target mass is simulated on the chain model itself (the project's own
+closed loop: rig = the model, noise-free, the controller fed the true positions, the drive's
+limits kept) and ``(k_p, k_d)`` of the PID with the derivative on the motor's velocity
+(``derivative_on: actuator_velocity``, collocated) are chosen to minimise the 2 % settling
+time with the overshoot at most the spec: a log-spaced grid, then Nelder-Mead. The wave
+impedance is ``√(k_1 m_1)`` of the model. The metrics of the chosen gains are the prediction.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import scipy.optimize
+
+from wave_control.core.chain_model import ChainModel
+from wave_control.core.controller import Controller, ControllerConfig
+from wave_control.core.estimators import EstimatorConfig, PositionEstimator
+from wave_control.core.metrics import step_metrics
+from wave_control.core.observer import ObserverConfig, TorqueObserver
+from wave_control.core.pipeline import run_closed_loop, step_reference
+from wave_control.core.rig import Rig, RigConfig
+
+PAPER_GAINS = (2.0, 1.0)
+"""The paper's k_p [A/m] and k_d [A s/m]."""
+
+
+@dataclass(frozen=True, kw_only=True)
+class TuneSpec:
+    """Overshoot bound [%], settling ``'fast'`` (minimise) or a bound [s], the test step."""
+
+    overshoot_percent: float = 2.0
+    settling: str | float = 'fast'
+    step_m: float = 0.05
+    duration_s: float = 6.0
+
+    @classmethod
+    def parse(cls, text: str | None) -> TuneSpec:
+        """``overshoot=2,settling=fast`` (or ``settling=1.5`` seconds, ``step=0.05`` m)."""
+        values: dict[str, Any] = {}
+        for item in filter(None, (text or '').split(',')):
+            key, _, value = item.partition('=')
+            key = key.strip()
+            if key == 'overshoot':
+                values['overshoot_percent'] = float(value)
+            elif key == 'settling':
+                values['settling'] = value if value == 'fast' else float(value)
+            elif key == 'step':
+                values['step_m'] = float(value)
+            else:
+                raise ValueError(f"--spec: unknown key {key!r}: allowed overshoot, settling, step")
+        return cls(**values)
+
+
+def _configs(model: ChainModel, kp: float, kd: float, target: int, *, noise: bool = False,
+             ) -> tuple[RigConfig, ObserverConfig, EstimatorConfig, ControllerConfig]:
+    n, nominal = model.n, model.nominal
+    rig = RigConfig.from_params({
+        'motor.inertia_kg_m2': nominal.inertia_kg_m2,
+        'motor.damping_n_m_s_rad': nominal.damping_n_m_s_rad,
+        'motor.torque_constant_n_m_a': nominal.torque_constant_n_m_a,
+        'drive.nominal_torque_constant_n_m_a': nominal.torque_constant_n_m_a,
+        'crank.radius_m': nominal.crank_radius_m,
+        'chain.masses_kg': list(model.masses_kg), 'chain.stiffness_n_m': list(model.stiffness_n_m),
+        'chain.damping_n_s_m': list(model.damping_n_s_m), 'chain.coulomb_friction_n': [0.0] * n,
+        'chain.load_masses_kg': [0.0] * n,
+        'sensors.current_noise_a': 0.005 if noise else 0.0,
+        'sensors.encoder_counts_per_rev': 4096 if noise else 2**30})
+    observer = ObserverConfig.from_params({
+        'nominal.inertia_kg_m2': nominal.inertia_kg_m2, 'crank_radius_m': nominal.crank_radius_m,
+        'nominal.damping_n_m_s_rad': nominal.damping_n_m_s_rad,
+        'nominal.torque_constant_n_m_a': nominal.torque_constant_n_m_a})
+    estimator = EstimatorConfig.from_params({
+        'method': 'kalman', 'all_methods': False, 'chain.masses_kg': list(model.masses_kg),
+        'chain.stiffness_n_m': list(model.stiffness_n_m),
+        'chain.damping_n_s_m': list(model.damping_n_s_m),
+        'identification.natural_frequencies_rad_s':
+            [float(w) for w in model.fixed_base_frequencies_rad_s()],
+        'factoriser.band_to_mass': [float(i + 1) for i in range(n)],
+        'motor.inertia_kg_m2': nominal.inertia_kg_m2, 'crank.radius_m': nominal.crank_radius_m})
+    controller = ControllerConfig.from_params({
+        'mode': 'pid', 'target_mass': target, 'pid.p': kp, 'pid.d': kd, 'pid.i': 0.0,
+        'pid.derivative_on': 'actuator_velocity', 'crank.radius_m': nominal.crank_radius_m,
+        'torque_constant_n_m_a': nominal.torque_constant_n_m_a,
+        'wave.masses_kg': list(model.masses_kg)})
+    return rig, observer, estimator, controller
+
+
+def step_response(model: ChainModel, kp: float, kd: float, spec: TuneSpec, *,
+                  target: int | None = None, noise: bool = False, seed: int = 0,
+                  feedback: str = 'encoder') -> dict[str, Any]:
+    """Step metrics of the target mass (default: the last) with these gains on ``model``.
+
+    ``noise`` and ``feedback='estimate'`` give the full simulation (Kalman estimate, 5 mA
+    current noise, 4096 counts/rev); the defaults give the prediction.
+    """
+    target = target or model.n
+    rig, observer, estimator, controller = _configs(model, kp, kd, target, noise=noise)
+    if seed:
+        from dataclasses import replace
+
+        rig = replace(rig, seed=seed)
+    step_s = 0.5
+    closed = run_closed_loop(
+        Rig(rig), round(spec.duration_s * rig.rate_hz), observer=TorqueObserver(observer),
+        estimator=PositionEstimator(estimator), controller=Controller(controller),
+        reference=step_reference([(step_s, spec.step_m)]), feedback=feedback)
+    return step_metrics(closed.run.time_s, closed.run.mass_positions_m[:, target - 1],
+                        step_time_s=step_s, initial_m=0.0, final_m=spec.step_m,
+                        mass=f'mass_{target}')
+
+
+def _cost(metrics: dict[str, Any], spec: TuneSpec) -> float:
+    if not metrics.get('stable') or metrics.get('overshoot_percent') is None:
+        return 1e3
+    settling = metrics['settling_time_s']
+    cost = settling if settling is not None else spec.duration_s * 2
+    cost += 5.0 * max(0.0, metrics['overshoot_percent'] - 0.9 * spec.overshoot_percent)
+    if spec.settling != 'fast':
+        cost += 5.0 * max(0.0, cost - float(spec.settling))
+    return float(cost)
+
+
+@dataclass(frozen=True)
+class Tuning:
+    """Chosen gains, wave impedance and the predicted step metrics (and the paper's)."""
+
+    kp_a_m: float
+    kd_a_s_m: float
+    impedance_n_s_m: float
+    predicted: dict[str, Any]
+    paper: dict[str, Any]
+    evaluations: int
+
+
+def tune(model: ChainModel, spec: TuneSpec | None = None, *, grid: int = 6,
+         iterations: int = 40) -> Tuning:
+    """PID gains (collocated) and wave impedance for ``model`` (see the module docstring)."""
+    spec = spec or TuneSpec()
+    cache: dict[tuple[float, float], float] = {}
+
+    def cost(log_gains: np.ndarray) -> float:
+        key = (round(float(log_gains[0]), 4), round(float(log_gains[1]), 4))
+        if key not in cache:
+            cache[key] = _cost(step_response(model, *np.exp(key), spec), spec)
+        return cache[key]
+
+    candidates = [(p, d) for p in np.linspace(np.log(0.5), np.log(40.0), grid)
+                  for d in np.linspace(np.log(0.2), np.log(20.0), grid)]
+    candidates.append(tuple(np.log(PAPER_GAINS)))
+    best = min(candidates, key=lambda x: cost(np.asarray(x)))
+    result = scipy.optimize.minimize(cost, np.asarray(best), method='Nelder-Mead',
+                                     options={'maxfev': iterations, 'xatol': 1e-3,
+                                              'initial_simplex': np.asarray(best) + np.array(
+                                                  [[0, 0], [0.3, 0], [0, 0.3]])})
+    kp, kd = (float(v) for v in np.exp(result.x if result.fun <= cost(np.asarray(best))
+                                       else np.asarray(best)))
+    return Tuning(kp, kd, model.wave_impedance_n_s_m(), step_response(model, kp, kd, spec),
+                  step_response(model, *PAPER_GAINS, spec), len(cache))

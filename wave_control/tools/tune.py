@@ -1,0 +1,56 @@
+"""``wave-control tune CHAIN_YAML --out controller.yaml [--spec overshoot=2,settling=fast]``.
+
+Collocated PID gains (derivative on the motor's velocity) and the wave impedance for a chain
+file, by optimisation over simulated steps of the model (``core/tuning.py``); writes a
+``controller`` parameter file with the predicted step metrics, and a JSON beside it.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from wave_control.core.tuning import TuneSpec, Tuning, tune
+from wave_control.io.chain_file import load_chain
+
+
+def controller_parameters(result: Tuning, masses_kg: list[float]) -> dict[str, Any]:
+    """The ``controller`` parameter document of a tuning."""
+    return {'/**/controller': {'ros__parameters': {
+        'pid': {'p': result.kp_a_m, 'i': 0.0, 'd': result.kd_a_s_m,
+                'derivative_on': 'actuator_velocity'},
+        'wave': {'impedance_n_s_m': result.impedance_n_s_m, 'masses_kg': masses_kg},
+    }}}
+
+
+def tune_file(chain: Path | str, out: Path | str, spec_text: str | None = None,
+              ) -> dict[str, Any]:
+    """Tune for a chain file; write ``out`` and its .json; return the summary."""
+    model = load_chain(chain)
+    spec = TuneSpec.parse(spec_text)
+    result = tune(model, spec)
+    p = result.predicted
+    header = (f'# controller parameters from `wave-control tune {chain}` (spec overshoot <= '
+              f'{spec.overshoot_percent:g} %, settling {spec.settling}; '
+              f'{result.evaluations} simulated steps of the model)\n'
+              f"# predicted {spec.step_m * 1e3:g} mm step of {p['mass']}: overshoot "
+              f"{p['overshoot_percent']:.2f} %, settling {p['settling_time_s']} s, rise "
+              f"{p['rise_time_s']:.3f} s (the paper's gains: "
+              f"{result.paper['overshoot_percent']:.2f} %, {result.paper['settling_time_s']} s)\n")
+    out_path = Path(out)
+    out_path.parent.mkdir(parents=True, exist_ok=True)
+    out_path.write_text(header + yaml.safe_dump(
+        controller_parameters(result, list(model.masses_kg)), sort_keys=False), encoding='utf-8')
+    summary = {'tune': {'method': 'optimisation over simulated steps of the model '
+                                  '(grid + Nelder-Mead), collocated PID',
+                        'spec': {'overshoot_percent': spec.overshoot_percent,
+                                 'settling': spec.settling, 'step_m': spec.step_m},
+                        'pid': {'p': result.kp_a_m, 'i': 0.0, 'd': result.kd_a_s_m},
+                        'wave_impedance_n_s_m': result.impedance_n_s_m,
+                        'predicted_step': result.predicted, 'paper_gains_step': result.paper}}
+    out_path.with_suffix('.json').write_text(json.dumps(summary, indent=2) + '\n',
+                                             encoding='utf-8')
+    return summary
