@@ -76,6 +76,8 @@ def test_default_window_is_six_periods_of_the_slowest_mode():
 
 def test_the_papers_chain_within_one_percent_from_five_seconds():
     found = fit(hold_test([0.5] * 3, [200.0] * 3), 3)
+    print('paper chain: masses', found.masses_kg, '±', found.masses_sigma_kg, 'stiffness',
+          found.stiffness_n_m, '±', found.stiffness_sigma_n_m)
     assert found.window_s[1] - found.window_s[0] <= 5.0
     np.testing.assert_allclose(found.masses_kg, 0.5, rtol=1e-2)
     np.testing.assert_allclose(found.stiffness_n_m, 200.0, rtol=1e-2)
@@ -92,6 +94,10 @@ def test_random_non_uniform_chains_within_two_percent(seed: int):
     record = hold_test(masses, stiffness, seed=seed,
                        duration_s=0.8 + default_window_s(slowest))
     found = fit(record, len(masses))
+    ratios = np.concatenate([found.masses_kg / masses, found.stiffness_n_m / stiffness])
+    modes_hz = np.round(natural_frequencies(masses, stiffness) / 2 / np.pi, 2)
+    print(f'seed {seed}, {len(masses)} masses, modes {modes_hz} Hz: largest error '
+          f'{100 * np.max(np.abs(ratios - 1)):.2f} %')
     np.testing.assert_allclose(found.masses_kg, masses, rtol=2e-2)
     np.testing.assert_allclose(found.stiffness_n_m, stiffness, rtol=2e-2)
 
