@@ -35,6 +35,11 @@ def _identify_chain(args: argparse.Namespace) -> int:
         sigma = found[name.replace('_', '_sigma_', 1)]
         print(f"{name.split('_')[0]}: " + ', '.join(
             f'{v:.5g} ± {s:.2g}' for v, s in zip(found[name], sigma, strict=True)) + f' {unit}')
+    truth = found.get('truth')
+    if truth:  # a simulated bag: its plant's chain is known
+        print('error against the simulated plant: masses ' + ', '.join(
+            f'{e:+.2f}' for e in truth['masses_error_percent']) + ' %, stiffness ' + ', '.join(
+            f'{e:+.2f}' for e in truth['stiffness_error_percent']) + ' %')
     window = found['window_s']
     print(f'from {window[1] - window[0]:.2f} s of motor data; wrote {args.out} (chain file) and '
           'its .json')

@@ -35,6 +35,8 @@ def test_identify_fit_chain_writes_a_chain_file_the_kalman_estimator_uses(tmp_pa
     assert model.identification['boundary'] == 'closed_loop'
     summary = json.loads(out.with_suffix('.json').read_text())['chain_fit']
     assert summary['window_s'][1] - summary['window_s'][0] <= 5.0
+    assert max(map(abs, summary['truth']['masses_error_percent'])) < 1.0  # the plant's chain
+    assert 'error against the simulated plant' in result.stdout
 
     # The recommended closed loop (Kalman + collocated PID, 50 mm step) on the true rig, the
     # estimator given the identified chain.

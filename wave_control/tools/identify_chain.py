@@ -92,7 +92,13 @@ def chain_model(fit: ChainFit, observer: ObserverConfig, boundary: str) -> Chain
         })
 
 
-def summary(fit: ChainFit, truth: RigConfig | None = None) -> dict[str, Any]:
+def plant_chain(custom: dict[str, str]) -> dict[str, list[float]] | None:
+    """The simulated plant's chain from a bag's metadata (``simulate`` writes it), or None."""
+    text = custom.get('wave_control.plant_chain')
+    return json.loads(text) if text else None
+
+
+def summary(fit: ChainFit, truth: dict[str, list[float]] | None = None) -> dict[str, Any]:
     """The JSON summary: the fit, its uncertainties, and the errors against a known truth."""
     out: dict[str, Any] = {
         'masses_kg': _floats(fit.masses_kg), 'masses_sigma_kg': _floats(fit.masses_sigma_kg),
@@ -109,19 +115,19 @@ def summary(fit: ChainFit, truth: RigConfig | None = None) -> dict[str, Any]:
         'residual_rms_n_m': fit.residual_rms_n_m,
         'window_s': list(fit.window_s),
     }
-    if truth is not None and truth.n == len(fit.masses_kg):
-        masses = truth.total_masses_kg
-        out['truth'] = {'masses_kg': _floats(masses), 'stiffness_n_m': _floats(truth.stiffness_n_m),
-                        'masses_error_pct': _floats(100.0 * (fit.masses_kg / masses - 1.0)),
-                        'stiffness_error_pct': _floats(
-                            100.0 * (fit.stiffness_n_m / np.asarray(truth.stiffness_n_m) - 1.0))}
+    if truth is not None and len(truth['masses_kg']) == len(fit.masses_kg):
+        out['truth'] = dict(truth)
+        for name in ('masses_kg', 'stiffness_n_m', 'damping_n_s_m'):
+            fitted = np.asarray(getattr(fit, name))
+            out['truth'][name.split('_')[0] + '_error_percent'] = _floats(
+                100.0 * (fitted / np.asarray(truth[name]) - 1.0))
     return out
 
 
 def identify_chain_bag(bag: Path | str, out: Path | str, *, rig_params: str = 'motor_driver.yaml',
                        observer_params: str = 'torque_observer.yaml',
                        window_s: float | None = None, namespace: str = '/',
-                       truth: RigConfig | None = None) -> dict[str, Any]:
+                       ) -> dict[str, Any]:
     """Fit, write the chain file ``out`` and ``out``'s .json; returns the summary."""
     fit, observer, custom = fit_bag(bag, rig_params=rig_params, observer_params=observer_params,
                                     window_s=window_s, namespace=namespace)
@@ -132,7 +138,7 @@ def identify_chain_bag(bag: Path | str, out: Path | str, *, rig_params: str = 'm
         'wave_control chain model from `wave-control identify --fit chain` '
         f'(motor signals only, {fit.window_s[1] - fit.window_s[0]:.2f} s of data)\n'
         'identification.uncertainty: 1-sigma of each value (from the least-squares Jacobian)'))
-    result = {'chain_fit': summary(fit, truth)}
+    result = {'chain_fit': summary(fit, plant_chain(custom))}
     out_path.with_suffix('.json').write_text(json.dumps(result, indent=2) + '\n',
                                              encoding='utf-8')
     return result

@@ -196,7 +196,12 @@ def simulate_experiment(config: ExperimentConfig, out: Path, *, plot: bool = Fal
 def scenario_metadata(scenario: Scenario) -> dict[str, str]:
     """Custom bag metadata that lets ``identify`` know how the data was taken."""
     data = {'wave_control.boundary': scenario.boundary,
-            'wave_control.control': scenario.control}
+            'wave_control.control': scenario.control,
+            # the simulated plant's chain: `identify --fit chain` reports its errors against it
+            'wave_control.plant_chain': json.dumps({
+                'masses_kg': [float(m) for m in scenario.rig.total_masses_kg],
+                'stiffness_n_m': list(scenario.rig.stiffness_n_m),
+                'damping_n_s_m': list(scenario.rig.damping_n_s_m)})}
     if scenario.control == 'hold':
         hold = scenario.hold
         data.update({
