@@ -55,7 +55,8 @@ class PositionEstimatorNode(BusNode):
     def __init__(self, **kwargs: Any) -> None:
         super().__init__('position_estimator', **kwargs)
         values = declare(self, ESTIMATOR_PARAMS + NODE_PARAMS + REALTIME_PARAMS + MISMATCH_PARAMS)
-        self._mismatch = MismatchConfig.from_params(values)
+        self._mismatch = MismatchConfig.from_params(
+            {k: v for k, v in values.items() if k.startswith('mismatch.')})
         self._values = {k: v for k, v in values.items() if k in _ESTIMATOR_NAMES}
         if values['identification_file']:
             self._values.update(identification_values(values['identification_file']))
@@ -107,7 +108,8 @@ class PositionEstimatorNode(BusNode):
         self.estimator.reconfigure(config)
         if any(name.startswith('mismatch.') for name in changes):
             self._mismatch = MismatchConfig.from_params(
-                {**{f'mismatch.{k}': v for k, v in vars(self._mismatch).items()}, **changes})
+                {**{f'mismatch.{k}': v for k, v in vars(self._mismatch).items()},
+                 **{k: v for k, v in changes.items() if k.startswith('mismatch.')}})
             self.estimator.kalman.monitor_innovations(self._mismatch)
         self._values = values
         self.get_logger().info(f'estimator changed at run time: {sorted(changes)}')
