@@ -99,3 +99,25 @@ def test_method_and_masses_change_at_run_time(start_node, probe):
     assert not result.successful and 'nope.yaml' in result.reason
     assert node.process.poll() is None
     assert 'estimator changed at run time' in node.output()
+
+
+def test_diagnostics_carry_the_innovation_test(start_node, probe):
+    """``model_mismatch`` and the NIS statistic and threshold are on /diagnostics; a bad
+    ``mismatch.window_s`` is refused with its range."""
+    from diagnostic_msgs.msg import DiagnosticArray
+
+    start_node('position_estimator', {'mismatch.window_s': 0.5})
+    found: dict[str, str] = {}
+
+    def note(msg: DiagnosticArray) -> None:
+        for status in msg.status:
+            if status.name.endswith('position_estimator'):
+                found.update({kv.key: kv.value for kv in status.values})
+
+    probe.node.create_subscription(DiagnosticArray, '/diagnostics', note, 100)
+    assert probe.spin_until(lambda: 'nis_threshold' in found, 30.0)
+    assert found['model_mismatch'] == 'False'
+    assert float(found['nis_threshold']) > 500.0  # chi-square bound of 500 samples
+    value = ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=-1.0)
+    result = _set(probe, 'position_estimator', 'mismatch.window_s', value)
+    assert not result.successful and 'mismatch.window_s' in result.reason
