@@ -1,21 +1,26 @@
-"""Test set-up: a private ROS domain per run, localhost-only discovery, node helpers.
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Test set-up: a private ROS domain per run, localhost-only discovery, node helpers.
 
 The environment is set before anything imports rclpy, so parallel runs never see each other.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable, Iterator
 import os
+from pathlib import Path
 import signal
 import subprocess
 import sys
 import time
-from collections.abc import Callable, Iterator
-from pathlib import Path
 from typing import Any
 
 import pytest
 import yaml
+
+from wave_control.tools._ros import ToolNode
 
 # Never the user's own domain: the run's (scripts/test.sh sets it) or one from our PID.
 os.environ['WAVE_CONTROL_TEST_DOMAIN'] = os.environ.get(
@@ -84,20 +89,11 @@ def start_node(tmp_path: Path) -> Iterator[Callable[..., NodeProcess]]:
         process.stop()
 
 
-class Probe:
-    """An in-test rclpy node with its own executor, spun on demand."""
+class Probe(ToolNode):
+    """An in-test rclpy node with its own context and executor, spun on demand (a tool's)."""
 
-    def __init__(self, name: str) -> None:
-        import rclpy
-        from rclpy.experimental import EventsExecutor
-
-        self.context = rclpy.Context()
-        rclpy.init(context=self.context)
-        self.node = rclpy.create_node(name, context=self.context)
-        self.executor = EventsExecutor(context=self.context)
-        self.executor.add_node(self.node)
-
-    def spin_until(self, done: Callable[[], bool], timeout: float) -> bool:
+    def spin_until(self, done: Callable[[], bool],  # type: ignore[override]
+                   timeout: float) -> bool:
         """Spin until ``done()`` or ``timeout`` seconds; returns ``done()``."""
         deadline = time.monotonic() + timeout
         while not done() and time.monotonic() < deadline:
@@ -105,7 +101,8 @@ class Probe:
         return done()
 
     def call(self, client: Any, request: Any, *, timeout: float = 5.0, attempts: int = 3) -> Any:
-        """Call a service and spin until the answer; resend if none comes within ``timeout``.
+        """
+        Call a service and spin until the answer; resend if none comes within ``timeout``.
 
         The first answer to a new client can be lost while DDS is still matching the client's
         response reader (seen in CI): only for requests that may be repeated (set_parameters).
@@ -122,7 +119,8 @@ class Probe:
         self.spin_until(lambda: False, seconds)
 
     def wait_ready(self, *nodes: str, timeout: float = 30.0) -> bool:
-        """Wait for a /diagnostics status of each named node: it is fully constructed.
+        """
+        Wait for a /diagnostics status of each named node: it is fully constructed.
 
         Starting the driver while another node is still creating its entities was seen to
         leave the driver unheard (Fast DDS), so tests start it only after this.
@@ -141,16 +139,10 @@ class Probe:
         finally:
             self.node.destroy_subscription(sub)
 
-    def close(self) -> None:
-        """Destroy the node and shut its context down."""
-        self.executor.shutdown()
-        self.node.destroy_node()
-        self.context.try_shutdown()
-
 
 @pytest.fixture
 def probe() -> Iterator[Probe]:
-    """A fresh probe node for one test."""
+    """Return a fresh probe node for one test."""
     p = Probe(f'probe_{os.getpid()}')
     yield p
     p.close()

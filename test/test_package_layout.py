@@ -1,14 +1,16 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """The ROS layout: colcon build into a temporary folder, run an installed executable."""
 
 from __future__ import annotations
 
 import configparser
 import os
+from pathlib import Path
 import shutil
 import subprocess
 import sys
 import zipfile
-from pathlib import Path
 
 import pytest
 from sensor_msgs.msg import JointState
@@ -60,6 +62,7 @@ def test_colcon_layout(colcon_install: Path):
     assert (marker / 'wave_control').is_file()
     share = colcon_install / 'share' / 'wave_control'
     assert (share / 'package.xml').is_file()
+    assert (share / 'launch' / 'wave_control.launch.py').is_file()
     shipped = {p.relative_to(REPO / 'config') for p in (REPO / 'config').rglob('*.yaml')}
     installed = {p.relative_to(share / 'config') for p in (share / 'config').rglob('*.yaml')}
     assert shipped and shipped == installed

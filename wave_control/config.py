@@ -1,12 +1,18 @@
-"""Find the package's configuration files in every kind of install.
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Find the package's configuration files in every kind of install.
 
-Order: the ament index (``colcon build`` / a ROS install: ``share/wave_control/config``), the
-copy a pip install carries inside the package (``wave_control/_config``), then the source tree
-(an editable install or a checkout: ``<repo>/config``).
+Order: the folders in ``WAVE_CONTROL_CONFIG_PATH`` (``:``-separated: your own configuration
+folders, searched first), the ament index (``colcon build`` / a ROS install:
+``share/wave_control/config``), the copy a pip install carries inside the package
+(``wave_control/_config``), then the source tree (an editable install or a checkout:
+``<repo>/config``).
 """
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 from wave_control.core.errors import ConfigFileError
@@ -17,8 +23,8 @@ PACKAGE = 'wave_control'
 def _ament_config_dir() -> Path | None:
     try:
         from ament_index_python.packages import (
-            PackageNotFoundError,
             get_package_share_directory,
+            PackageNotFoundError,
         )
     except ImportError:
         return None
@@ -31,12 +37,13 @@ def _ament_config_dir() -> Path | None:
 def config_dirs() -> list[Path]:
     """Candidate configuration folders, most specific install first."""
     here = Path(__file__).resolve().parent
-    candidates = [_ament_config_dir(), here / '_config', here.parent / 'config']
+    own = [Path(p) for p in os.environ.get('WAVE_CONTROL_CONFIG_PATH', '').split(os.pathsep) if p]
+    candidates = [*own, _ament_config_dir(), here / '_config', here.parent / 'config']
     return [path for path in candidates if path is not None and path.is_dir()]
 
 
 def config_dir() -> Path:
-    """The configuration folder of this install."""
+    """Return the configuration folder of this install."""
     dirs = config_dirs()
     if not dirs:
         raise ConfigFileError(
@@ -47,7 +54,7 @@ def config_dir() -> Path:
 
 
 def config_file(name: str | Path) -> Path:
-    """An existing path as given, else ``name`` inside the package's configuration folder."""
+    """Return an existing path as given, else ``name`` in the package's configuration folder."""
     path = Path(name)
     if path.is_file():
         return path

@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """CiA 402 states, controlwords and units, without a bus."""
 
 import math
@@ -6,9 +8,9 @@ import pytest
 
 from wave_control.core.cia402 import (
     Control,
+    drive_transition,
     DriveUnits,
     State,
-    drive_transition,
     state_of,
     statusword_of,
     towards_operation,

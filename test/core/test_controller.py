@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """Closed loop on the simulated rig: the paper's PID, the collocated PID, wave-based control."""
 
 from __future__ import annotations
@@ -12,18 +14,20 @@ from wave_control.io.scenario import scenario_from_mapping
 from wave_control.tools.simulate import run_closed
 
 LOADS = {'nominal': [0.0, 0.0, 0.0], '+1 kg': [0.0, 1.0, 1.0], '+2 kg': [0.0, 2.0, 2.0]}
+CHAINS = {'nominal': 'chain.yaml', '+1 kg': 'chains/paper_1kg.yaml',
+          '+2 kg': 'chains/paper_2kg.yaml'}
+"""The chain file the estimator and controller are told for each load."""
 
 
 @functools.cache
 def _step(load: str, method: str, derivative_on: str, feedback: str = 'estimate',
           mode: str = 'pid', seconds: float = 8.0):
     loads = LOADS[load]
-    masses = [0.5 + extra for extra in loads]
     scenario = scenario_from_mapping({
-        'rig': {'chain': {'load_masses_kg': loads}},
-        'estimator': {'method': method, 'chain': {'masses_kg': masses}},
-        'controller': {'mode': mode, 'pid': {'derivative_on': derivative_on},
-                       'wave': {'masses_kg': masses}},
+        'rig': {'plant': {'chain': {'load_masses_kg': loads}}},
+        'chain_file': CHAINS[load],
+        'estimator': {'method': method},
+        'controller': {'mode': mode, 'pid': {'derivative_on': derivative_on}},
         'simulate': {'duration_s': seconds, 'control': 'closed_loop', 'feedback': feedback,
                      'reference': [[0.5, 0.05]]}})
     closed = run_closed(scenario)
@@ -48,8 +52,12 @@ def test_collocated_pid_on_the_kalman_estimate_matches_the_encoder_baseline(load
 
 @pytest.mark.parametrize('feedback', ['estimate', 'encoder'])
 def test_derivative_on_the_non_collocated_error_is_unstable(feedback):
-    """Eq 33 as written, on an accurate last-mass position (the Kalman estimate or the
-    encoder itself): the derivative acts through the chain's phase lag and destabilises."""
+    """
+    Check that eq 33 as written is unstable on an accurate last-mass position.
+
+    With the Kalman estimate or the encoder itself, the derivative acts through the chain's
+    phase lag and destabilises.
+    """
     metrics, closed = _step('nominal', 'kalman', 'error', feedback=feedback)
     assert not metrics['stable'] or np.max(np.abs(closed.run.mass_positions_m[:, 2])) > 0.5
 

@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """Impulse identification on the default (noisy) rig."""
 
 from __future__ import annotations
@@ -7,10 +9,10 @@ import pytest
 
 from wave_control.core.chain import natural_frequencies
 from wave_control.core.identification import (
-    IdentificationError,
     esprit_modes,
     fft_peaks,
     fit_stiffness,
+    IdentificationError,
     identify_chain,
     pulse_interval,
 )

@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """ZV / ZVD input shaping."""
 
 from __future__ import annotations
@@ -11,7 +13,7 @@ from wave_control.core.estimators import EstimatorConfig, PositionEstimator
 from wave_control.core.observer import ObserverConfig, TorqueObserver
 from wave_control.core.pipeline import run_closed_loop, step_reference
 from wave_control.core.rig import Rig, RigConfig
-from wave_control.core.shaping import ReferenceShaper, mode_shaper, shaper_taps
+from wave_control.core.shaping import mode_shaper, ReferenceShaper, shaper_taps
 
 
 @pytest.mark.parametrize('kind', ['zv', 'zvd'])

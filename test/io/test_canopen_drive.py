@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """The CiA 402 master against the emulated drive on python-can's virtual bus (no ROS)."""
 
 from __future__ import annotations
@@ -21,7 +23,7 @@ _CHANNELS = itertools.count()
 @pytest.fixture
 def bus():
     channel = f'wave_control_test_{next(_CHANNELS)}'
-    rig = Rig(RigConfig.from_params({'sensors.current_noise_a': 0.0}))
+    rig = Rig(RigConfig.from_params({'plant.sensors.current_noise_a': 0.0}))
     emulator = EmulatedDrive(rig=rig, units=UNITS, node_id=5,
                              eds=config_file('canopen/cia402_drive.eds'), channel=channel,
                              encoder_node_id=6,
@@ -69,7 +71,7 @@ def test_every_fault_latches_zero_torque_until_reset(bus, fault):
     for _ in range(3):
         drive.exchange(0.1, 0.05)
     figures = emulator.figures()
-    print(f"\n{fault}: {drive.fault_text}; emulator torque zero after "
+    print(f'\n{fault}: {drive.fault_text}; emulator torque zero after '
           f"{figures['emulator_cycles_to_zero_torque']} cycles")
     assert emulator.applied[-1] == 0.0 and drive.commanded_torque_n_m == 0.0
     if fault != 'heartbeat':  # the heartbeat is judged lost only after its timeout

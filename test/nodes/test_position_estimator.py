@@ -1,13 +1,15 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """The position_estimator node: the pipeline online equals batch, the graph, run-time changes."""
 
 from __future__ import annotations
 
 import numpy as np
-import yaml
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
 from rcl_interfaces.srv import SetParameters
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
+import yaml
 
 from wave_control.core.estimators import EstimatorConfig, PositionEstimator
 from wave_control.io.scenario import scenario_from_mapping

@@ -1,21 +1,27 @@
-"""``experiment`` on a live graph against ``simulate`` of the same file; ``analyze`` on bags
-from another writer; ``compare``."""
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+``experiment``, ``analyze`` and ``compare``.
+
+``experiment`` on a live graph against ``simulate`` of the same file; ``analyze`` on bags
+from another writer; ``compare``.
+"""
 
 from __future__ import annotations
 
 import json
+from pathlib import Path
 import shutil
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest
-import yaml
 from rosbags.rosbag2 import Reader, StoragePlugin, Writer
+import yaml
 
-from wave_control.io.bag import TYPESTORE, read_bag
+from wave_control.io.bag import read_bag, TYPESTORE
 
 SHORT = {
     'name': 'short recommended',
@@ -39,7 +45,7 @@ def _cli(*args: str, timeout: float = 300.0) -> subprocess.CompletedProcess:
 
 @pytest.fixture(scope='module')
 def runs(tmp_path_factory):
-    """The same short experiment on the live graph (lockstep) and in the batch tool."""
+    """Return the same short experiment on the live graph (lockstep) and in the batch tool."""
     root = tmp_path_factory.mktemp('experiment')
     config = root / 'short.yaml'
     config.write_text(yaml.safe_dump(SHORT, sort_keys=False))
@@ -60,6 +66,31 @@ def test_lockstep_experiment_equals_simulate(runs):
     assert len(live['/encoders/joint_states'].stamp_ns) == 5000
 
 
+def test_lockstep_experiment_on_the_composed_graph_gives_the_same_series(runs):
+    """
+    Run the four control nodes in one ``composed`` process, the same file in lockstep.
+
+    The same bag as the separate processes (through ``simulate``'s, which equals theirs), to
+    round-off.
+    """
+    root, _ = runs
+    result = _cli('experiment', str(root / 'short.yaml'), '--graph', 'composed', '--out',
+                  str(root / 'composed'), '--no-progress')
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert 'graph composed' in result.stdout
+    composed, batch = read_bag(root / 'composed' / 'bag'), read_bag(root / 'batch' / 'bag')
+    processes = read_bag(root / 'live' / 'bag')
+    assert set(composed) == set(processes)
+    for topic in ('/encoders/joint_states', '/estimator/joint_states', '/motor/joint_states',
+                  '/observer/joint_states'):
+        a, b = composed[topic], batch[topic]
+        np.testing.assert_array_equal(a.stamp_ns, b.stamp_ns)
+        assert np.max(np.abs(a.position - b.position)) <= 1e-9
+    a, b = (json.loads((root / name / 'identified.json').read_text())
+            for name in ('composed', 'live'))
+    assert a == b
+
+
 def test_experiment_leaves_a_report_with_every_mass_and_the_step(runs):
     root, live = runs
     out = root / 'live'
@@ -78,10 +109,14 @@ def test_experiment_leaves_a_report_with_every_mass_and_the_step(runs):
 
 
 def _rewrite_as_another_recorder(source: Path, target: Path) -> None:
-    """The bag as ``ros2 bag record`` might lay it out: sqlite3, version 8, no custom data,
-    receive times 0.3 ms after the stamps, topics in another order."""
+    """
+    Rewrite the bag as ``ros2 bag record`` might lay it out.
+
+    sqlite3, version 8, no custom data, receive times 0.3 ms after the stamps, topics in
+    another order.
+    """
     with Reader(source) as reader, Writer(target, version=8,
-                                         storage_plugin=StoragePlugin.SQLITE3) as writer:
+                                          storage_plugin=StoragePlugin.SQLITE3) as writer:
         connections = {}
         for connection in sorted(reader.connections, key=lambda c: c.topic, reverse=True):
             connections[connection.id] = writer.add_connection(
@@ -117,11 +152,14 @@ def test_compare_reports_runs_side_by_side(runs, tmp_path):
 
 
 def test_realtime_experiment_runs_on_the_wall_clock(tmp_path):
-    """Realtime mode runs the same graph on the wall clock and measures the loop. It is not
-    repeatable, and on this 2-core machine the cross-process latency (several ms with the
+    """
+    Run the realtime mode: the same graph on the wall clock, the loop measured.
+
+    It is not repeatable, and on this 2-core machine the cross-process latency (several ms with the
     recorder running) is too long for the motor loops: control quality in realtime is the
     real-time performance issue's, so only the run itself and its figures are checked. The
-    rate is printed, not bounded: it is the machine's (``bench`` measures it)."""
+    rate is printed, not bounded: it is the machine's (``bench`` measures it).
+    """
     config = tmp_path / 'rt.yaml'
     config.write_text(yaml.safe_dump({
         'name': 'realtime', 'mode': 'realtime',
@@ -138,6 +176,13 @@ def test_realtime_experiment_runs_on_the_wall_clock(tmp_path):
           f"latency p50 {loop['latency_p50_s'] * 1e3:.2f} ms, "
           f"p99 {loop['latency_p99_s'] * 1e3:.2f} ms")
     assert metrics['experiment']['mode'] == 'realtime'
+    assert metrics['experiment']['graph'] == 'composed'  # the realtime default
+    realtime = metrics['realtime']  # how far the run degraded, from the driver's counters
+    print(f"at the driver: {realtime['cycles_on_time_fraction']:.3%} on time, "
+          f"{realtime['late_commands']} late commands, p99 "
+          f"{(realtime['latency_p99_s'] or 0) * 1e3:.3f} ms")
+    assert realtime['samples'] > 1500 and realtime['latency_p50_s'] > 0.0
+    assert 'realtime at the driver' in result.stdout
     stamps = read_bag(tmp_path / 'rt' / 'bag')['/motor/joint_states'].stamp_ns
     assert started_ns < stamps.min() < stamps.max() < ended_ns  # wall-clock stamps
     assert loop['rate_hz'] > 0.0 and loop['latency_p50_s'] > 0.0

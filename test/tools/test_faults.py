@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """The fault-injection campaign on a live graph: every fault survived, the figures on target."""
 
 from __future__ import annotations
@@ -6,7 +8,7 @@ import json
 
 import pytest
 
-from wave_control.tools.faults import TIMEOUT_PERIODS, format_table, run_faults
+from wave_control.tools.faults import format_table, run_faults, TIMEOUT_PERIODS
 
 CATEGORIES = {'node death': 5, 'rogue input': 44, 'bad configuration': 17, 'recorder': 2}
 

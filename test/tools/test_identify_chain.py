@@ -4,9 +4,9 @@ estimate with the identified chain."""
 from __future__ import annotations
 
 import json
+from pathlib import Path
 import subprocess
 import sys
-from pathlib import Path
 
 import numpy as np
 

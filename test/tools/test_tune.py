@@ -2,16 +2,16 @@
 
 from __future__ import annotations
 
+from pathlib import Path
 import subprocess
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
 import yaml
 
 from wave_control.core.chain_model import ChainModel
-from wave_control.core.tuning import PAPER_GAINS, TuneSpec, step_response, tune
+from wave_control.core.tuning import PAPER_GAINS, step_response, tune, TuneSpec
 from wave_control.io.chain_file import write_chain
 from wave_control.io.yaml_params import node_parameters
 

@@ -39,13 +39,13 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+from numpy.typing import NDArray
 import scipy.linalg
 import scipy.optimize
 import scipy.signal
-from numpy.typing import NDArray
 
 from wave_control.core.chain import natural_frequencies
-from wave_control.core.identification import IdentificationError, esprit_modes
+from wave_control.core.identification import esprit_modes, IdentificationError
 
 Array = NDArray[np.float64]
 

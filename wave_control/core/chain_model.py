@@ -1,4 +1,7 @@
-"""The chain model: what the observer, estimator and controller assume about the rig.
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The chain model: what the observer, estimator and controller assume about the rig.
 
 One :class:`ChainModel` (masses, stiffnesses, dampers, the nominal motor and crank, and what an
 identification found) is read from one chain file (``io/chain_file.py``) by every node that
@@ -12,13 +15,13 @@ The simulated rig is the plant, not a model: it keeps its own true chain (``plan
 
 from __future__ import annotations
 
+from collections.abc import Collection, Iterable, Mapping
+from dataclasses import dataclass, field, replace
 import hashlib
 import json
 import math
-import warnings
-from collections.abc import Collection, Iterable, Mapping
-from dataclasses import dataclass, field, replace
 from typing import Any
+import warnings
 
 import numpy as np
 from numpy.typing import NDArray
@@ -42,7 +45,8 @@ class NominalMotor:
 
 @dataclass(frozen=True, kw_only=True)
 class ChainModel:
-    """Masses [kg], stiffnesses [N/m] and dampers [N s/m] of the chain, with the nominal motor.
+    """
+    Masses [kg], stiffnesses [N/m] and dampers [N s/m] of the chain, with the nominal motor.
 
     ``identification`` holds what an impulse test found (``natural_frequencies_rad_s`` =
     fixed-base modes, ``measured_frequencies_rad_s``, ``damping_ratios``, ``boundary``, …),
@@ -67,11 +71,11 @@ class ChainModel:
 
     @property
     def n(self) -> int:
-        """Number of masses."""
+        """Return the number of masses."""
         return len(self.masses_kg)
 
     def with_masses(self, masses_kg: Iterable[float]) -> ChainModel:
-        """The same chain with other masses (a load change); the identification is dropped."""
+        """Return the same chain with other masses (a load change), without identification."""
         return replace(self, masses_kg=tuple(float(m) for m in masses_kg), identification={})
 
     def fingerprint(self) -> str:
@@ -87,7 +91,7 @@ class ChainModel:
         return natural_frequencies(self.masses_kg, self.stiffness_n_m, boundary='fixed')
 
     def natural_frequencies_rad_s(self) -> NDArray[np.float64]:
-        """The identified fixed-base modes if the model has them, else the computed ones."""
+        """Return the identified fixed-base modes if the model has them, else the computed ones."""
         found = self.identification.get('natural_frequencies_rad_s')
         if found is not None and len(found) == self.n:
             return np.sort(np.asarray(found, dtype=float))
@@ -99,7 +103,8 @@ class ChainModel:
 
     def held_modes(self, stiffness_n_m_rad: float, damping_n_m_s_rad: float,
                    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """Modes [rad/s] and damping ratios with the motor held by a PD loop (the inner loop).
+        """
+        Modes [rad/s] and damping ratios with the motor held by a PD loop (the inner loop).
 
         From the damped eigenvalues of motor + crank + chain with a torsional spring and
         damper to ground at the motor; the ``n`` slowest pairs are returned.
@@ -121,7 +126,7 @@ class ChainModel:
         return omega, -poles.real / omega
 
     def parameters(self) -> dict[str, Any]:
-        """The model as flat parameter names (``chain.*``, ``nominal.*``, ``identification.*``)."""
+        """Return the model as flat names (``chain.*``, ``nominal.*``, ``identification.*``)."""
         values: dict[str, Any] = {
             'chain.masses_kg': list(self.masses_kg),
             'chain.stiffness_n_m': list(self.stiffness_n_m),
@@ -135,12 +140,19 @@ class ChainModel:
                        if k != 'uncertainty'})
         return values
 
+    def parameters_for(self, names: Collection[str]) -> dict[str, Any]:
+        """Return the model's ``chain.*``/``nominal.*`` values among ``names``."""
+        return {k: v for k, v in self.parameters().items()
+                if k in names and k.startswith(('chain.', 'nominal.'))}
+
     @classmethod
     def from_parameters(cls, values: Mapping[str, Any],
                         base: ChainModel | None = None) -> ChainModel:
-        """``base`` (default: the paper's chain) overlaid with flat ``chain.*``/``nominal.*``."""
+        """Overlay ``base`` (default: the paper's chain) with flat ``chain.*``/``nominal.*``."""
         base = base or DEFAULT_CHAIN
         nominal = base.nominal
+        table = {spec.name: spec for spec in (*CHAIN_PARAMS, *NOMINAL_PARAMS)}
+        values = {k: table[k].check(v) for k, v in values.items() if k in table}
         fields = {name: values[f'nominal.{name}'] for name in
                   ('crank_radius_m', 'inertia_kg_m2', 'damping_n_m_s_rad',
                    'torque_constant_n_m_a') if f'nominal.{name}' in values}
@@ -162,11 +174,11 @@ DEFAULT_CHAIN = ChainModel(masses_kg=(0.5, 0.5, 0.5), stiffness_n_m=(200.0, 200.
 
 CHAIN_FILE_SPEC = ParamSpec(
     name='chain_file', default='', runtime=True, aliases=('identification_file',),
-    description="chain model YAML (`wave-control identify` writes one; a name in the "
+    description='chain model YAML (`wave-control identify` writes one; a name in the '
                 "package's config folder or a path); empty: the chain.* parameters")
 """The one place a model node's chain comes from."""
 
-_M = dict(unit='kg', low=0.0, low_exclusive=True, high=1.0e4, runtime=True)
+_M = {'unit': 'kg', 'low': 0.0, 'low_exclusive': True, 'high': 1.0e4, 'runtime': True}
 CHAIN_PARAMS: tuple[ParamSpec, ...] = (
     ParamSpec(name='chain.masses_kg', default=list(DEFAULT_CHAIN.masses_kg), field='masses_kg',
               description='masses m_i of the model incl. known loads (a load change sets them)',
@@ -207,7 +219,7 @@ DRIVE_TORQUE_CONSTANT_SPEC = ParamSpec(
 
 def nominal_specs(*names: str, fields: Mapping[str, str] | None = None,
                   aliases: Mapping[str, tuple[str, ...]] | None = None) -> tuple[ParamSpec, ...]:
-    """The :data:`NOMINAL_PARAMS` named (short names), with other fields or aliases."""
+    """Return the :data:`NOMINAL_PARAMS` named (short names), with other fields or aliases."""
     table = {spec.name.removeprefix('nominal.'): spec for spec in NOMINAL_PARAMS}
     out = []
     for name in names:
@@ -223,7 +235,8 @@ def nominal_specs(*names: str, fields: Mapping[str, str] | None = None,
 
 @dataclass(frozen=True)
 class Derived:
-    """A parameter value that follows from the chain model.
+    """
+    A parameter value that follows from the chain model.
 
     ``strict``: a hand-written value that differs is refused (it is the model itself);
     otherwise it is used, with a :class:`~wave_control.core.errors.ModelMismatch` warning.
@@ -241,11 +254,11 @@ def model_parameters(chain: ChainModel, *, strict: bool,
             if name.startswith(('chain.', 'nominal.')) and (names is None or name in names)]
 
 
-def _close(a: Any, b: Any) -> bool:
+def values_agree(a: Any, b: Any) -> bool:
     if isinstance(a, list | tuple) or isinstance(b, list | tuple):
         if not isinstance(a, list | tuple) or not isinstance(b, list | tuple) or len(a) != len(b):
             return False
-        return all(_close(x, y) for x, y in zip(a, b, strict=True))
+        return all(values_agree(x, y) for x, y in zip(a, b, strict=True))
     if isinstance(a, float | int) and isinstance(b, float | int) and not isinstance(a, bool):
         return math.isclose(float(a), float(b), rel_tol=1e-9, abs_tol=1e-12)
     return a == b
@@ -261,7 +274,8 @@ def _show(value: Any) -> str:
 
 def reconcile(derived: Iterable[Derived], values: Mapping[str, Any], source: str,
               ) -> dict[str, Any]:
-    """``values`` completed with the derived ones that were not given.
+    """
+    ``values`` completed with the derived ones that were not given.
 
     A given value that differs from its derived one is refused (strict: :class:`ParameterError`
     naming both values and ``source``) or kept with a :class:`ModelMismatch` warning.
@@ -272,11 +286,52 @@ def reconcile(derived: Iterable[Derived], values: Mapping[str, Any], source: str
             out[item.name] = list(item.value) if isinstance(item.value, tuple) else item.value
             continue
         given = values[item.name]
-        if _close(given, item.value):
+        if values_agree(given, item.value):
             continue
         text = (f"parameter '{item.name}' = {_show(given)} contradicts {source}, which gives "
                 f'{_show(item.value)}')
         if item.strict:
             raise ParameterError(text + ': remove the parameter or change the chain file')
         warnings.warn(text + ': the hand-written value is used', ModelMismatch, stacklevel=2)
+    return out
+
+
+def complete(specs: Iterable[ParamSpec], derive: Any, values: Mapping[str, Any],
+             chain: ChainModel | None = None, source: str = 'the chain model',
+             ) -> dict[str, Any]:
+    """
+    Flat values (current names) completed from the chain model, ready for ``from_values``.
+
+    ``derive(chain, values)`` lists the :class:`Derived` values; without ``chain`` the model is
+    the ``chain.*``/``nominal.*`` values given (over the paper's chain).
+    """
+    from wave_control.core.params import canonical
+
+    values = canonical(tuple(specs), values)
+    if chain is None:
+        chain = ChainModel.from_parameters(values)
+        source = 'the chain.* parameters'
+    return reconcile(derive(chain, values), values, source)
+
+
+def hand_written(derived: Iterable[Derived], values: Mapping[str, Any]) -> frozenset[str]:
+    """Return the derived names whose value in (complete) ``values`` is not the derived one."""
+    return frozenset(item.name for item in derived
+                     if item.name in values and not values_agree(values[item.name], item.value))
+
+
+def rederive(values: Mapping[str, Any], chain: ChainModel, derive: Any,
+             explicit: Iterable[str]) -> dict[str, Any]:
+    """
+    Complete ``values`` for a new ``chain``.
+
+    Its model values, and every derived value taken from it except the hand-written
+    (``explicit``) ones.
+    """
+    out = dict(values)
+    keep = set(explicit)
+    out.update(chain.parameters_for(set(values)))
+    for item in derive(chain, out):
+        if item.name not in keep:
+            out[item.name] = list(item.value) if isinstance(item.value, tuple) else item.value
     return out

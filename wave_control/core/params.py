@@ -1,4 +1,7 @@
-"""Parameter specifications shared by the nodes (ROS parameters) and the batch tools (YAML).
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Parameter specifications shared by the nodes (ROS parameters) and the batch tools (YAML).
 
 A :class:`ParamSpec` knows its name, default, unit, allowed range, where its default comes
 from (the paper or an assumption), the config-dataclass field it fills and the names it had
@@ -10,11 +13,11 @@ one place.
 
 from __future__ import annotations
 
-import math
-import warnings
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
+import math
 from typing import Any, TypeVar
+import warnings
 
 from wave_control.core.errors import DeprecatedParameter, ParameterError
 
@@ -59,7 +62,7 @@ class ParamSpec:
         return f'{left}{low}, {high}]'
 
     def describe(self) -> str:
-        """Description with unit, range and provenance, for a ROS parameter descriptor."""
+        """Describe with unit, range and provenance, for a ROS parameter descriptor."""
         unit = f' [{self.unit}]' if self.unit else ''
         return f'{self.description}{unit}; allowed {self.range_text()}; default from {self.source}'
 
@@ -129,7 +132,8 @@ def alias_table(specs: Iterable[ParamSpec]) -> dict[str, str]:
 
 
 def canonical(specs: Iterable[ParamSpec], values: Mapping[str, Any]) -> dict[str, Any]:
-    """``values`` with former names replaced by current ones (warning once for each).
+    """
+    ``values`` with former names replaced by current ones (warning once for each).
 
     Raises :class:`ParameterError` when a former and the current name are both given with
     different values.
@@ -150,7 +154,8 @@ def canonical(specs: Iterable[ParamSpec], values: Mapping[str, Any]) -> dict[str
 
 
 def resolve(specs: Iterable[ParamSpec], values: Mapping[str, Any]) -> dict[str, Value]:
-    """Defaults overlaid with ``values`` (flat, dotted names), each checked against its spec.
+    """
+    Defaults overlaid with ``values`` (flat, dotted names), each checked against its spec.
 
     Former names (aliases) are mapped to current ones with a warning. Unknown names are
     rejected so that a typo in a YAML file is not silently ignored.
@@ -171,7 +176,8 @@ def resolve(specs: Iterable[ParamSpec], values: Mapping[str, Any]) -> dict[str, 
 
 def build(cls: type[ConfigT], specs: Iterable[ParamSpec], values: Mapping[str, Any],
           **extra: Any) -> ConfigT:
-    """A config dataclass ``cls`` from the specs' fields: defaults overlaid with ``values``.
+    """
+    Return a config dataclass ``cls`` from the specs' fields: defaults overlaid with ``values``.
 
     Lists become tuples; ``extra`` gives fields that no spec fills (derived ones).
     """
@@ -183,7 +189,7 @@ def build(cls: type[ConfigT], specs: Iterable[ParamSpec], values: Mapping[str, A
 
 
 def subset(values: Mapping[str, Any], specs: Iterable[ParamSpec]) -> dict[str, Any]:
-    """The entries of ``values`` named by ``specs`` (current or former names)."""
+    """Return the entries of ``values`` named by ``specs`` (current or former names)."""
     names = set()
     for spec in specs:
         names.add(spec.name)
@@ -230,7 +236,7 @@ class SampledChain:
 
     @property
     def n(self) -> int:
-        """Number of masses."""
+        """Return the number of masses."""
         return len(self.masses_kg)
 
     @property

@@ -1,4 +1,7 @@
-"""Chain files: the one YAML that describes the chain model to every node.
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Chain files: the one YAML that describes the chain model to every node.
 
 ::
 
@@ -33,9 +36,9 @@ import yaml
 
 from wave_control.core.chain_model import (
     CHAIN_PARAMS,
+    ChainModel,
     DEFAULT_CHAIN,
     NOMINAL_PARAMS,
-    ChainModel,
     NominalMotor,
 )
 from wave_control.core.errors import ConfigFileError, ParameterError
@@ -45,7 +48,7 @@ from wave_control.io.yaml_params import load_yaml, node_parameters
 _SECTIONS = ('chain', 'nominal', 'identification')
 _CHAIN_KEYS = {spec.name.removeprefix('chain.'): spec for spec in CHAIN_PARAMS}
 _NOMINAL_KEYS = {spec.name.removeprefix('nominal.'): spec for spec in NOMINAL_PARAMS}
-_FREQ = dict(unit='rad/s', low=0.0, high=1.0e5)
+_FREQ = {'unit': 'rad/s', 'low': 0.0, 'high': 1.0e5}
 _IDENTIFICATION_KEYS = {
     'natural_frequencies_rad_s': ParamSpec(name='identification.natural_frequencies_rad_s',
                                            default=[1.0], low_exclusive=True,
@@ -87,8 +90,13 @@ def _section(path: Path | str, document: Mapping[str, Any], name: str) -> dict[s
     return dict(section)
 
 
-def _legacy(document: Mapping[str, Any]) -> Mapping[str, Any] | None:
-    """A chain document from a position_estimator parameter file, or None."""
+def _legacy(document: Mapping[str, Any], base: ChainModel) -> Mapping[str, Any] | None:
+    """
+    Return a chain document from a position_estimator parameter file, or None.
+
+    What it leaves out of the chain (identify wrote no dampers, a hand-made file maybe no
+    masses) is ``base``'s.
+    """
     if not any(isinstance(v, Mapping) and 'ros__parameters' in v for v in document.values()):
         return None
     values = node_parameters(document, 'position_estimator')
@@ -97,15 +105,20 @@ def _legacy(document: Mapping[str, Any]) -> Mapping[str, Any] | None:
         section, _, rest = key.partition('.')
         if section in ('chain', 'identification') and rest:
             tree[section][rest] = value
-    if 'damping_n_s_m' not in tree['chain'] and 'masses_kg' in tree['chain']:
-        tree['chain']['damping_n_s_m'] = [DEFAULT_CHAIN.damping_n_s_m[0]] * len(
-            tree['chain']['masses_kg'])
+    for key in _CHAIN_KEYS:
+        tree['chain'].setdefault(key, list(getattr(base, key)))
     return tree
 
 
-def chain_from_mapping(document: Mapping[str, Any], path: Path | str = '<chain>') -> ChainModel:
-    """A :class:`ChainModel` from a parsed chain document; errors name ``path`` and the key."""
-    legacy = _legacy(document)
+def chain_from_mapping(document: Mapping[str, Any], path: Path | str = '<chain>',
+                       base: ChainModel | None = None) -> ChainModel:
+    """
+    Return a :class:`ChainModel` from a parsed chain document; errors name ``path`` and the key.
+
+    ``base`` (default: the paper's chain) completes an old identify output (see
+    :func:`_legacy`); a chain file proper must be complete.
+    """
+    legacy = _legacy(document, base or DEFAULT_CHAIN)
     if legacy is not None:
         document = legacy
     unknown = sorted(set(document) - set(_SECTIONS))
@@ -116,7 +129,7 @@ def chain_from_mapping(document: Mapping[str, Any], path: Path | str = '<chain>'
     nominal = _section(path, document, 'nominal')
     found = _section(path, document, 'identification')
     for section, given, known in (('chain', chain, _CHAIN_KEYS), ('nominal', nominal,
-                                                                   _NOMINAL_KEYS),
+                                                                  _NOMINAL_KEYS),
                                   ('identification', found, {**_IDENTIFICATION_KEYS,
                                                              **dict.fromkeys(_FREE_FORM)})):
         extra = sorted(set(given) - set(known))
@@ -148,16 +161,20 @@ def chain_from_mapping(document: Mapping[str, Any], path: Path | str = '<chain>'
                       identification=identification)
 
 
-def load_chain(path: Path | str) -> ChainModel:
-    """Read a chain file (a path, or a name in the package's config folder)."""
+def load_chain(path: Path | str, base: ChainModel | None = None) -> ChainModel:
+    """
+    Read a chain file (a path, or a name in the package's config folder).
+
+    ``base`` completes an old identify output.
+    """
     from wave_control.config import config_file
 
     resolved = config_file(path)
-    return chain_from_mapping(load_yaml(resolved), resolved)
+    return chain_from_mapping(load_yaml(resolved), resolved, base)
 
 
 def chain_document(model: ChainModel) -> dict[str, Any]:
-    """The YAML document of a chain model."""
+    """Return the YAML document of a chain model."""
     def floats(values: Any) -> Any:
         if isinstance(values, list | tuple):
             return [floats(v) for v in values]
@@ -191,6 +208,5 @@ def write_chain(path: Path | str, model: ChainModel, *, header: str = '') -> Pat
 
 
 def chain_parameters(path: Path | str) -> dict[str, Any]:
-    """The flat ``chain.*``/``nominal.*``/``identification.*`` values of a chain file."""
+    """Return the flat ``chain.*``/``nominal.*``/``identification.*`` values of a chain file."""
     return load_chain(path).parameters()
-

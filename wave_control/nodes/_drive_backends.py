@@ -1,4 +1,7 @@
-"""The motor behind ``motor_driver``: the simulated rig, or a CiA 402 drive over CANopen.
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The motor behind ``motor_driver``: the simulated rig, or a CiA 402 drive over CANopen.
 
 Both backends offer the same few calls the node makes: :meth:`sample` (the measurement at the
 current sample, or None when a real drive did not answer), :meth:`advance` (a torque command
@@ -8,7 +11,7 @@ current sample, or None when a real drive did not answer), :meth:`advance` (a to
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -63,10 +66,43 @@ CANOPEN_PARAMS: tuple[ParamSpec, ...] = (
 """Parameters of the ``canopen`` backend."""
 
 
+class DriveBackend(Protocol):
+    """What the driver node needs of a motor backend (the simulated rig or a real drive)."""
+
+    name: str
+    config: RigConfig
+    runtime_fields: frozenset[str]
+    can_inject: bool
+
+    @property
+    def applied_torque_n_m(self) -> float: ...
+    @property
+    def faulted(self) -> bool: ...
+    def sample(self) -> tuple[MotorSample, TruthSample | None] | None: ...
+    def advance(self, torque_n_m: float) -> None: ...
+    def reconfigure(self, **changes: Any) -> None: ...
+    def inject(self, fault: str) -> None: ...
+    def latch(self, reason: str) -> None: ...
+    def reset(self) -> tuple[bool, str]: ...
+    def diagnostics(self) -> dict[str, object]: ...
+    def close(self) -> None: ...
+
+
+def make_backend(config: RigConfig, values: dict[str, Any]) -> DriveBackend:
+    """Return the backend the ``backend`` parameter names, set up for the driver's ``mode``."""
+    if values['backend'] == 'canopen':
+        backend = CanopenBackend(config, values)
+        if values['mode'] == 'lockstep' and not values['canopen.sync_timeout_s']:
+            backend.sync_timeout_s = 0.1  # no deadline in lockstep: wait for the drive
+        return backend
+    return SimBackend(config)
+
+
 class SimBackend:
     """The simulated rig (exact, repeatable)."""
 
     name = 'sim'
+    can_inject = False
 
     def __init__(self, config: RigConfig) -> None:
         self.rig = Rig(config)
@@ -78,20 +114,27 @@ class SimBackend:
         return self.rig.applied_torque_n_m
 
     def sample(self) -> tuple[MotorSample, TruthSample | None] | None:
-        """The measurement at the current sample."""
+        """Return the measurement at the current sample."""
         return self.rig.sample()
 
     def advance(self, torque_n_m: float) -> None:
         """Apply a torque command over one period."""
         self.rig.advance(torque_n_m)
 
+    runtime_fields = frozenset({'torque_limit_n_m', 'position_limit_rad', 'load_masses_kg',
+                                'current_noise_a'})
+    """Rig fields a run-time change may set."""
+
     def reconfigure(self, **changes: Any) -> None:
         """Run-time rig changes."""
         self.rig.reconfigure(**changes)
         self.config = self.rig.config
 
+    def inject(self, fault: str) -> None:
+        """Return the simulated drive has no faults to inject."""
+
     def latch(self, reason: str) -> None:
-        """The simulated drive latches nothing: the node's own timeout zeroes the torque."""
+        """Latch nothing: the simulated drive has no faults; the node's timeout zeroes torque."""
 
     def reset(self) -> tuple[bool, str]:
         """Nothing to reset."""
@@ -114,6 +157,11 @@ class CanopenBackend:
     """A CiA 402 drive in cyclic synchronous torque mode (see ``io/canopen_drive.py``)."""
 
     name = 'canopen'
+
+    @property
+    def can_inject(self) -> bool:
+        """Faults can be injected into the emulated drive only."""
+        return self.emulator is not None
 
     def __init__(self, config: RigConfig, values: dict[str, Any]) -> None:
         from wave_control.config import config_file
@@ -162,7 +210,7 @@ class CanopenBackend:
 
     @property
     def faulted(self) -> bool:
-        """A fault is latched."""
+        """Tell whether a fault is latched."""
         return self.drive.faulted
 
     def _exchange(self, torque_n_m: float | None) -> None:
@@ -182,7 +230,7 @@ class CanopenBackend:
         self._sample = (motor, truth)
 
     def sample(self) -> tuple[MotorSample, TruthSample | None] | None:
-        """The drive's sample at the last SYNC (the first call sends the first SYNC)."""
+        """Return the drive's sample at the last SYNC (the first call sends the first SYNC)."""
         if self._taken:
             self._exchange(None)
         self._taken = True
@@ -193,15 +241,13 @@ class CanopenBackend:
         limit = self.config.torque_limit_n_m
         self._exchange(min(max(torque_n_m, -limit), limit))
 
+    runtime_fields = frozenset({'torque_limit_n_m'})
+    """Rig fields a run-time change may set: only the torque limit applies to a real drive."""
+
     def reconfigure(self, **changes: Any) -> None:
-        """Run-time changes: only the torque limit applies to a real drive."""
+        """Run-time changes (checked against :attr:`runtime_fields` before)."""
         from dataclasses import replace
 
-        from wave_control.core.errors import ParameterError
-
-        other = sorted(set(changes) - {'torque_limit_n_m'})
-        if other:
-            raise ParameterError(f'the canopen backend cannot change {other} at run time')
         self.config = replace(self.config, **changes)
 
     def inject(self, fault: str) -> None:

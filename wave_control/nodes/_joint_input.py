@@ -1,9 +1,11 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """Node side of :class:`~wave_control.core.gate.SampleGate`: JointState in, log lines out."""
 
 from __future__ import annotations
 
-import time
 from collections.abc import Callable, Sequence
+import time
 
 from rclpy.node import Node
 from sensor_msgs.msg import JointState

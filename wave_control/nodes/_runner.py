@@ -1,10 +1,12 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """Run a node in the rclpy style with the EventsExecutor and a finite spin loop."""
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
 import signal
 import sys
-from collections.abc import Callable, Sequence
 
 import rclpy
 from rclpy.executors import ExternalShutdownException
@@ -17,7 +19,7 @@ SPIN_TIMEOUT_S = 0.1
 
 
 def make_executor(context=None):
-    """The EventsExecutor (holds 1 kHz across processes), or the default one if missing."""
+    """Return the EventsExecutor (holds 1 kHz across processes), or the default one if missing."""
     try:
         from rclpy.experimental import EventsExecutor
     except ImportError:  # pragma: no cover - older rclpy
@@ -47,7 +49,8 @@ def _interrupt(_signum: int, _frame: object) -> None:
 
 
 def run_node(factory: Callable[[], Node], args: Sequence[str] | None = None) -> int:
-    """Create the node, spin until it is done or interrupted, shut down; return an exit code.
+    """
+    Create the node, spin until it is done or interrupted, shut down; return an exit code.
 
     A node signals a finished run by setting ``node.done = True``. A configuration error
     (:class:`~wave_control.core.errors.WaveControlError`) is logged and exits with code 2.
@@ -56,13 +59,33 @@ def run_node(factory: Callable[[], Node], args: Sequence[str] | None = None) -> 
     return run_nodes(lambda nodes: nodes.append(factory()), args)
 
 
+def parameter_files(args: Sequence[str] | None) -> list[str]:
+    """Return the ``--params-file`` arguments of a command line (``args`` None: sys.argv)."""
+    argv = list(sys.argv if args is None else args)
+    return [argv[i + 1] for i, arg in enumerate(argv[:-1]) if arg == '--params-file']
+
+
+def _fatal(text: str, args: Sequence[str] | None) -> int:
+    files = parameter_files(args)
+    where = f" (parameter file{'s' if len(files) > 1 else ''} {', '.join(files)})" if files else ''
+    print(f"[FATAL] {' '.join(text.split())}{where}", file=sys.stderr, flush=True)
+    return 2
+
+
 def run_nodes(create: Callable[[list[Node]], None], args: Sequence[str] | None = None, *,
               finish: Callable[[], None] | None = None) -> int:
-    """:func:`run_node` for several nodes on one executor; ``create`` appends them to a list.
+    """
+    :func:`run_node` for several nodes on one executor; ``create`` appends them to a list.
 
     The run ends when any node sets ``done``; ``finish`` then runs before the nodes close.
     """
-    rclpy.init(args=args)
+    from wave_control.nodes import _params
+
+    _params.COMMAND_LINE = list(sys.argv if args is None else args)
+    try:
+        rclpy.init(args=args)
+    except Exception as exc:  # rcl's parser: a malformed parameter file or argument
+        return _fatal(f'cannot start: {exc}', args)
     signal.signal(signal.SIGTERM, _interrupt)
     nodes: list[Node] = []
     code = 0
@@ -77,8 +100,7 @@ def run_nodes(create: Callable[[list[Node]], None], args: Sequence[str] | None =
         if finish is not None:
             finish()
     except WaveControlError as exc:
-        print(f'[FATAL] {exc}', file=sys.stderr, flush=True)
-        code = 2
+        code = _fatal(str(exc), args)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except RuntimeError:

@@ -1,11 +1,18 @@
-"""``bag_recorder``: record the contract topics to a rosbag2 (mcap or sqlite3) with rosbags.
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+``bag_recorder``: record the contract topics to a rosbag2 (mcap or sqlite3) with rosbags.
 
 Raw (serialised) subscriptions, so nothing is deserialised on the way to disk. The writer
 flushes every ``flush_period_s`` (see :mod:`wave_control.io.recording`): a SIGKILL loses at
 most that much, and ``python -m wave_control recover BAG`` makes such a bag readable.
 SIGINT/SIGTERM close the bag cleanly; further signals during the close are ignored. Per-topic
 message counts and stamp gaps go into the bag's custom metadata (``wave_control.messages``,
-``wave_control.gaps``). A bag can be split by size or duration into ``<output>_NNN`` bags.
+``wave_control.gaps``). Files are named as rosbag2 names them: ``<output>/<output>_0.mcap``;
+a split by size or duration continues the same bag in ``<output>_1.mcap``, ... (one
+``metadata.yaml`` lists them all). A topic enters the bag with its first message, with the
+QoS its publishers offer (``offered_qos_profiles``); a topic that never sent one is listed at
+close with the QoS of the publishers seen by then.
 """
 
 from __future__ import annotations
@@ -19,15 +26,25 @@ import sys
 from typing import Any
 
 import rclpy
+from rclpy.duration import Duration
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.qos import QoSProfile
+from rosbags.interfaces import (
+    Qos,
+    QosDurability,
+    QosHistory,
+    QosLiveliness,
+    QosReliability,
+    QosTime,
+)
 
 from wave_control.core.errors import WaveControlError
-from wave_control.core.params import ParamSpec
 from wave_control.io.recording import RecordingError, SafeBagWriter
-from wave_control.nodes._diagnostics import ERROR, OK, Diagnostics
+from wave_control.nodes import _qos as qos
+from wave_control.nodes._diagnostics import Diagnostics, ERROR, OK
 from wave_control.nodes._params import declare
 from wave_control.nodes._runner import make_executor
+from wave_control.nodes.specs import NODE_SPECS
 
 CONTRACT_TOPICS = {
     'motor/joint_states': 'sensor_msgs/msg/JointState',
@@ -39,34 +56,29 @@ CONTRACT_TOPICS = {
     'controller/reference': 'std_msgs/msg/Float64MultiArray',
     '/diagnostics': 'diagnostic_msgs/msg/DiagnosticArray',
 }
+_INFINITE = (2_147_483_647, 4_294_967_295)  # rmw's infinite duration, as rosbag2 writes it
 _STAMPED = {'sensor_msgs/msg/JointState', 'diagnostic_msgs/msg/DiagnosticArray'}
-
-RECORDER_PARAMS: tuple[ParamSpec, ...] = (
-    ParamSpec(name='output', default='', description='bag folder to create (required)'),
-    ParamSpec(name='storage', default='mcap', choices=('mcap', 'sqlite3'),
-              description='rosbag2 storage plugin'),
-    ParamSpec(name='compression', default='none', choices=('none', 'zstd'),
-              description='zstd compression (mcap: chunks; sqlite3: per message)'),
-    ParamSpec(name='topics', default='', description='comma-separated topics; empty = every '
-              'contract topic'),
-    ParamSpec(name='topic_regex', default='', description='also record topics matching this'),
-    ParamSpec(name='split_size_mb', default=0.0, unit='MiB', low=0.0, high=1.0e6,
-              description='start a new bag after this much data (0 = never)'),
-    ParamSpec(name='split_duration_s', default=0.0, unit='s', low=0.0, high=1.0e7,
-              description='start a new bag after this long (0 = never)'),
-    ParamSpec(name='flush_period_s', default=0.1, unit='s', low=0.001, high=60.0,
-              description='data older than this is on disk (what a SIGKILL can lose)'),
-    ParamSpec(name='rate_hz', default=1000.0, unit='Hz', low=1.0, high=20000.0,
-              description='expected sample rate: a stamp step over 1.5 periods is a gap'),
-    ParamSpec(name='queue_depth', default=1000, low=1, high=1000000,
-              description='subscription history depth (reliable)'),
-)
 
 
 def message_class(msgtype: str) -> type:
-    """The rclpy message class of ``pkg/msg/Type``."""
+    """Return the rclpy message class of ``pkg/msg/Type``."""
     package, _, name = msgtype.split('/')
     return getattr(importlib.import_module(f'{package}.msg'), name)
+
+
+def rosbag2_qos(profile: QoSProfile) -> Qos:
+    """Return an rclpy QoS profile as rosbags writes it into ``offered_qos_profiles``."""
+    def time(duration: Duration) -> QosTime:
+        sec, nsec = divmod(duration.nanoseconds, 1_000_000_000)
+        return QosTime(*_INFINITE) if sec >= _INFINITE[0] else QosTime(sec, nsec)
+
+    return Qos(history=QosHistory[profile.history.name], depth=profile.depth,
+               reliability=QosReliability[profile.reliability.name],
+               durability=QosDurability[profile.durability.name],
+               deadline=time(profile.deadline), lifespan=time(profile.lifespan),
+               liveliness=QosLiveliness[profile.liveliness.name],
+               liveliness_lease_duration=time(profile.liveliness_lease_duration),
+               avoid_ros_namespace_conventions=profile.avoid_ros_namespace_conventions)
 
 
 def header_stamp_ns(raw: bytes) -> int:
@@ -80,19 +92,19 @@ class BagRecorderNode(Node):
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__('bag_recorder', **kwargs)
-        self.values = declare(self, RECORDER_PARAMS)
+        self.values = declare(self, NODE_SPECS['bag_recorder'])
         if not self.values['output']:
             raise RecordingError("parameter 'output' is required: the bag folder to create")
         self.done = False
-        self._part = 0
-        self._writer = self._open_writer()
+        self._writer = SafeBagWriter(self.values['output'], storage=self.values['storage'],
+                                     compression=self.values['compression'],
+                                     flush_period_s=self.values['flush_period_s'])
+        self._opened_ns = self.get_clock().now().nanoseconds
         self._counts: dict[str, int] = {}
         self._gaps: dict[str, int] = {}
         self._last_stamp: dict[str, int] = {}
         self._types: dict[str, str] = {}
         self._gap_ns = 1.5e9 / self.values['rate_hz']
-        self._qos = QoSProfile(depth=self.values['queue_depth'],
-                               reliability=ReliabilityPolicy.RELIABLE)
         self._error = ''
         wanted = [t.strip() for t in self.values['topics'].split(',') if t.strip()]
         for topic in wanted or list(CONTRACT_TOPICS):
@@ -107,21 +119,19 @@ class BagRecorderNode(Node):
             self.create_timer(0.5, self._discover)
         self._diagnostics = Diagnostics(self)
         self.create_timer(1.0, self._publish_diagnostics)
-        self.get_logger().info(f"recording {sorted(self._types)} to {self._writer.path}")
+        # on disk within the flush period even while nothing arrives (a paused lockstep run,
+        # whose bag an experiment reads before it goes on)
+        self.create_timer(self.values['flush_period_s'], self._flush_if_due)
+        self.get_logger().info(f'recording {sorted(self._types)} to {self._writer.path}')
 
-    def _bag_path(self) -> str:
-        output = self.values['output']
-        split = self.values['split_size_mb'] > 0 or self.values['split_duration_s'] > 0
-        return f'{output}_{self._part:03d}' if split else output
-
-    def _open_writer(self) -> SafeBagWriter:
-        writer = SafeBagWriter(self._bag_path(), storage=self.values['storage'],
-                               compression=self.values['compression'],
-                               flush_period_s=self.values['flush_period_s'])
-        self._opened_ns = self.get_clock().now().nanoseconds
-        for topic, msgtype in getattr(self, '_types', {}).items():
-            writer.add_topic(topic, msgtype)
-        return writer
+    def _add_to_bag(self, topic: str) -> None:
+        try:
+            qos = [rosbag2_qos(info.qos_profile)
+                   for info in self.get_publishers_info_by_topic(topic)]
+        except Exception as exc:  # a graph query at shutdown: the bag matters more
+            self.get_logger().warn(f'offered QoS of {topic} unknown ({exc}); recorded as none')
+            qos = []
+        self._writer.add_topic(topic, self._types[topic], qos)
 
     def _subscribe(self, topic: str, msgtype: str) -> None:
         resolved = self.resolve_topic_name(topic)
@@ -130,10 +140,9 @@ class BagRecorderNode(Node):
         self._types[resolved] = msgtype
         self._counts[resolved] = 0
         self._gaps[resolved] = 0
-        self._writer.add_topic(resolved, msgtype)
-        self.create_subscription(message_class(msgtype), topic,
-                                 lambda raw, t=resolved: self._on_message(t, raw), self._qos,
-                                 raw=True)
+        qos.subscription(self, message_class(msgtype), topic,
+                         lambda raw, t=resolved: self._on_message(t, raw),
+                         self.values['queue_depth'], raw=True)
 
     def _discover(self) -> None:
         for name, types in self.get_topic_names_and_types():
@@ -152,8 +161,19 @@ class BagRecorderNode(Node):
                 self._gaps[topic] += 1
             self._last_stamp[topic] = stamp
         try:
+            if not self._writer.has_topic(topic):
+                self._add_to_bag(topic)
             self._writer.write(topic, raw, now)
             self._maybe_split(now)
+        except (OSError, RecordingError) as exc:
+            self._error = f'writing {self._writer.path} failed: {exc}'
+            self.get_logger().error(self._error, throttle_duration_sec=1.0)
+
+    def _flush_if_due(self) -> None:
+        if self.done or self._writer.closed:
+            return
+        try:
+            self._writer.flush_if_due()
         except (OSError, RecordingError) as exc:
             self._error = f'writing {self._writer.path} failed: {exc}'
             self.get_logger().error(self._error, throttle_duration_sec=1.0)
@@ -163,11 +183,13 @@ class BagRecorderNode(Node):
         duration = self.values['split_duration_s'] * 1e9
         if (size and self._writer.bytes_written >= size) or (
                 duration and now_ns - self._opened_ns >= duration):
-            self._finish(self._writer)
-            self._part += 1
-            self._writer = self._open_writer()
+            self._writer.split()
+            self._opened_ns = now_ns
 
     def _finish(self, writer: SafeBagWriter) -> None:
+        for topic in self._types:
+            if not writer.has_topic(topic):
+                self._add_to_bag(topic)
         writer.set_custom_data('wave_control.messages', json.dumps(writer.counts))
         writer.set_custom_data('wave_control.gaps', json.dumps(self._gaps))
         writer.close()

@@ -1,4 +1,7 @@
-"""``motor_driver``: the motor (simulated rig) as the only sensor of the chain.
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+``motor_driver``: the motor (simulated rig) as the only sensor of the chain.
 
 Publishes ``motor/joint_states`` (θ, ω, τ_m = k_tn i_meas), ``encoders/joint_states``
 (verification only), ``/diagnostics`` and, in lockstep, ``/clock``; subscribes
@@ -21,86 +24,48 @@ driver then measures the sample-to-command latency and, in lockstep, ignores lat
 
 from __future__ import annotations
 
-import itertools
-import math
-import time
 from collections import OrderedDict
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
+import itertools
+import time
 from typing import Any
 
-from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
+from wave_control.core.command_gate import CommandGate
+from wave_control.core.command_gate import COUNTERS as GATE_COUNTERS
 from wave_control.core.errors import ParameterError
 from wave_control.core.metrics import LatencyHistogram
-from wave_control.core.params import ParamSpec
+from wave_control.core.params import require_length, subset
 from wave_control.core.rig import RIG_PARAMS, RigConfig
 from wave_control.io.topics import (
     CLOCK,
     EFFORT_COMMAND,
     ENCODER_STATES,
+    mass_names,
     MOTOR_JOINT,
     MOTOR_STATES,
-    mass_names,
+    parse_stamp_label,
 )
-from wave_control.nodes._diagnostics import ERROR, OK, WARN, Diagnostics
-from wave_control.nodes._drive_backends import CANOPEN_PARAMS, CanopenBackend, SimBackend
+from wave_control.nodes import _qos as qos
+from wave_control.nodes._diagnostics import Diagnostics, ERROR, OK, WARN
+from wave_control.nodes._drive_backends import DriveBackend, make_backend
 from wave_control.nodes._local_bus import BusNode
 from wave_control.nodes._params import declare, guard_changes
-from wave_control.nodes._realtime import REALTIME_PARAMS
 from wave_control.nodes._runner import run_node
+from wave_control.nodes._sim_time import keep_system_clock
+from wave_control.nodes.specs import NODE_SPECS
 
-DRIVER_PARAMS: tuple[ParamSpec, ...] = (
-    ParamSpec(name='backend', default='sim', choices=('sim', 'canopen'),
-              description='motor backend: sim (the simulated rig) or canopen (a CiA 402 drive '
-                          'in cyclic synchronous torque mode, see the canopen.* parameters)'),
-    ParamSpec(name='mode', default='realtime', choices=('realtime', 'lockstep'),
-              description='realtime wall-clock loop, or lockstep with /clock'),
-    ParamSpec(name='command_timeout_periods', default=3, low=1, high=1_000_000, runtime=True,
-              description='realtime: with no new command for more than this many sample '
-                          'periods the command is stale: zero torque and a WARN'),
-    ParamSpec(name='lockstep_timeout_s', default=1.0, unit='s', low=0.0, low_exclusive=True,
-              high=3600.0, description='lockstep: wall time to wait for a command'),
-    ParamSpec(name='start_min_subscribers', default=0, low=0, high=1000,
-              description='matched motor/joint_states subscriptions (and, in lockstep, a '
-                          'command publisher) before the first sample'),
-    ParamSpec(name='start_settle_s', default=0.25, unit='s', low=0.0, high=60.0,
-              description='wait this long after the subscribers matched before the first '
-                          'sample (matching is seen by the publisher first; the reader may '
-                          'still drop the first samples)'),
-    ParamSpec(name='pause_at_s', default=0.0, unit='s', low=0.0, high=1.0e7, runtime=True,
-              description='lockstep: hold before the first sample at or after this time until '
-                          'it is raised (0 = never); lets an experiment switch phases exactly'),
-    ParamSpec(name='duration_s', default=0.0, unit='s', low=0.0, high=1.0e7,
-              description='stop after this much simulated time (0 = until stopped)'),
-    ParamSpec(name='publish_encoders', default=True,
-              description='publish verification data on encoders/joint_states'),
-    ParamSpec(name='diagnostics_period_s', default=1.0, unit='s', low=0.01, high=3600.0,
-              description='period of /diagnostics'),
-)
-
-_RUNTIME_RIG = {
-    'drive.torque_limit_n_m': 'torque_limit_n_m',
-    'drive.position_limit_rad': 'position_limit_rad',
-    'chain.load_masses_kg': 'load_masses_kg',
-    'sensors.current_noise_a': 'current_noise_a',
-}
+_RUNTIME_RIG = {spec.name: spec.field for spec in RIG_PARAMS if spec.runtime}
+"""Run-time rig parameters → the RigConfig field each changes."""
 
 
-def parse_stamp_label(message: Float64MultiArray) -> int | None:
+def command_stamp(message: Float64MultiArray) -> int | None:
     """Stamp [ns] of the sample a command answers, from ``layout.dim[0].label``, if given."""
-    if not message.layout.dim:
-        return None
-    label = message.layout.dim[0].label
-    if not label.startswith('stamp='):
-        return None
-    try:
-        return int(label[6:])
-    except ValueError:
-        return None
+    return parse_stamp_label(message.layout.dim[0].label) if message.layout.dim else None
 
 
 LATENCY_MEMORY = 1000
@@ -112,20 +77,20 @@ class MotorDriverNode(BusNode):
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__('motor_driver', **kwargs)
-        specs = DRIVER_PARAMS + RIG_PARAMS + CANOPEN_PARAMS + REALTIME_PARAMS
+        specs = NODE_SPECS['motor_driver']
         values = declare(self, specs)
-        rig_names = {spec.name for spec in RIG_PARAMS}
-        rig_config = RigConfig.from_params({k: v for k, v in values.items() if k in rig_names})
-        self.backend = (CanopenBackend(rig_config, values) if values['backend'] == 'canopen'
-                        else SimBackend(rig_config))
+        rig_config = RigConfig.from_params(subset(values, RIG_PARAMS))
+        self.backend: DriveBackend = make_backend(rig_config, values)
         self._sample_index = 0
-        if (isinstance(self.backend, CanopenBackend) and values['mode'] == 'lockstep'
-                and not values['canopen.sync_timeout_s']):
-            self.backend.sync_timeout_s = 0.1  # no deadline in lockstep: wait for the drive
         self.mode = values['mode']
-        self.command_timeout_periods = values['command_timeout_periods']
+        if self.mode == 'lockstep':
+            keep_system_clock(self)  # the source of /clock
         self.lockstep_timeout_s = values['lockstep_timeout_s']
         self.pause_at_ns = round(values['pause_at_s'] * 1e9)
+        self.mark_at_ns = round(values['mark_at_s'] * 1e9)
+        self._first_stamp_ns: int | None = None
+        self._elapsed_ns = -1
+        self._last_tick: float | None = None
         self.paused = False
         self.start_min_subscribers = values['start_min_subscribers']
         self.start_settle_s = values['start_settle_s']
@@ -139,14 +104,11 @@ class MotorDriverNode(BusNode):
                             if values['duration_s'] > 0 else None)
         self.done = False
         self.counters = dict.fromkeys(
-            ('samples', 'commands', 'rejected_nan', 'rejected_inf', 'rejected_length',
-             'stale_command_samples', 'missed_commands', 'late_commands',
-             'rejected_future_stamp', 'rejected_reordered'), 0)
-        self._command = 0.0
-        self._periods_since_command: int | None = None  # None: no command yet
-        self._last_answered = -1
+            ('samples', *GATE_COUNTERS, 'missed_commands', 'late_ticks', 'overrun_cycles'), 0)
+        # The command rules (core): rejects, NaN/Inf, the hold and its timeout; shares counters.
+        self.gate = CommandGate(timeout_periods=values['command_timeout_periods'],
+                                lockstep=self.mode == 'lockstep', counters=self.counters)
         self.applied_torque_max_n_m = 0.0
-        self.command_max_n_m = 0.0
         self.held_without_command_max_periods = 0
         self._window_max = [0.0, 0]  # torque applied, periods held: since the last diagnostics
         self._command_answered: int | None = None
@@ -156,25 +118,23 @@ class MotorDriverNode(BusNode):
         self._tick_times: list[float] = []
         self._last_sample_wall = 0.0
         self._sample_stamp_ns = 0
-        self._stale_reported = False
         self._started = False
         self._resume_timer = None
 
         # 1000 samples of history: a reader stalled for up to a second (the recorder, while
         # another process starts on a small machine) still gets every sample.
-        qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
-        self._motor_pub = self.create_publisher(JointState, MOTOR_STATES, qos)
-        self._encoder_pub = (self.create_publisher(JointState, ENCODER_STATES, qos)
+        self._motor_pub = qos.publisher(self, JointState, MOTOR_STATES, 1000)
+        self._encoder_pub = (qos.publisher(self, JointState, ENCODER_STATES, 1000)
                              if self.publish_encoders else None)
-        self._clock_pub = (self.create_publisher(Clock, CLOCK, qos)
+        self._clock_pub = (qos.publisher(self, Clock, CLOCK, 1000)
                            if self.mode == 'lockstep' else None)
-        self._command_sub = self.create_subscription(Float64MultiArray, EFFORT_COMMAND,
-                                                     self._on_command, qos)
+        self._command_sub = qos.subscription(self, Float64MultiArray, EFFORT_COMMAND,
+                                             self._on_command, 1000)
         self._motor_msg = JointState(name=[MOTOR_JOINT])
         self._encoder_msg = JointState(name=mass_names(config.n))
         self._diagnostics = Diagnostics(self, hardware_id=self.backend.name)
         self.create_service(Trigger, '~/reset', self._on_reset)
-        guard_changes(self, specs, self._apply_changes)
+        guard_changes(self, specs, self._prepare)
         self.create_timer(values['diagnostics_period_s'], self._publish_diagnostics)
         if self.mode == 'realtime':
             self._timer = self.create_timer(config.period_s, self._on_tick)
@@ -186,23 +146,43 @@ class MotorDriverNode(BusNode):
         )
 
     # ----------------------------------------------------------------- parameters
-    def _apply_changes(self, changes: Mapping[str, Any]) -> None:
-        if 'pause_at_s' in changes:
-            self.pause_at_ns = round(changes['pause_at_s'] * 1e9)
-            self._resume_timer = self._resume_timer or self.create_timer(0.001, self._resume)
-        if 'command_timeout_periods' in changes:
-            self.command_timeout_periods = changes['command_timeout_periods']
+    def _prepare(self, changes: Mapping[str, Any]) -> Callable[[], None]:
+        """Check run-time changes; return their effect (applied after the set)."""
+        fault = changes.get('canopen.emulator_fault', 'none')
+        if fault != 'none' and not self.backend.can_inject:
+            raise ParameterError("parameter 'canopen.emulator_fault' needs backend canopen "
+                                 'with canopen.emulate')
         rig_changes = {_RUNTIME_RIG[k]: (tuple(v) if isinstance(v, list) else v)
                        for k, v in changes.items() if k in _RUNTIME_RIG}
-        if rig_changes:
-            self.backend.reconfigure(**rig_changes)
-            self.get_logger().info(f'rig changed at run time: {rig_changes}')
-        if changes.get('canopen.emulator_fault', 'none') != 'none':
-            if not isinstance(self.backend, CanopenBackend) or self.backend.emulator is None:
-                raise ParameterError("parameter 'canopen.emulator_fault' needs backend canopen "
-                                     'with canopen.emulate')
-            self.backend.inject(changes['canopen.emulator_fault'])
-            self.get_logger().warn(f"emulated drive: injected {changes['canopen.emulator_fault']}")
+        refused = sorted(set(rig_changes) - self.backend.runtime_fields)
+        if refused:
+            raise ParameterError(f'the {self.backend.name} backend cannot change '
+                                 f'{", ".join(refused)} at run time')
+        if 'load_masses_kg' in rig_changes and len(rig_changes['load_masses_kg']) != \
+                self.backend.config.n:
+            require_length('plant.chain.load_masses_kg', rig_changes['load_masses_kg'],
+                           self.backend.config.n, 'plant.chain.masses_kg')
+
+        def apply() -> None:
+            if 'pause_at_s' in changes:
+                self.pause_at_ns = round(changes['pause_at_s'] * 1e9)
+                self._resume_timer = self._resume_timer or self.create_timer(0.001,
+                                                                             self._resume)
+            if 'mark_at_s' in changes:
+                self.mark_at_ns = round(changes['mark_at_s'] * 1e9)
+                if 0 < self.mark_at_ns <= self._elapsed_ns:  # already passed: say so now
+                    self.mark_at_ns = 0
+                    self._publish_diagnostics()
+            if 'command_timeout_periods' in changes:
+                self.gate.timeout_periods = changes['command_timeout_periods']
+            if rig_changes:
+                self.backend.reconfigure(**rig_changes)
+                self.get_logger().info(f'rig changed at run time: {rig_changes}')
+            if fault != 'none':
+                self.backend.inject(fault)
+                self.get_logger().warn(f'emulated drive: injected {fault}')
+
+        return apply
 
     def _on_reset(self, _request: Trigger.Request, response: Trigger.Response
                   ) -> Trigger.Response:
@@ -217,69 +197,36 @@ class MotorDriverNode(BusNode):
         return time.monotonic()
 
     def _on_command(self, message: Float64MultiArray) -> None:
-        data = message.data
-        if len(data) != 1:
-            self.counters['rejected_length'] += 1
-            self.get_logger().warn(
-                f'{EFFORT_COMMAND}: rejected a command of length {len(data)} (expected 1)',
-                throttle_duration_sec=1.0)
+        verdict = self.gate.accept(message.data, command_stamp(message),
+                                   sample_stamp_ns=self._sample_stamp_ns, started=self._started)
+        if verdict.value is None and verdict.reason:
+            self.get_logger().warn(f'{EFFORT_COMMAND}: rejected {verdict.reason}',
+                                   throttle_duration_sec=1.0)
             return
-        value = float(data[0])
-        answered = parse_stamp_label(message)
-        if answered is not None:
-            if answered > self._sample_stamp_ns or not self._started:
-                self.counters['rejected_future_stamp'] += 1
-                self.get_logger().warn(
-                    f'{EFFORT_COMMAND}: rejected a command for sample {answered} ns, not yet '
-                    'published', throttle_duration_sec=1.0)
-                return
-            if answered < self._last_answered:
-                self.counters['rejected_reordered'] += 1
-                self.get_logger().warn(
-                    f'{EFFORT_COMMAND}: rejected a command for sample {answered} ns, older than '
-                    'the one applied', throttle_duration_sec=1.0)
-                return
-            self._last_answered = answered
-            published = self._published_wall.get(answered)
+        if verdict.answered is not None:
+            published = self._published_wall.get(verdict.answered)
             if published is not None:  # late answers too: the figure is not cut at a period
                 latency = self._now() - published
                 self._latencies.append(latency)
                 self._run_latencies.add(latency)
-            if answered < self._sample_stamp_ns:
-                self.counters['late_commands'] += 1
-                if self.mode == 'lockstep':
-                    return
-        if not math.isfinite(value):
-            key = 'rejected_nan' if math.isnan(value) else 'rejected_inf'
-            self.counters[key] += 1
-            self.get_logger().warn(f'{EFFORT_COMMAND}: {value} -> zero torque',
+        if verdict.value is None:  # a late answer in lockstep: counted, nothing applied
+            return
+        if verdict.reason:
+            self.get_logger().warn(f'{EFFORT_COMMAND}: {verdict.reason}',
                                    throttle_duration_sec=1.0)
-            value = 0.0
-        self.counters['commands'] += 1
-        self.command_max_n_m = max(self.command_max_n_m, abs(value))
-        self._command = value
-        self._periods_since_command = 0
-        self._stale_reported = False
         if self.mode == 'lockstep' and self._started and self._command_answered is None:
             self._command_answered = self._sample_stamp_ns
-            self._lockstep_advance(value)
+            self._lockstep_advance(verdict.value)
 
     def _held_command(self) -> float:
         """Realtime: the command for the coming period, zero once it is stale."""
-        if self._periods_since_command is None:
-            return 0.0
-        self._periods_since_command += 1
-        if self._periods_since_command <= self.command_timeout_periods:
-            return self._command
-        self.counters['stale_command_samples'] += 1
-        if not self._stale_reported:
-            self.get_logger().warn(
-                f'no command for more than command_timeout_periods='
-                f'{self.command_timeout_periods} periods: zero torque')
-            self._stale_reported = True
-            self.backend.latch(f'stale command (none for {self.command_timeout_periods} '
-                               'periods)')
-        return 0.0
+        command, stale = self.gate.held()
+        if stale:
+            timeout = self.gate.timeout_periods
+            self.get_logger().warn(f'no command for more than command_timeout_periods='
+                                   f'{timeout} periods: zero torque')
+            self.backend.latch(f'stale command (none for {timeout} periods)')
+        return command
 
     def _apply(self, command: float) -> None:
         """Advance the rig one period under ``command`` and account for what was applied."""
@@ -290,8 +237,8 @@ class MotorDriverNode(BusNode):
         window = self._window_max
         window[0] = max(window[0], applied)
         # A held command (the drive's own soft-limit braking is no command)
-        if command != 0.0 and applied > 0.0 and self._periods_since_command is not None:
-            held = self._periods_since_command
+        if command != 0.0 and applied > 0.0 and self.gate.periods_since_command is not None:
+            held = self.gate.periods_since_command
             self.held_without_command_max_periods = max(self.held_without_command_max_periods,
                                                         held)
             window[1] = max(window[1], held)
@@ -310,19 +257,27 @@ class MotorDriverNode(BusNode):
         msg.velocity = [motor.velocity_rad_s]
         msg.effort = [motor.effort_n_m]
         self._sample_stamp_ns = stamp_ns
+        # before publishing: in-process subscribers may answer (and the next sample be
+        # published, lockstep) inside publish()
+        if self._first_stamp_ns is None:
+            self._first_stamp_ns = stamp_ns
+        self._elapsed_ns = stamp_ns - self._first_stamp_ns
         self._last_sample_wall = self._now()
         self._published_wall[stamp_ns] = self._last_sample_wall
         if len(self._published_wall) > LATENCY_MEMORY:
             self._published_wall.popitem(last=False)
-        self._motor_pub.publish(msg)
-        if self._encoder_pub is not None and truth is not None:
+        if self._encoder_pub is not None and truth is not None:  # first: see above
             enc = self._encoder_msg
             enc.header.stamp.sec = sec
             enc.header.stamp.nanosec = nanosec
             enc.position = truth.positions_m.tolist()
             enc.velocity = truth.velocities_m_s.tolist()
             self._encoder_pub.publish(enc)
+        self._motor_pub.publish(msg)
         self.counters['samples'] += 1
+        if 0 < self.mark_at_ns <= self._elapsed_ns:
+            self.mark_at_ns = 0
+            self._publish_diagnostics()  # tells an experiment that the boundary was passed
         if self.max_samples is not None and self.counters['samples'] >= self.max_samples:
             self.done = True
 
@@ -341,6 +296,12 @@ class MotorDriverNode(BusNode):
             return
         now = self._now()
         self._tick_times.append(now)
+        if self._last_tick is not None:
+            periods = (now - self._last_tick) / self.backend.config.period_s
+            if periods > 1.5:  # this cycle started late: round(periods) - 1 were skipped
+                self.counters['late_ticks'] += 1
+                self.counters['overrun_cycles'] += round(periods) - 1
+        self._last_tick = now
         if self._started:
             self._apply(self._held_command())
         self._started = True
@@ -409,13 +370,22 @@ class MotorDriverNode(BusNode):
         values['paused'] = self.paused
         if self.paused:
             values['paused_at_ns'] = self._paused_at_ns
+        values['elapsed_ns'] = self._elapsed_ns
+        if self._first_stamp_ns is not None:
+            values['first_stamp_ns'] = self._first_stamp_ns
+        run = self._run_latencies
+        if run.count:
+            values['latency_run_p50_s'] = run.percentile(50)
+            values['latency_run_p99_s'] = run.percentile(99)
+            values['latency_run_max_s'] = run.max_s
+            values['latency_run_count'] = run.count
         values['subscribers'] = self._motor_pub.get_subscription_count()
         values['started'] = self._started
-        values['torque_command_n_m'] = self._command
+        values['torque_command_n_m'] = self.gate.command_n_m
         values['torque_limit_n_m'] = self.backend.config.torque_limit_n_m
         backend = self.backend.diagnostics()
         values.update(backend)
-        values['torque_command_max_n_m'] = self.command_max_n_m
+        values['torque_command_max_n_m'] = self.gate.command_max_n_m
         values['torque_applied_max_n_m'] = self.applied_torque_max_n_m
         values['held_without_command_max_periods'] = self.held_without_command_max_periods
         values['torque_applied_recent_max_n_m'], values['held_recent_max_periods'] = \

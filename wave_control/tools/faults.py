@@ -1,4 +1,7 @@
-"""``python -m wave_control faults --out DIR``: inject faults into a live graph, print a table.
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+``python -m wave_control faults --out DIR``: inject faults into a live graph, print a table.
 
 One realtime graph (driver, observer, estimator, controller in ``hold``, recorder), one
 process a node, on a private domain. Then, in turn:
@@ -21,15 +24,14 @@ for and applied, the longest non-zero torque held without a new command) and fro
 
 from __future__ import annotations
 
+from dataclasses import asdict, dataclass
 import json
 import math
 import os
-import random
+from pathlib import Path
 import resource
 import subprocess
 import time
-from dataclasses import asdict, dataclass
-from pathlib import Path
 from typing import Any
 
 import yaml
@@ -37,14 +39,15 @@ import yaml
 from wave_control.core.errors import WaveControlError
 from wave_control.io.yaml_params import ros_parameter_file
 from wave_control.nodes._joint_input import stamp_ns
-from wave_control.tools._ros import ToolNode
-from wave_control.tools.experiment import Graph, executable
+from wave_control.tools._ros import private_domain, ToolNode
+from wave_control.tools.experiment import executable, Graph
 
 TIMEOUT_PERIODS = 3
 
 
 class FaultCampaignError(WaveControlError):
     """The campaign's graph could not be brought up."""
+
 
 NODES = ('torque_observer', 'position_estimator', 'controller', 'bag_recorder')
 
@@ -127,7 +130,7 @@ class _Probe(ToolNode):
             lambda: all(self.seen.get(n, 0) >= start[n] + count for n in nodes), timeout)
 
     def value(self, node: str, key: str) -> float:
-        """A diagnostics value of a node as a number (0 when absent)."""
+        """Return a diagnostics value of a node as a number (0 when absent)."""
         try:
             return float(self.diagnostics.get(node, {}).get(key, 0.0))
         except ValueError:
@@ -150,26 +153,12 @@ class _Probe(ToolNode):
 
     def set_parameter(self, node: str, name: str, value: Any) -> tuple[bool | None, str]:
         """Set one parameter on a running node; (accepted, reason), None: no answer."""
-        from rcl_interfaces.srv import SetParameters
-        from rclpy.parameter import Parameter
-
-        client = self.node.create_client(SetParameters, f'/{node}/set_parameters')
-        try:
-            if not self.spin_until(client.service_is_ready, 10.0):
-                return None, 'no parameter service'
-            future = client.call_async(SetParameters.Request(
-                parameters=[Parameter(name, value=value).to_parameter_msg()]))
-            if not self.spin_until(future.done, 10.0):
-                return None, 'no answer'
-            result = future.result().results[0]
-            return result.successful, result.reason
-        finally:
-            self.node.destroy_client(client)
-
+        results = self.set_parameters(node, {name: value})
+        return (None, 'no answer') if results is None else results[0]
 
 
 def _with_stamp(msg: Any, stamp: int) -> Any:
-    """A copy of a JointState with another stamp [ns]."""
+    """Return a copy of a JointState with another stamp [ns]."""
     from sensor_msgs.msg import JointState
 
     out = JointState(name=list(msg.name), position=list(msg.position),
@@ -195,14 +184,12 @@ class FaultCampaign:
         self.rate_hz = rate_hz
         self.period_ns = round(1e9 / rate_hz)
         out.mkdir(parents=True, exist_ok=True)
-        domain = str(random.Random(os.getpid() ^ time.time_ns()).randint(1, 100))
+        keys = ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE', 'FASTDDS_BUILTIN_TRANSPORTS')
+        self._saved_env = {key: os.environ.get(key) for key in keys}
         # Fast DDS 2.14's shared-memory transport can leave a node restarted after a SIGKILL
         # deaf (eProsima/Fast-DDS#5053, #5469): this graph talks over localhost UDP only.
-        network = {'ROS_DOMAIN_ID': domain, 'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST',
-                   'FASTDDS_BUILTIN_TRANSPORTS': 'UDPv4'}
+        network = private_domain(FASTDDS_BUILTIN_TRANSPORTS='UDPv4')  # the probe's too
         self.env = {**os.environ, **network}
-        self._saved_env = {key: os.environ.get(key) for key in network}
-        os.environ.update(network)  # the probe's participant too
         self.graph = Graph(out, self.env)
         self.probe = _Probe()
         self.rows: list[FaultRow] = []
@@ -452,13 +439,13 @@ class FaultCampaign:
         cases = [
             ('motor_driver', 'wrong type', {'rate_hz': 'fast'}, 'rate_hz'),
             ('motor_driver', 'out of range', {'rate_hz': 0.0}, 'rate_hz'),
-            ('motor_driver', 'inconsistent array lengths', {'chain.masses_kg': [0.5, 0.5]},
+            ('motor_driver', 'inconsistent array lengths', {'plant.chain.masses_kg': [0.5, 0.5]},
              'chain.'),
             ('torque_observer', 'out of range', {'g_dist_rad_s': -5.0}, 'g_dist_rad_s'),
             ('position_estimator', 'missing file',
-             {'identification_file': str(self.out / 'no_such_file.yaml')}, 'no_such_file'),
+             {'chain_file': str(self.out / 'no_such_file.yaml')}, 'no_such_file'),
             ('position_estimator', 'identification YAML of another chain',
-             {'identification_file': str(other_chain)}, 'chain.'),
+             {'chain_file': str(other_chain)}, 'chain.'),
             ('controller', 'out of range', {'target_mass': 0}, 'target_mass'),
             ('controller', 'target beyond the chain', {'target_mass': 7}, 'target_mass'),
             ('controller', 'wrong type', {'pid.p': [1.0, 2.0]}, 'pid.p'),
@@ -479,7 +466,7 @@ class FaultCampaign:
         runtime = [
             ('motor_driver', 'drive.torque_limit_n_m', -1.0),
             ('torque_observer', 'g_dist_rad_s', 0.0),
-            ('position_estimator', 'identification_file', str(other_chain)),
+            ('position_estimator', 'chain_file', str(other_chain)),
             ('position_estimator', 'method', 'bogus'),
             ('controller', 'pid.p', math.nan),
             ('controller', 'target_mass', 9),
@@ -492,7 +479,7 @@ class FaultCampaign:
 
     # ----------------------------------------------------------------- recorder targets
     def recorder_targets(self) -> None:
-        """A recorder whose target cannot be written: a clear error, the graph unaffected."""
+        """Run a recorder whose target cannot be written: a clear error, the graph unaffected."""
         blocker = self.out / 'not_a_directory'
         blocker.write_text('a file where the bag folder should be\n')
         start = self.probe.window_reset()
@@ -584,7 +571,7 @@ def _motor_stamps(series: dict[str, Any]) -> set[int]:
 
 
 def report(rows: list[FaultRow], limit_n_m: float, codes: dict[str, Any]) -> dict[str, Any]:
-    """The summary figures and the rows, as one JSON-ready document."""
+    """Return the summary figures and the rows, as one JSON-ready document."""
     torques = [r.torque_applied_max_n_m for r in rows if r.torque_applied_max_n_m is not None]
     held = [r.held_without_command_periods for r in rows
             if r.held_without_command_periods is not None]
@@ -605,9 +592,10 @@ def report(rows: list[FaultRow], limit_n_m: float, codes: dict[str, Any]) -> dic
 
 
 def format_table(result: dict[str, Any]) -> str:
-    """The report as a Markdown table with the summary under it."""
+    """Return the report as a Markdown table with the summary under it."""
     lines = ['| category | fault | survived | max torque applied [N m] | held w/o command '
              '[periods] | samples lost | detail |', '|---|---|---|---|---|---|---|']
+
     def cell(value: Any, form: str = '') -> str:
         return '' if value is None else format(value, form)
 
@@ -633,7 +621,7 @@ def format_table(result: dict[str, Any]) -> str:
 def run_faults(out: Path | str, *, rate_hz: float = 1000.0,
                categories: tuple[str, ...] = ('deaths', 'rogue', 'config', 'recorder')
                ) -> dict[str, Any]:
-    """The whole campaign on a live graph; writes ``faults.json`` and ``faults.md``."""
+    """Run the whole campaign on a live graph; writes ``faults.json`` and ``faults.md``."""
     out = Path(out)
     campaign = FaultCampaign(out, rate_hz=rate_hz)
     result: dict[str, Any] | None = None

@@ -25,7 +25,7 @@ from wave_control.core.rig import RIG_PARAMS, RigConfig
 from wave_control.io.bag import read_bag, read_custom_data
 from wave_control.io.chain_file import write_chain
 from wave_control.io.scenario import params_from_file
-from wave_control.io.topics import EFFORT_COMMAND, MOTOR_STATES, absolute
+from wave_control.io.topics import absolute, EFFORT_COMMAND, MOTOR_STATES
 
 
 def _floats(values: Any) -> list[float]:

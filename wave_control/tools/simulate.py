@@ -1,4 +1,7 @@
-"""``python -m wave_control simulate CONFIG --out DIR``: the rig and pipeline without a graph.
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+``python -m wave_control simulate CONFIG --out DIR``: the rig and pipeline without a graph.
 
 Writes ``DIR/bag`` (rosbag2 with the contract topics and stamps, as the nodes would publish
 them) and ``DIR/metrics.json``.
@@ -7,15 +10,16 @@ them) and ``DIR/metrics.json``.
 from __future__ import annotations
 
 import json
+from pathlib import Path
 import shutil
 import time
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from wave_control.config import config_file
 from wave_control.core.controller import Controller
+from wave_control.core.delay import DelayCompensator, TransportDelay
 from wave_control.core.estimators import PositionEstimator
 from wave_control.core.estimators.factoriser import band_labels
 from wave_control.core.hold import HoldLoop
@@ -29,28 +33,24 @@ from wave_control.core.pipeline import (
     step_reference,
 )
 from wave_control.core.record import RunRecord
-from wave_control.core.rig import RIG_PARAMS, Rig, RigConfig
+from wave_control.core.rig import Rig, RIG_PARAMS, RigConfig
 from wave_control.io.bag import BagWriter, float_array, joint_state
 from wave_control.io.experiment_config import ExperimentConfig, is_experiment, load_experiment
-from wave_control.io.scenario import Scenario, load_scenario
+from wave_control.io.scenario import load_scenario, Scenario
 from wave_control.io.topics import (
+    absolute,
     EFFORT_COMMAND,
     ENCODER_STATES,
     ESTIMATOR_STATES,
+    mass_names,
     MODAL_TORQUES,
     MOTOR_JOINT,
     MOTOR_STATES,
     OBSERVER_STATES,
     REFERENCE,
-    absolute,
-    mass_names,
+    stamp_label,
 )
 from wave_control.io.yaml_params import load_yaml
-
-
-def stamp_label(stamp_ns: int) -> str:
-    """``layout.dim[0].label`` of a command answering the sample stamped ``stamp_ns``."""
-    return f'stamp={stamp_ns}'
 
 
 def open_loop_commands(scenario: Scenario) -> np.ndarray:
@@ -60,7 +60,7 @@ def open_loop_commands(scenario: Scenario) -> np.ndarray:
 
 
 def command_function(scenario: Scenario) -> CommandFn:
-    """The per-sample command: the excitation, plus the hold loop and pulse under ``hold``."""
+    """Return the per-sample command: the excitation, plus hold loop and pulse under ``hold``."""
     commands = open_loop_commands(scenario)
     if scenario.control == 'hold':
         hold = HoldLoop(scenario.hold)
@@ -73,21 +73,32 @@ def command_function(scenario: Scenario) -> CommandFn:
 def run(scenario: Scenario) -> RunRecord:
     """Run an open-loop or hold scenario on a fresh rig, with the observer."""
     return run_pipeline(Rig(scenario.rig), scenario.samples, command_function(scenario),
-                        TorqueObserver(scenario.observer))
+                        TorqueObserver(scenario.observer), transport_delay(scenario))
+
+
+def transport_delay(scenario: Scenario) -> TransportDelay | None:
+    """Return the scenario's command delay (``transport_delay_periods``, ``jitter_periods``)."""
+    if not scenario.transport_delay_periods and not scenario.jitter_periods:
+        return None
+    return TransportDelay(scenario.transport_delay_periods, scenario.jitter_periods,
+                          scenario.delay_seed)
 
 
 def run_closed(scenario: Scenario) -> ClosedLoopRecord:
     """Run a closed-loop scenario: rig, observer, estimator and controller in one loop."""
+    compensation = scenario.delay_compensation
     return run_closed_loop(
         Rig(scenario.rig), scenario.samples, observer=TorqueObserver(scenario.observer),
         estimator=PositionEstimator(scenario.estimator),
         controller=Controller(scenario.controller),
         reference=step_reference(scenario.reference_steps), feedback=scenario.feedback,
-        load_changes=scenario.load_changes)
+        load_changes=scenario.load_changes, delay=transport_delay(scenario),
+        compensator=DelayCompensator(compensation, scenario.rig.period_s)
+        if compensation.periods > 0 else None)
 
 
 def estimate_offline(scenario: Scenario, record: RunRecord) -> ClosedLoopRecord:
-    """The estimators over an open-loop record (batch), packaged like a closed-loop run."""
+    """Return the estimators over an open-loop record (batch), packaged like a closed-loop run."""
     estimate = PositionEstimator(scenario.estimator).run(
         record.motor_effort_n_m, record.motor_position_rad, record.reflected_torque_estimate_n_m)
     count = len(record.time_s)
@@ -148,13 +159,13 @@ def write_bag(record: RunRecord, path: Path, *, period_ns: int, storage: str = '
 
 
 def closed_loop_metrics(scenario: Scenario, closed: ClosedLoopRecord) -> dict[str, Any]:
-    """The contract's ``estimation`` and ``step`` blocks for a closed-loop run."""
+    """Return the contract's ``estimation`` and ``step`` blocks for a closed-loop run."""
     names = mass_names(scenario.rig.n)
     out: dict[str, Any] = {'estimation': estimation_metrics(
         closed.estimate_positions_m, closed.run.mass_positions_m, names)}
     steps = [s for s in scenario.reference_steps if s[1] != 0.0]
     if steps:
-        target = int(scenario.controller['target_mass'])
+        target = scenario.controller.target_mass
         step_time, final = steps[0]
         until = steps[1][0] if len(steps) > 1 else closed.run.time_s[-1] + 1.0
         window = closed.run.time_s < until
@@ -167,7 +178,7 @@ def closed_loop_metrics(scenario: Scenario, closed: ClosedLoopRecord) -> dict[st
 
 def simulate_experiment(config: ExperimentConfig, out: Path, *, plot: bool = False,
                         ) -> dict[str, Any]:
-    """An experiment file in one process; the bag and report as ``experiment`` leaves them."""
+    """Run an experiment file in one process; bag and report as ``experiment`` leaves them."""
     from wave_control.tools.analyze import analyze
     from wave_control.tools.experiment_batch import run_experiment_batch
 
@@ -194,7 +205,7 @@ def simulate_experiment(config: ExperimentConfig, out: Path, *, plot: bool = Fal
 
 
 def scenario_metadata(scenario: Scenario) -> dict[str, str]:
-    """Custom bag metadata that lets ``identify`` know how the data was taken."""
+    """Return custom bag metadata that lets ``identify`` know how the data was taken."""
     data = {'wave_control.boundary': scenario.boundary,
             'wave_control.control': scenario.control,
             # the simulated plant's chain: `identify --fit chain` reports its errors against it
@@ -213,7 +224,8 @@ def scenario_metadata(scenario: Scenario) -> dict[str, str]:
 
 
 def simulate(config: Path | str, out_dir: Path | str, *, plot: bool = False) -> dict[str, Any]:
-    """Run a scenario file, write ``out_dir/bag`` and ``out_dir/metrics.json``; return metrics.
+    """
+    Run a scenario file, write ``out_dir/bag`` and ``out_dir/metrics.json``; return metrics.
 
     With ``plot``, also ``out_dir/positions.png``.
     """

@@ -13,7 +13,7 @@ from typing import Any
 
 import yaml
 
-from wave_control.core.tuning import TuneSpec, Tuning, tune
+from wave_control.core.tuning import tune, TuneSpec, Tuning
 from wave_control.io.chain_file import load_chain
 
 

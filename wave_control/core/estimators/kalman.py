@@ -1,4 +1,7 @@
-"""Steady-state Kalman filter on the full model: motor + crank + chain (exact ZOH).
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Steady-state Kalman filter on the full model: motor + crank + chain (exact ZOH).
 
 State ``[θ, x_1..x_n, ω, ẋ_1..ẋ_n]`` (+ the observer's filter state ``z`` when τ̂_ref is used
 as a measurement: ``ż = g (τ_ref(state) − z)``, so that τ̂ is modelled with its lag).
@@ -13,28 +16,28 @@ Because θ anchors the chain through the springs, the estimate does not drift.
 from __future__ import annotations
 
 import numpy as np
-import scipy.linalg
 from numpy.typing import NDArray
+import scipy.linalg
 
 from wave_control.core.estimators.config import EstimatorConfig
 from wave_control.core.estimators.mismatch import InnovationMonitor, MismatchConfig
-from wave_control.core.rig import RigConfig, continuous_model, discretise_zoh
+from wave_control.core.rig import continuous_model, discretise_zoh, RigConfig
 
 
 def model_matrices(config: EstimatorConfig) -> tuple[NDArray[np.float64], NDArray[np.float64],
-                                                      NDArray[np.float64]]:
+                                                     NDArray[np.float64]]:
     """Continuous ``A``, ``B`` (inputs: motor torque, force on each mass) and output ``C``."""
     n = config.n
     rig = RigConfig.from_params({
-        'motor.inertia_kg_m2': config.inertia_kg_m2,
-        'motor.damping_n_m_s_rad': config.motor_damping_n_m_s_rad,
-        'motor.torque_constant_n_m_a': 1.0,  # the input is the torque itself
-        'crank.radius_m': config.crank_radius_m,
-        'chain.masses_kg': list(config.masses_kg),
-        'chain.stiffness_n_m': list(config.stiffness_n_m),
-        'chain.damping_n_s_m': list(config.damping_n_s_m),
-        'chain.coulomb_friction_n': [0.0] * n,
-        'chain.load_masses_kg': [0.0] * n,
+        'plant.motor.inertia_kg_m2': config.inertia_kg_m2,
+        'plant.motor.damping_n_m_s_rad': config.motor_damping_n_m_s_rad,
+        'plant.motor.torque_constant_n_m_a': 1.0,  # the input is the torque itself
+        'plant.crank_radius_m': config.crank_radius_m,
+        'plant.chain.masses_kg': list(config.masses_kg),
+        'plant.chain.stiffness_n_m': list(config.stiffness_n_m),
+        'plant.chain.damping_n_s_m': list(config.damping_n_s_m),
+        'plant.chain.coulomb_friction_n': [0.0] * n,
+        'plant.chain.load_masses_kg': [0.0] * n,
         'rate_hz': config.rate_hz,
     })
     a, b = continuous_model(rig)
@@ -72,7 +75,7 @@ class KalmanEstimator:
             config, rate_hz=self.config.rate_hz, measurements=self.c.shape[0])
 
     def configure(self, config: EstimatorConfig) -> None:
-        """New model and noise levels; the physical state (positions, velocities) is kept."""
+        """Take a new model and noise levels; the physical state (positions, velocities) stays."""
         self.config = config
         a, b, c = model_matrices(config)
         self.a_d, b_d = discretise_zoh(a, b, config.period_s)
@@ -140,8 +143,8 @@ class KalmanEstimator:
 
     def run(self, effort_n_m: NDArray[np.float64], position_rad: NDArray[np.float64],
             tau_hat_n_m: NDArray[np.float64]) -> tuple[NDArray[np.float64],
-                                                        NDArray[np.float64]]:
-        """A whole record (samples × masses)."""
+                                                       NDArray[np.float64]]:
+        """Return a whole record (samples × masses)."""
         count, n = len(effort_n_m), self.config.n
         positions, velocities = np.zeros((count, n)), np.zeros((count, n))
         for k in range(count):
