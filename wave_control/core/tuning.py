@@ -17,12 +17,13 @@ import numpy as np
 import scipy.optimize
 
 from wave_control.core.chain_model import ChainModel
-from wave_control.core.controller import Controller, ControllerConfig
-from wave_control.core.estimators import EstimatorConfig, PositionEstimator
+from wave_control.core.controller import Controller, CONTROLLER_PARAMS, ControllerConfig
+from wave_control.core.estimators import ESTIMATOR_PARAMS, EstimatorConfig, PositionEstimator
 from wave_control.core.metrics import step_metrics
-from wave_control.core.observer import ObserverConfig, TorqueObserver
+from wave_control.core.observer import OBSERVER_PARAMS, ObserverConfig, TorqueObserver
+from wave_control.core.params import alias_table
 from wave_control.core.pipeline import run_closed_loop, step_reference
-from wave_control.core.rig import Rig, RigConfig
+from wave_control.core.rig import Rig, RIG_PARAMS, RigConfig
 
 PAPER_GAINS = (2.0, 1.0)
 """The paper's k_p [A/m] and k_d [A s/m]."""
@@ -55,10 +56,16 @@ class TuneSpec:
         return cls(**values)
 
 
+def _current(specs: Any, values: dict[str, Any]) -> dict[str, Any]:
+    """``values`` under the current parameter names (former names are aliases)."""
+    table = alias_table(specs)
+    return {table.get(k, k): v for k, v in values.items()}
+
+
 def _configs(model: ChainModel, kp: float, kd: float, target: int, *, noise: bool = False,
              ) -> tuple[RigConfig, ObserverConfig, EstimatorConfig, ControllerConfig]:
     n, nominal = model.n, model.nominal
-    rig = RigConfig.from_params({
+    rig = RigConfig.from_params(_current(RIG_PARAMS, {
         'motor.inertia_kg_m2': nominal.inertia_kg_m2,
         'motor.damping_n_m_s_rad': nominal.damping_n_m_s_rad,
         'motor.torque_constant_n_m_a': nominal.torque_constant_n_m_a,
@@ -68,24 +75,24 @@ def _configs(model: ChainModel, kp: float, kd: float, target: int, *, noise: boo
         'chain.damping_n_s_m': list(model.damping_n_s_m), 'chain.coulomb_friction_n': [0.0] * n,
         'chain.load_masses_kg': [0.0] * n,
         'sensors.current_noise_a': 0.005 if noise else 0.0,
-        'sensors.encoder_counts_per_rev': 4096 if noise else 2**30})
-    observer = ObserverConfig.from_params({
+        'sensors.encoder_counts_per_rev': 4096 if noise else 2**30}))
+    observer = ObserverConfig.from_params(_current(OBSERVER_PARAMS, {
         'nominal.inertia_kg_m2': nominal.inertia_kg_m2, 'crank_radius_m': nominal.crank_radius_m,
         'nominal.damping_n_m_s_rad': nominal.damping_n_m_s_rad,
-        'nominal.torque_constant_n_m_a': nominal.torque_constant_n_m_a})
-    estimator = EstimatorConfig.from_params({
+        'nominal.torque_constant_n_m_a': nominal.torque_constant_n_m_a}))
+    estimator = EstimatorConfig.from_params(_current(ESTIMATOR_PARAMS, {
         'method': 'kalman', 'all_methods': False, 'chain.masses_kg': list(model.masses_kg),
         'chain.stiffness_n_m': list(model.stiffness_n_m),
         'chain.damping_n_s_m': list(model.damping_n_s_m),
         'identification.natural_frequencies_rad_s':
             [float(w) for w in model.fixed_base_frequencies_rad_s()],
         'factoriser.band_to_mass': [float(i + 1) for i in range(n)],
-        'motor.inertia_kg_m2': nominal.inertia_kg_m2, 'crank.radius_m': nominal.crank_radius_m})
-    controller = ControllerConfig.from_params({
+        'motor.inertia_kg_m2': nominal.inertia_kg_m2, 'crank.radius_m': nominal.crank_radius_m}))
+    controller = ControllerConfig.from_params(_current(CONTROLLER_PARAMS, {
         'mode': 'pid', 'target_mass': target, 'pid.p': kp, 'pid.d': kd, 'pid.i': 0.0,
         'pid.derivative_on': 'actuator_velocity', 'crank.radius_m': nominal.crank_radius_m,
         'torque_constant_n_m_a': nominal.torque_constant_n_m_a,
-        'wave.masses_kg': list(model.masses_kg)})
+        'wave.masses_kg': list(model.masses_kg)}))
     return rig, observer, estimator, controller
 
 
