@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+import tempfile
+
 import numpy as np
 import pytest
 
@@ -12,7 +15,9 @@ from wave_control.core.chain_fit import (
     fit_chain,
     jacobi_from_spectrum,
 )
+from wave_control.core.chain_model import ChainModel
 from wave_control.core.identification import pulse_interval
+from wave_control.io.chain_file import write_chain
 from wave_control.io.scenario import scenario_from_mapping
 from wave_control.tools.simulate import run
 
@@ -38,13 +43,15 @@ def hold_test(masses, stiffness, *, seed: int = 0, duration_s: float = 5.0,
              'damping_n_s_m': [0.2] * n}
     scenario = scenario_from_mapping({
         'rig_params_file': 'motor_driver.yaml',
-        'rig': {'chain': {**chain, 'coulomb_friction_n': [0.0] * n, 'load_masses_kg': [0.0] * n},
-                'sensors': {'seed': seed},
-                'motor': {'inertia_kg_m2': 6.42e-6 * inertia_factor,
-                          'torque_constant_n_m_a': 0.105 * torque_constant_factor}},
-        'estimator': {'chain': chain,
-                      'identification': {'natural_frequencies_rad_s': [1.0 + i for i in range(n)]},
-                      'factoriser': {'band_to_mass': [float(i + 1) for i in range(n)]}},
+        'rig': {'plant': {
+            'chain': {**chain, 'coulomb_friction_n': [0.0] * n, 'load_masses_kg': [0.0] * n},
+            'sensors': {'seed': seed},
+            'motor': {'inertia_kg_m2': 6.42e-6 * inertia_factor,
+                      'torque_constant_n_m_a': 0.105 * torque_constant_factor}}},
+        'chain_file': str(write_chain(Path(tempfile.mkdtemp()) / 'chain.yaml', ChainModel(
+            masses_kg=tuple(chain['masses_kg']), stiffness_n_m=tuple(chain['stiffness_n_m']),
+            damping_n_s_m=tuple(chain['damping_n_s_m'])))),
+        'controller': {'target_mass': n},
         'simulate': {'duration_s': duration_s, 'control': 'hold',
                      'hold': {'stiffness_n_m_rad': 0.2, 'damping_n_m_s_rad': 1.6e-3},
                      'pulse': {'amplitude_n_m': 0.25, 'width_s': 0.08, 'start_s': 0.5}}})

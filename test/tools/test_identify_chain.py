@@ -43,11 +43,8 @@ def test_identify_fit_chain_writes_a_chain_file_the_kalman_estimator_uses(tmp_pa
     scenario = load_scenario('simulate/step_kalman_pid.yaml')
     told = scenario_from_mapping({
         'rig_params_file': 'motor_driver.yaml',
-        'estimator': {'method': 'kalman', 'chain': {
-            'masses_kg': list(model.masses_kg), 'stiffness_n_m': list(model.stiffness_n_m),
-            'damping_n_s_m': list(model.damping_n_s_m)},
-            'identification': {'natural_frequencies_rad_s':
-                               model.identification['natural_frequencies_rad_s']}},
+        'chain_file': str(out),
+        'estimator': {'method': 'kalman'},
         'controller': {'mode': 'pid', 'target_mass': 3,
                        'pid': {'derivative_on': 'actuator_velocity'}},
         'simulate': {'duration_s': scenario.duration_s, 'control': 'closed_loop',
