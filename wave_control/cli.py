@@ -27,13 +27,37 @@ def _simulate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _identify_chain(args: argparse.Namespace) -> int:
+    from wave_control.tools.identify_chain import identify_chain_bag
+
+    found = identify_chain_bag(args.bag, args.out, rig_params=args.rig_params,
+                               observer_params=args.observer_params, window_s=args.window_s,
+                               namespace=args.namespace)['chain_fit']
+    for name, unit in (('masses_kg', 'kg'), ('stiffness_n_m', 'N/m'), ('damping_n_s_m', 'N s/m')):
+        sigma = found[name.replace('_', '_sigma_', 1)]
+        print(f"{name.split('_')[0]}: " + ', '.join(
+            f'{v:.5g} ± {s:.2g}' for v, s in zip(found[name], sigma, strict=True)) + f' {unit}')
+    truth = found.get('truth')
+    if truth:  # a simulated bag: its plant's chain is known
+        print('error against the simulated plant: masses ' + ', '.join(
+            f'{e:+.2f}' for e in truth['masses_error_percent']) + ' %, stiffness ' + ', '.join(
+            f'{e:+.2f}' for e in truth['stiffness_error_percent']) + ' %')
+    window = found['window_s']
+    print(f'from {window[1] - window[0]:.2f} s of motor data; wrote {args.out} (chain file) and '
+          'its .json')
+    return 0
+
+
 def _identify(args: argparse.Namespace) -> int:
     from wave_control.tools.identify import identify, IdentifyOptions
 
+    if args.fit == 'chain':
+        return _identify_chain(args)
     options = IdentifyOptions(
         boundary=args.boundary, hold_stiffness_n_m_rad=args.hold_stiffness,
         rig_params=args.rig_params, observer_params=args.observer_params,
-        window_s=args.window_s, settle_s=args.settle_s, namespace=args.namespace)
+        window_s=2.0 if args.window_s is None else args.window_s, settle_s=args.settle_s,
+        namespace=args.namespace)
     found = identify(args.bag, args.out, options)['identification']
     print(f"boundary {found['boundary']}: natural frequencies "
           + ', '.join(f'{w:.4f}' for w in found['natural_frequencies_rad_s'])
@@ -42,6 +66,23 @@ def _identify(args: argparse.Namespace) -> int:
     print('fitted stiffness ' + ', '.join(f'{k:.2f}' for k in found['stiffness_n_m'])
           + ' N/m; fixed-base a_i ' + ', '.join(f'{a:.5f}' for a in found['coefficients_a']))
     print(f'wrote {args.out} (position_estimator parameters), its .png and .json')
+    return 0
+
+
+def _tune(args: argparse.Namespace) -> int:
+    from wave_control.tools.tune import tune_file
+
+    try:
+        found = tune_file(args.chain, args.out, args.spec)['tune']
+    except ValueError as exc:
+        print(f'wave-control tune: error: {exc}', file=sys.stderr)
+        return 2
+    step = found['predicted_step']
+    print(f"pid p {found['pid']['p']:.4g} A/m, d {found['pid']['d']:.4g} A s/m "
+          f"(derivative on the motor velocity); wave impedance "
+          f"{found['wave_impedance_n_s_m']:.4g} N s/m")
+    print(f"predicted step: overshoot {step['overshoot_percent']:.2f} %, settling "
+          f"{step['settling_time_s']} s; wrote {args.out} and its .json")
     return 0
 
 
@@ -225,7 +266,13 @@ def build_parser() -> argparse.ArgumentParser:
                        help='motor_driver params file with the known masses')
     ident.add_argument('--observer-params', default='torque_observer.yaml',
                        help='torque_observer params (nominal J_mn, r, g_dist)')
-    ident.add_argument('--window-s', type=float, default=2.0, help='data used after the pulse')
+    ident.add_argument('--fit', choices=('stiffness', 'chain'), default='stiffness',
+                       help='stiffness: the springs for the known masses (a position_estimator '
+                            'file); chain: masses, springs and dampers from the motor alone '
+                            '(a chain file with 1-sigma uncertainties)')
+    ident.add_argument('--window-s', type=float, default=None,
+                       help='data used after the pulse (default: 2 s; --fit chain: six periods '
+                            'of the slowest mode, 2-30 s)')
     ident.add_argument('--settle-s', type=float, default=0.02, help='skipped after the pulse')
     ident.add_argument('--namespace', default='/', help='namespace of the recorded topics')
     ident.set_defaults(run=_identify)
@@ -312,6 +359,12 @@ def build_parser() -> argparse.ArgumentParser:
     can_.add_argument('--node-id', type=int, default=1, help="the drive's node id")
     can_.add_argument('--eds', default='canopen/cia402_drive.eds', help="the drive's EDS")
     can_.set_defaults(run=_canopen_check)
+    tun = commands.add_parser('tune', help='PID gains and wave impedance from a chain file')
+    tun.add_argument('chain', help='chain YAML (identify --fit chain writes one)')
+    tun.add_argument('--out', required=True, help='controller parameter YAML')
+    tun.add_argument('--spec', default='overshoot=2,settling=fast',
+                     help='overshoot=<%%>,settling=fast|<s>[,step=<m>]')
+    tun.set_defaults(run=_tune)
     chk = commands.add_parser('check', help='check configuration files without running them')
     chk.add_argument('files', nargs='+', help='experiment, scenario, chain or parameter files')
     chk.set_defaults(run=_check)

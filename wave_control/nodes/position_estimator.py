@@ -27,6 +27,7 @@ from wave_control.core.chain_model import rederive
 from wave_control.core.errors import ParameterError
 from wave_control.core.estimators import ESTIMATOR_PARAMS, EstimatorConfig, PositionEstimator
 from wave_control.core.estimators.config import estimator_derived
+from wave_control.core.estimators.mismatch import MismatchConfig
 from wave_control.core.pairing import StampPairer
 from wave_control.io.topics import (
     ESTIMATOR_STATES,
@@ -60,10 +61,13 @@ class PositionEstimatorNode(BusNode):
         super().__init__('position_estimator', **kwargs)
         values, self._chain = declare_with_chain(
             self, NODE_SPECS['position_estimator'], estimator_derived)
+        self._mismatch = MismatchConfig.from_params(
+            {k: v for k, v in values.items() if k.startswith('mismatch.')})
         self._values = {k: v for k, v in values.items() if k in _ESTIMATOR_NAMES}
         config = log_warnings(self, lambda: EstimatorConfig.from_params(
             self._values, self._chain.chain, self._chain.source))
         self.estimator = PositionEstimator(config)
+        self.estimator.kalman.monitor_innovations(self._mismatch)
         self.done = False
         self._pairs = StampPairer(values['pairing_window'])
         self.counters = {'published': 0}
@@ -106,11 +110,19 @@ class PositionEstimatorNode(BusNode):
             raise ParameterError(
                 f"parameter 'chain.masses_kg' must keep {self.estimator.config.n} entries at "
                 'run time (restart the node for another chain)')
+        mismatch = self._mismatch
+        if any(name.startswith('mismatch.') for name in changes):
+            mismatch = MismatchConfig.from_params(
+                {**{f'mismatch.{k}': v for k, v in vars(self._mismatch).items()},
+                 **{k: v for k, v in changes.items() if k.startswith('mismatch.')}})
 
         def apply() -> None:
             if 'max_gap_s' in changes:
                 self._motor_in.max_gap_s = self._observer_in.max_gap_s = changes['max_gap_s']
             self.estimator.reconfigure(config)
+            if mismatch is not self._mismatch:
+                self._mismatch = mismatch
+                self.estimator.kalman.monitor_innovations(mismatch)
             self._values = values
             self._chain = source
             self.get_logger().info(f'estimator changed at run time: {sorted(changes)}')
@@ -119,6 +131,7 @@ class PositionEstimatorNode(BusNode):
 
     def _reset(self) -> None:
         self.estimator = PositionEstimator(self.estimator.config)
+        self.estimator.kalman.monitor_innovations(self._mismatch)
         self._pairs.clear()
 
     # ----------------------------------------------------------------- samples
@@ -161,7 +174,15 @@ class PositionEstimatorNode(BusNode):
         values['frequencies_rad_s'] = [round(w, 4) for w in config.frequencies_rad_s]
         bad = self._motor_in.rejected + self._observer_in.rejected
         level = WARN if bad or self._pairs.dropped else OK
-        self._diagnostics.publish(level, f'{bad} samples rejected' if bad else 'running', values)
+        message = f'{bad} samples rejected' if bad else 'running'
+        monitor = self.estimator.kalman.monitor
+        if monitor is not None:  # the Kalman innovation test (core/estimators/mismatch.py)
+            values.update(model_mismatch=monitor.mismatch, nis_statistic=monitor.statistic,
+                          nis_threshold=monitor.threshold, nis_alarm_samples=monitor.alarms)
+            if monitor.mismatch:
+                level, message = WARN, (f'model_mismatch: NIS {monitor.statistic:.1f} > '
+                                        f'{monitor.threshold:.1f} over {monitor.window} samples')
+        self._diagnostics.publish(level, message, values)
 
 
 def main(args: list[str] | None = None) -> int:

@@ -17,6 +17,7 @@ from wave_control.core.chain_model import CHAIN_FILE_SPEC
 from wave_control.core.controller import CONTROLLER_PARAMS
 from wave_control.core.delay import DELAY_COMPENSATION_PARAMS
 from wave_control.core.estimators.config import ESTIMATOR_PARAMS
+from wave_control.core.estimators.mismatch import MISMATCH_PARAMS
 from wave_control.core.observer import OBSERVER_PARAMS
 from wave_control.core.params import DIAGNOSTICS_PERIOD_SPEC, MAX_GAP_SPEC, ParamSpec
 from wave_control.core.rig import RIG_PARAMS
@@ -114,7 +115,7 @@ NODE_SPECS: dict[str, tuple[ParamSpec, ...]] = {
     'torque_observer': (CHAIN_FILE_SPEC, *OBSERVER_PARAMS, *OBSERVER_NODE_PARAMS,
                         *REALTIME_PARAMS),
     'position_estimator': (CHAIN_FILE_SPEC, *ESTIMATOR_PARAMS, *ESTIMATOR_NODE_PARAMS,
-                           *REALTIME_PARAMS),
+                           *REALTIME_PARAMS, *MISMATCH_PARAMS),
     'controller': (CHAIN_FILE_SPEC, *CONTROLLER_PARAMS, *CONTROLLER_NODE_PARAMS,
                    *DELAY_COMPENSATION_PARAMS, *REALTIME_PARAMS),
     'bag_recorder': RECORDER_PARAMS,
