@@ -79,7 +79,7 @@ def _tune(args: argparse.Namespace) -> int:
         return 2
     step = found['predicted_step']
     print(f"pid p {found['pid']['p']:.4g} A/m, d {found['pid']['d']:.4g} A s/m "
-          f"(derivative on the motor velocity); wave impedance "
+          '(derivative on the motor velocity); wave impedance '
           f"{found['wave_impedance_n_s_m']:.4g} N s/m")
     print(f"predicted step: overshoot {step['overshoot_percent']:.2f} %, settling "
           f"{step['settling_time_s']} s; wrote {args.out} and its .json")

@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """The whole chain from the motor alone (core/chain_fit.py), on seeded noisy hold-pulse tests."""
 
 from __future__ import annotations
@@ -23,8 +25,11 @@ from wave_control.tools.simulate import run
 
 
 def random_chain(seed: int) -> tuple[np.ndarray, np.ndarray]:
-    """A non-uniform chain of 2-6 masses (0.3-0.8 kg, springs 100-300 N/m before scaling)
-    whose fixed-base modes lie in 0.5-10 Hz."""
+    """
+    Return a non-uniform chain of 2-6 masses whose fixed-base modes lie in 0.5-10 Hz.
+
+    Masses 0.3-0.8 kg, springs 100-300 N/m before scaling.
+    """
     rng = np.random.default_rng(seed)
     while True:
         n = int(rng.integers(2, 7))
@@ -37,7 +42,7 @@ def random_chain(seed: int) -> tuple[np.ndarray, np.ndarray]:
 
 def hold_test(masses, stiffness, *, seed: int = 0, duration_s: float = 5.0,
               inertia_factor: float = 1.0, torque_constant_factor: float = 1.0):
-    """The shipped identify_chain test (hold + 80 ms pulse) on a chain; the record."""
+    """Return the shipped identify_chain test (hold + 80 ms pulse) on a chain; the record."""
     n = len(masses)
     chain = {'masses_kg': list(map(float, masses)), 'stiffness_n_m': list(map(float, stiffness)),
              'damping_n_s_m': [0.2] * n}

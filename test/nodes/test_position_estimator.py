@@ -101,8 +101,11 @@ def test_method_and_masses_change_at_run_time(start_node, probe):
 
 
 def test_diagnostics_carry_the_innovation_test(start_node, probe):
-    """``model_mismatch`` and the NIS statistic and threshold are on /diagnostics; a bad
-    ``mismatch.window_s`` is refused with its range."""
+    """
+    Report ``model_mismatch``, the NIS statistic and its threshold on /diagnostics.
+
+    A bad ``mismatch.window_s`` is refused with its range.
+    """
     from diagnostic_msgs.msg import DiagnosticArray
 
     start_node('position_estimator', {'mismatch.window_s': 0.5})

@@ -1,5 +1,10 @@
-"""``identify --fit chain`` end to end: the shipped test scenario, the chain file, the Kalman
-estimate with the identified chain."""
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+``identify --fit chain`` end to end.
+
+The shipped test scenario, the chain file, the Kalman estimate with the identified chain.
+"""
 
 from __future__ import annotations
 

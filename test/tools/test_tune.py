@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """``wave-control tune``: gains from the chain model; predicted against simulated steps."""
 
 from __future__ import annotations

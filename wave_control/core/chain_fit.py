@@ -1,4 +1,7 @@
-"""The whole chain (masses, stiffnesses, dampers) from the motor alone.
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The whole chain (masses, stiffnesses, dampers) from the motor alone.
 
 Only the actuator is measured: the drive's effort ``τ_m = k_tn i`` and the motor angle θ. The
 known constants are the nominal motor ``J_mn``, ``B_mn``, ``k_tn`` and the crank radius ``r``.
@@ -52,7 +55,8 @@ Array = NDArray[np.float64]
 
 def reflected_torque(effort_n_m: Array, position_rad: Array, rate_hz: float, *,
                      inertia_kg_m2: float, damping_n_m_s_rad: float) -> Array:
-    """``d_k`` of the module docstring [N m]: the torque the chain reflects, sample by sample.
+    """
+    ``d_k`` of the module docstring [N m]: the torque the chain reflects, sample by sample.
 
     The first and last samples repeat their neighbours (the differences need both sides).
     """
@@ -79,7 +83,8 @@ def _second(x: Array, rate_hz: float) -> Array:
 
 
 def simulate_linear(a: Array, b: Array, c: Array, d: Array, u: Array, rate_hz: float) -> Array:
-    """Output of ``ẋ = A x + B u, y = C x + D u`` from rest, ``u`` first-order held.
+    """
+    Output of ``ẋ = A x + B u, y = C x + D u`` from rest, ``u`` first-order held.
 
     ``u`` is (samples × inputs); returns (samples × outputs). Modal form: one complex
     first-order recursion per eigenvalue (``scipy.signal.lfilter``), so a 12-state chain over
@@ -126,8 +131,11 @@ def clamped_chain_system(masses_kg: Array, stiffness_n_m: Array, damping_n_s_m: 
 
 
 def jacobi_from_spectrum(eigenvalues: Array, weights: Array) -> tuple[Array, Array]:
-    """Lanczos: the Jacobi matrix (diagonal, off-diagonal) with these eigenvalues and these
-    squared first eigenvector components (``weights``, summing to 1)."""
+    """
+    Return the Jacobi matrix (diagonal, off-diagonal) with these spectral data (Lanczos).
+
+    The eigenvalues, and the squared first eigenvector components (``weights``, summing to 1).
+    """
     lam = np.asarray(eigenvalues, dtype=float)
     n = len(lam)
     q = np.sqrt(np.asarray(weights, dtype=float) / np.sum(weights))
@@ -150,8 +158,11 @@ def jacobi_from_spectrum(eigenvalues: Array, weights: Array) -> tuple[Array, Arr
 
 
 def chain_from_jacobi(alpha: Array, beta: Array, m1: float, k1: float) -> tuple[Array, Array]:
-    """Masses and stiffnesses of the fixed-free chain whose ``M^-½ K M^-½`` is this Jacobi
-    matrix, given ``m_1`` and ``k_1`` (the scale)."""
+    """
+    Return the masses and stiffnesses of the fixed-free chain of this Jacobi matrix.
+
+    The chain whose ``M^-½ K M^-½`` it is, given ``m_1`` and ``k_1`` (the scale).
+    """
     n = len(alpha)
     m, k = np.zeros(n), np.zeros(n)
     m[0], k[0] = m1, k1
@@ -175,7 +186,7 @@ class FitData:
     time_s: Array               # of the decimated samples, from the window start
 
     def filtered(self, signal: Array) -> Array:
-        """The data's low-pass and decimation applied to a full-rate signal of the window."""
+        """Return a full-rate signal of the window, low-passed and decimated as the data."""
         return _decimate(signal, self.factor)
 
 
@@ -189,7 +200,7 @@ def _decimate(signal: Array, factor: int) -> Array:
 def prepare(effort_n_m: Array, position_rad: Array, rate_hz: float, *, start: int, stop: int,
             inertia_kg_m2: float, damping_n_m_s_rad: float, crank_radius_m: float,
             decimated_hz: float = 100.0) -> FitData:
-    """The window ``[start, stop)`` of a record, ready to fit (the chain at rest at ``start``)."""
+    """Return the window ``[start, stop)`` of a record, ready to fit (at rest at ``start``)."""
     effort = np.asarray(effort_n_m, dtype=float)
     theta = np.asarray(position_rad, dtype=float)
     d = reflected_torque(effort, theta, rate_hz, inertia_kg_m2=inertia_kg_m2,
@@ -207,8 +218,11 @@ def prepare(effort_n_m: Array, position_rad: Array, rate_hz: float, *, start: in
 
 def model_torque(data: FitData, masses_kg: Array, stiffness_n_m: Array,
                  damping_n_s_m: Array) -> Array:
-    """The reflected torque ``r f_1`` the chain model gives for the measured crank motion,
-    filtered and decimated like the data [N m]."""
+    """
+    Return the reflected torque ``r f_1`` [N m] the chain model gives for the crank motion.
+
+    The measured crank motion drives it; filtered and decimated like the data.
+    """
     a, b, c, d = clamped_chain_system(masses_kg, stiffness_n_m, damping_n_s_m)
     u = np.column_stack([data.x0_m, data.v0_m_s])
     force = simulate_linear(a, b, c, d, u, data.rate_hz)[:, 0]
@@ -304,7 +318,8 @@ class ChainFit:
 
 def refine(data: FitData, masses_kg: Array, stiffness_n_m: Array, damping_n_s_m: Array, *,
            max_iterations: int = 40) -> tuple[Array, Array, Array, Array, Array, float]:
-    """Least squares of the modelled against the measured torque.
+    """
+    Least squares of the modelled against the measured torque.
 
     Returns (m, k, c, nuisance δJ δB, 1-sigma of [log m, log k, log c, δJ, δB], residual RMS).
     """
@@ -333,7 +348,8 @@ def refine(data: FitData, masses_kg: Array, stiffness_n_m: Array, damping_n_s_m:
 
 def clamped_modes(data: FitData, n: int, *, iterations: int = 15,
                   extra_numerator: int = 0, rate_hz: float = 35.0) -> tuple[Array, Array]:
-    """Clamped-base modes [rad/s] and damping ratios of ``d = Z(s) x_0`` (Steiglitz-McBride).
+    """
+    Clamped-base modes [rad/s] and damping ratios of ``d = Z(s) x_0`` (Steiglitz-McBride).
 
     A discrete model ``D(q) d = N(q) x_0`` of order ``2n`` is fitted at the decimated rate; the
     prefilter ``1/D`` of each iteration removes the equation-error bias. The poles are those of
@@ -375,7 +391,7 @@ def clamped_modes(data: FitData, n: int, *, iterations: int = 15,
 
 def default_window_s(slowest_rad_s: float, *, periods: float = 6.0, low: float = 2.0,
                      high: float = 30.0) -> float:
-    """Data after the pulse the fit uses: ``periods`` periods of the slowest mode, clipped."""
+    """Return the data after the pulse the fit uses [s]: ``periods`` of the slowest mode."""
     return float(np.clip(periods * 2.0 * np.pi / slowest_rad_s, low, high))
 
 
@@ -384,7 +400,8 @@ def fit_chain(effort_n_m: Array, position_rad: Array, rate_hz: float, *, n: int,
               damping_n_m_s_rad: float, crank_radius_m: float, window_s: float | None = None,
               lead_s: float = 0.2, band_rad_s: tuple[float, float] = (1.0, 200.0),
               ) -> ChainFit:
-    """Masses, stiffnesses and dampers of an ``n``-mass chain from a motor record.
+    """
+    Masses, stiffnesses and dampers of an ``n``-mass chain from a motor record.
 
     The record must hold the chain at rest up to ``pulse_start − lead_s`` (or its start) and
     an excitation of the crank from ``pulse_start`` to ``pulse_end`` (sample indices); the fit

@@ -1,4 +1,7 @@
-"""Controller gains from the chain model: collocated PID by optimisation over simulated steps.
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Controller gains from the chain model: collocated PID by optimisation over simulated steps.
 
 Method: the step of the target mass is simulated on the chain model itself (the project's own
 closed loop: rig = the model, noise-free, the controller fed the true positions, the drive's
@@ -52,7 +55,8 @@ class TuneSpec:
             elif key == 'step':
                 values['step_m'] = float(value)
             else:
-                raise ValueError(f"--spec: unknown key {key!r}: allowed overshoot, settling, step")
+                raise ValueError(f'--spec: unknown key {key!r}: allowed overshoot, settling, '
+                                 'step')
         return cls(**values)
 
 
@@ -99,7 +103,8 @@ def _configs(model: ChainModel, kp: float, kd: float, target: int, *, noise: boo
 def step_response(model: ChainModel, kp: float, kd: float, spec: TuneSpec, *,
                   target: int | None = None, noise: bool = False, seed: int = 0,
                   feedback: str = 'encoder') -> dict[str, Any]:
-    """Step metrics of the target mass (default: the last) with these gains on ``model``.
+    """
+    Step metrics of the target mass (default: the last) with these gains on ``model``.
 
     ``noise`` and ``feedback='estimate'`` give the full simulation (Kalman estimate, 5 mA
     current noise, 4096 counts/rev); the defaults give the prediction.

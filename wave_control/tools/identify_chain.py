@@ -1,4 +1,7 @@
-"""``identify BAG --fit chain --out chain.yaml``: the whole chain from the motor's own signals.
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+``identify BAG --fit chain --out chain.yaml``: the whole chain from the motor's own signals.
 
 Reads ``motor/joint_states`` (angle, effort = k_tn i) and finds the test pulse in
 ``motor/effort_command`` (or the bag's metadata); the nominal motor (J_mn, B_mn, k_tn, r)
@@ -70,7 +73,7 @@ def fit_bag(bag: Path | str, *, rig_params: str = 'motor_driver.yaml',
 
 
 def chain_model(fit: ChainFit, observer: ObserverConfig, boundary: str) -> ChainModel:
-    """The chain file's model of a fit (with the identification block and uncertainties)."""
+    """Return the chain file's model of a fit (with the identification block and uncertainties)."""
     return ChainModel(
         masses_kg=tuple(_floats(fit.masses_kg)),
         stiffness_n_m=tuple(_floats(fit.stiffness_n_m)),
@@ -93,13 +96,13 @@ def chain_model(fit: ChainFit, observer: ObserverConfig, boundary: str) -> Chain
 
 
 def plant_chain(custom: dict[str, str]) -> dict[str, list[float]] | None:
-    """The simulated plant's chain from a bag's metadata (``simulate`` writes it), or None."""
+    """Return the simulated plant's chain from a bag's metadata (``simulate`` writes it)."""
     text = custom.get('wave_control.plant_chain')
     return json.loads(text) if text else None
 
 
 def summary(fit: ChainFit, truth: dict[str, list[float]] | None = None) -> dict[str, Any]:
-    """The JSON summary: the fit, its uncertainties, and the errors against a known truth."""
+    """Return the JSON summary: the fit, its uncertainties, the errors against a truth."""
     out: dict[str, Any] = {
         'masses_kg': _floats(fit.masses_kg), 'masses_sigma_kg': _floats(fit.masses_sigma_kg),
         'stiffness_n_m': _floats(fit.stiffness_n_m),

@@ -1,4 +1,7 @@
-"""``wave-control tune CHAIN_YAML --out controller.yaml [--spec overshoot=2,settling=fast]``.
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+``wave-control tune CHAIN_YAML --out controller.yaml [--spec overshoot=2,settling=fast]``.
 
 Collocated PID gains (derivative on the motor's velocity) and the wave impedance for a chain
 file, by optimisation over simulated steps of the model (``core/tuning.py``); writes a
@@ -18,7 +21,7 @@ from wave_control.io.chain_file import load_chain
 
 
 def controller_parameters(result: Tuning, masses_kg: list[float]) -> dict[str, Any]:
-    """The ``controller`` parameter document of a tuning."""
+    """Return the ``controller`` parameter document of a tuning."""
     return {'/**/controller': {'ros__parameters': {
         'pid': {'p': result.kp_a_m, 'i': 0.0, 'd': result.kd_a_s_m,
                 'derivative_on': 'actuator_velocity'},

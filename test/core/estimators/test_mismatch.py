@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """Model-mismatch detection by the Kalman filter's innovations (seeded closed-loop runs)."""
 
 from __future__ import annotations
@@ -18,9 +20,12 @@ from wave_control.io.scenario import load_scenario
 
 def moving_run(duration_s: float, *, loads: list[float] | None = None, change_s: float = 0.0,
                seed: int = 0) -> tuple[np.ndarray, InnovationMonitor]:
-    """Recommended closed loop (Kalman + collocated PID) following a 30 mm, 0.4 Hz sine; the
-    rig's loads change at ``change_s`` and the estimator is not told. Returns the per-sample
-    mismatch flags and the monitor."""
+    """
+    Run the recommended closed loop (Kalman + collocated PID) following a 30 mm, 0.4 Hz sine.
+
+    The rig's loads change at ``change_s`` and the estimator is not told. Returns the
+    per-sample mismatch flags and the monitor.
+    """
     scenario = load_scenario('simulate/step_kalman_pid.yaml')
     estimator = PositionEstimator(scenario.estimator)
     kalman = estimator.kalman

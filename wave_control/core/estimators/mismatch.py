@@ -1,4 +1,7 @@
-"""Model-mismatch detection: the Kalman filter's normalised innovation squared (NIS).
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Model-mismatch detection: the Kalman filter's normalised innovation squared (NIS).
 
 With the right model, the innovation ``ν_k = y_k − C x̂_k|k−1`` is white with covariance
 ``S = C P C' + R`` (``P`` the steady-state prediction covariance), so ``ν' S⁻¹ ν`` is χ²
@@ -63,7 +66,7 @@ class InnovationMonitor:
 
     @property
     def mismatch(self) -> bool:
-        """The current window exceeds the bound (a full window only)."""
+        """Return the current window exceeds the bound (a full window only)."""
         return len(self._values) == self.window and self.statistic > self.threshold
 
     def add(self, nis: float) -> bool:
