@@ -15,9 +15,6 @@ import pytest
 
 REPO = Path(__file__).resolve().parents[1]
 PATHS = ('wave_control', 'test', 'launch', 'setup.py')
-# Being rewritten by the integrator in this session (issue 17 items 2 and 5): lint them once
-# that has landed, then empty this list.
-PENDING = ('wave_control/nodes/_params.py', 'wave_control/nodes/motor_driver.py')
 
 
 @pytest.mark.flake8
@@ -25,5 +22,5 @@ PENDING = ('wave_control/nodes/_params.py', 'wave_control/nodes/motor_driver.py'
 def test_flake8(monkeypatch):
     monkeypatch.chdir(REPO)  # ament_flake8 walks the working directory for AMENT_IGNORE
     rc, errors = main_with_errors(argv=['--config', str(REPO / 'test' / 'ament_flake8.ini'),
-                                        *PATHS, '--exclude', *PENDING])
+                                        *PATHS])
     assert rc == 0, f'Found {len(errors)} code style errors / warnings:\n' + '\n'.join(errors)

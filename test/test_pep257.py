@@ -11,14 +11,11 @@ import pytest
 
 REPO = Path(__file__).resolve().parents[1]
 PATHS = ('wave_control', 'test', 'launch', 'setup.py')
-# Being rewritten by the integrator in this session (issue 17 items 2 and 5): lint them once
-# that has landed, then empty this list.
-PENDING = ('wave_control/nodes/_params.py', 'wave_control/nodes/motor_driver.py')
 
 
 @pytest.mark.linter
 @pytest.mark.pep257
 def test_pep257(monkeypatch):
     monkeypatch.chdir(REPO)
-    rc = main(argv=[*PATHS, '--exclude', *PENDING])
+    rc = main(argv=[*PATHS])
     assert rc == 0, 'Found code style errors / warnings'

@@ -104,6 +104,11 @@ class SafeBagWriter:
         if time.monotonic() - self._last_flush >= self.flush_period_s:
             self.flush()
 
+    def flush_if_due(self) -> None:
+        """Flush if the flush period has passed since the last one (call from a timer)."""
+        if time.monotonic() - self._last_flush >= self.flush_period_s:
+            self.flush()
+
     def flush(self) -> None:
         """Make everything written so far survive a SIGKILL."""
         storage = self._writer.storage
@@ -172,6 +177,19 @@ def _parse_qos(text: str) -> list[Qos]:
         return parse_qos(text)
     except Exception:  # a damaged or foreign QoS text: the messages matter more
         return []
+
+
+def read_so_far(bag: Path | str, topic: str) -> list[tuple[int, bytes]]:
+    """
+    Return (receive time [ns], raw CDR) of every message of ``topic`` already on disk in ``bag``.
+
+    Reads a bag that is still being written (what its writer has flushed), mcap or sqlite3,
+    its files in order.
+    """
+    files = storage_files(Path(bag))
+    reader = _sqlite_messages if files and files[0].suffix == '.db3' else _mcap_messages
+    return [(timestamp, data) for path in files
+            for name, _type, _def, timestamp, data in reader(path) if name == topic]
 
 
 def recover(bag: Path | str, out: Path | str | None = None) -> dict[str, Any]:

@@ -38,6 +38,11 @@ from wave_control.core.controller import (
     CONTROLLER_PARAMS,
     ControllerConfig,
 )
+from wave_control.core.delay import (
+    DelayCompensationConfig,
+    DelayCompensator,
+    split_delay_params,
+)
 from wave_control.core.errors import ParameterError
 from wave_control.core.pairing import StampPairer
 from wave_control.io.topics import (
@@ -87,6 +92,9 @@ class ControllerNode(BusNode):
         self.controller = Controller(config)
         self._estimator_fingerprint: str | None = None
         self._fingerprint_warned = ''
+        self._delay_values = split_delay_params(values)[1]
+        self.compensator = DelayCompensator(DelayCompensationConfig.from_params(
+            self._delay_values), 1.0 / values['rate_hz'])
         self.done = False
         self.reference_m = values['reference_m']
         self._hold_needs_estimate = values['hold_needs_estimate']
@@ -133,9 +141,15 @@ class ControllerNode(BusNode):
             raise ParameterError(
                 f"parameter 'chain.masses_kg' must keep {self._n_masses} entries at run time "
                 '(restart the node for another chain)')
+        delay = split_delay_params(changes)[1]
+        delay_values = {**self._delay_values, **delay}
+        compensation = DelayCompensationConfig.from_params(delay_values) if delay else None
 
         def apply() -> None:
             self.controller.configure(config)
+            if compensation is not None:
+                self._delay_values = delay_values
+                self.compensator.configure(compensation)
             self._values = values
             self._chain = source
             if 'max_gap_s' in changes:
@@ -220,9 +234,12 @@ class ControllerNode(BusNode):
             position, velocity, tau_hat = observed
             if self.controller.config.mode == 'hold':  # the hold loop uses the motor alone
                 positions, velocities = [0.0] * len(positions), [0.0] * len(velocities)
-            torque = self.controller.update(ControlInput(
-                stamp * 1e-9, position, velocity, tau_hat, positions, velocities,
-                self.reference_m))
+            sample = ControlInput(stamp * 1e-9, position, velocity, tau_hat, positions,
+                                  velocities, self.reference_m)
+            compensator = self.compensator
+            torque = self.controller.update(
+                compensator.predict(sample) if compensator.enabled else sample)
+            compensator.sent(torque)
         self._command.data = [torque]
         self._command.layout.dim[0].label = stamp_label(stamp)
         self._command_pub.publish(self._command)
