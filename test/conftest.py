@@ -92,7 +92,8 @@ def start_node(tmp_path: Path) -> Iterator[Callable[..., NodeProcess]]:
 class Probe(ToolNode):
     """An in-test rclpy node with its own context and executor, spun on demand (a tool's)."""
 
-    def spin_until(self, done: Callable[[], bool], timeout: float) -> bool:  # type: ignore[override]
+    def spin_until(self, done: Callable[[], bool],  # type: ignore[override]
+                   timeout: float) -> bool:
         """Spin until ``done()`` or ``timeout`` seconds; returns ``done()``."""
         deadline = time.monotonic() + timeout
         while not done() and time.monotonic() < deadline:

@@ -256,8 +256,8 @@ def build_parser() -> argparse.ArgumentParser:
                      'above); 0 = the normal scheduler')
     ben.add_argument('--recorder', choices=('none', 'process', 'inprocess'), default='none',
                      help='record the graph runs too: a bag_recorder process, or inside '
-                     'composed (composed --record); with --experiment: the realtime run\'s '
-                     'recorder (default: the experiment\'s)')
+                     "composed (composed --record); with --experiment: the realtime run's "
+                     "recorder (default: the experiment's)")
     ben.add_argument('--experiment', default='', metavar='FILE',
                      help='instead: run this experiment in realtime and in lockstep and print '
                      'their loop, CPU, step and estimation figures side by side')

@@ -1,3 +1,5 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
 """Transport delay in batch and the controller's delay compensation (core/delay.py)."""
 
 from __future__ import annotations

@@ -102,8 +102,11 @@ SAMPLE_TOPICS = ('/motor/joint_states', '/encoders/joint_states', '/observer/joi
 
 
 def test_inprocess_recording_gives_the_separate_recorders_bag(start_node, probe, tmp_path):
-    """``composed --record`` and a ``bag_recorder`` process record the same lockstep run:
-    the same topics, every sample in both, no gaps."""
+    """
+    Record one lockstep run with ``composed --record`` and with a ``bag_recorder`` process.
+
+    The same topics, every sample in both, no gaps.
+    """
     from rosbags.rosbag2 import Reader
 
     from wave_control.io.bag import read_bag

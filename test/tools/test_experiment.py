@@ -67,8 +67,12 @@ def test_lockstep_experiment_equals_simulate(runs):
 
 
 def test_lockstep_experiment_on_the_composed_graph_gives_the_same_series(runs):
-    """The four control nodes in one ``composed`` process, the same file in lockstep: the same
-    bag as the separate processes (through ``simulate``'s, which equals theirs), to round-off."""
+    """
+    Run the four control nodes in one ``composed`` process, the same file in lockstep.
+
+    The same bag as the separate processes (through ``simulate``'s, which equals theirs), to
+    round-off.
+    """
     root, _ = runs
     result = _cli('experiment', str(root / 'short.yaml'), '--graph', 'composed', '--out',
                   str(root / 'composed'), '--no-progress')

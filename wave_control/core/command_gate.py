@@ -24,7 +24,8 @@ COUNTERS = ('commands', 'rejected_nan', 'rejected_inf', 'rejected_length',
 
 @dataclass(frozen=True)
 class Verdict:
-    """What :meth:`CommandGate.accept` made of a command.
+    """
+    What :meth:`CommandGate.accept` made of a command.
 
     ``value`` is the torque [N m] to apply (None: rejected, or a late lockstep answer that is
     only counted); ``reason`` says why it was rejected or zeroed ('' otherwise); ``answered``

@@ -1,4 +1,7 @@
-"""Transport delay between the controller and the drive, and its compensation.
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Transport delay between the controller and the drive, and its compensation.
 
 :class:`TransportDelay` is the delay in a simulation: the command answering sample ``k``
 (computed at ``t_k``) reaches the drive ``transport_delay_periods`` + a seeded jitter
@@ -44,7 +47,7 @@ DELAY_COMPENSATION_PARAMS: tuple[ParamSpec, ...] = (
 
 
 def split_delay_params(values: Mapping[str, Any]) -> tuple[dict[str, Any], dict[str, Any]]:
-    """(the other parameters, the ``delay_compensation.*`` ones) of a flat mapping."""
+    """Split a flat mapping into (the other parameters, the ``delay_compensation.*`` ones)."""
     rest = {k: v for k, v in values.items() if not k.startswith('delay_compensation.')}
     return rest, {k: v for k, v in values.items() if k.startswith('delay_compensation.')}
 
@@ -77,17 +80,17 @@ class DelayCompensator:
         self.configure(config)
 
     def configure(self, config: DelayCompensationConfig) -> None:
-        """New settings from the next sample (the commands in flight are kept)."""
+        """Take new settings from the next sample (the commands in flight are kept)."""
         self.config = config
         self._sent = deque(self._sent, maxlen=max(1, math.ceil(config.periods)))
 
     @property
     def enabled(self) -> bool:
-        """False when the horizon is 0 (inputs pass unchanged)."""
+        """Tell whether the horizon is above 0 (at 0 inputs pass unchanged)."""
         return self.config.periods > 0.0
 
     def predict(self, sample: ControlInput) -> ControlInput:
-        """The sample as it will be when the command now computed acts."""
+        """Return the sample as it will be when the command now computed acts."""
         c = self.config
         if c.periods <= 0.0:
             return sample
@@ -115,13 +118,13 @@ class DelayCompensator:
             omega += acceleration * h
         positions = sample.positions_m
         if c.chain:
-            positions = [x + v * horizon for x, v in zip(positions, sample.velocities_m_s,
-                                                          strict=True)]
+            positions = [x + v * horizon
+                         for x, v in zip(positions, sample.velocities_m_s, strict=True)]
         return sample._replace(motor_position_rad=theta, motor_velocity_rad_s=omega,
                                positions_m=positions)
 
     def sent(self, command_n_m: float) -> None:
-        """Remember the command just sent (it is in flight for the next ``periods``)."""
+        """Remember the command just sent: in flight for the next ``periods``."""
         self._sent.append(command_n_m)
 
 
@@ -139,7 +142,7 @@ class TransportDelay:
         self.dropped = 0
 
     def push(self, k: int, command_n_m: float) -> None:
-        """The command answering sample ``k`` leaves the controller at ``t_k``."""
+        """Queue the command answering sample ``k``; it leaves the controller at ``t_k``."""
         jitter = self._random.uniform(0.0, self.jitter_periods) if self.jitter_periods else 0.0
         heapq.heappush(self._pending, (k + self.delay_periods + jitter, k, command_n_m))
 

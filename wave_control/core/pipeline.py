@@ -32,7 +32,8 @@ control paths never use it."""
 def run_pipeline(rig: Rig, count: int, command: CommandFn,
                  observer: TorqueObserver | None = None,
                  delay: TransportDelay | None = None) -> RunRecord:
-    """Run ``count`` samples; returns every signal as arrays.
+    """
+    Run ``count`` samples; returns every signal as arrays.
 
     ``delay``: the commands reach the rig late (:class:`~wave_control.core.delay.TransportDelay`);
     the record keeps the commands as computed.

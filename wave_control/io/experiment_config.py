@@ -72,12 +72,12 @@ class ExperimentConfig:
 
     @property
     def chosen_graph(self) -> str:
-        """The graph this run uses (the file's, or the mode's default)."""
+        """Return the graph this run uses (the file's, or the mode's default)."""
         return self.graph or ('composed' if self.mode == 'realtime' else 'processes')
 
     @property
     def chosen_recorder(self) -> str:
-        """The recorder this run uses (the file's, or the default of its graph and mode)."""
+        """Return the recorder this run uses (the file's, or the default of its graph and mode)."""
         if self.recorder:
             return self.recorder
         return 'process'

@@ -1,4 +1,7 @@
-"""Recording inside ``composed`` (``composed --record``): the same bag, no second process.
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+Recording inside ``composed`` (``composed --record``): the same bag, no second process.
 
 A node named ``bag_recorder`` with the recorder's parameters (``NODE_SPECS['bag_recorder']``) that
 subscribes nothing the process already has: every contract topic that a node of this process
@@ -49,7 +52,8 @@ WRITER_PERIOD_S = 0.02
 
 
 def joint_state_cdr_size(raw: bytes) -> int:
-    """The exact CDR size of a serialised sensor_msgs/JointState.
+    """
+    Return the exact CDR size of a serialised sensor_msgs/JointState.
 
     ``rclpy.serialization.serialize_message`` aligns an empty float64 sequence at the end of
     the message to 8 bytes; the DDS wire and rosbags do not, and rosbags refuses the longer

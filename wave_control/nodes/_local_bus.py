@@ -123,13 +123,16 @@ class LocalBus:
         return LocalSubscription(self, topic)
 
     def taps_of(self, topic: str | None) -> list[Callable[[Any], None]]:
-        """The taps of ``topic`` (a list that :meth:`add_tap` extends)."""
+        """Return the taps of ``topic`` (a list that :meth:`add_tap` extends)."""
         return self._taps[topic] if topic is not None else []
 
     def add_tap(self, topic: str, callback: Callable[[Any], None]) -> None:
-        """Call ``callback(msg)`` for every message an in-process node publishes on ``topic``
-        (any topic, on the bus or not), synchronously in ``publish``; it must not keep
-        ``msg`` (publishers reuse it) and must return at once (an in-process recorder)."""
+        """
+        Call ``callback(msg)`` for every message an in-process node publishes on ``topic``.
+
+        Any topic, on the bus or not, synchronously in ``publish``; it must not keep ``msg``
+        (publishers reuse it) and must return at once (an in-process recorder).
+        """
         self._taps[topic].append(callback)
 
     def published_topics(self) -> set[str]:

@@ -327,8 +327,11 @@ def table(results: dict[str, Any]) -> str:
 def experiment_comparison(path: str, out: Path, *, realtime_priority: int = 0,
                           recorder: str | None = None, graph: str | None = None,
                           ) -> dict[str, Any]:
-    """The experiment file in realtime and in lockstep (each on its default graph, unless
-    ``graph``); their loop, CPU, step and estimation figures side by side.
+    """
+    Run the experiment file in realtime and in lockstep, figures side by side.
+
+    Each runs on its default graph, unless ``graph``; their loop, CPU, step and estimation
+    figures are compared.
 
     Written to ``out/experiment.json``; :func:`experiment_table` prints it.
     """

@@ -1,4 +1,7 @@
-"""``python -m wave_control delay-table``: what a transport delay does to the loops, in batch.
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+``python -m wave_control delay-table``: what a transport delay does to the loops, in batch.
 
 For each delay (in sample periods, with a seeded jitter if asked) the recommended controller
 (Kalman estimate of ``mass_3``, PID with the derivative on the motor's velocity, a 50 mm step)
@@ -42,7 +45,7 @@ def _scenario(controller: dict[str, Any], duration_s: float, delay: float, jitte
 
 def step_row(delay: float, jitter: float, compensate: bool, seed: int = 1,
              duration_s: float = 6.0) -> dict[str, Any]:
-    """The recommended controller's step under the delay."""
+    """Return the recommended controller's step under the delay."""
     scenario = _scenario({'mode': 'pid', 'target_mass': 3,
                           'pid': {'derivative_on': 'actuator_velocity'}}, duration_s, delay,
                          jitter, compensate, seed, [[STEP_S, STEP_M]])
@@ -61,7 +64,7 @@ def step_row(delay: float, jitter: float, compensate: bool, seed: int = 1,
 
 def hold_row(delay: float, jitter: float, compensate: bool, seed: int = 1,
              duration_s: float = 3.0) -> dict[str, Any]:
-    """The hold loop after the impulse-test pulse, under the delay."""
+    """Return the hold loop after the impulse-test pulse, under the delay."""
     scenario = _scenario(HOLD, duration_s, delay, jitter, compensate, seed)
     closed = run_closed(scenario)
     t, theta = closed.run.time_s, closed.run.motor_position_rad
@@ -93,7 +96,7 @@ def delay_table(delays: list[float], *, jitter: float = 0.0, seed: int = 1) -> d
 
 
 def format_table(result: dict[str, Any]) -> str:
-    """A Markdown table of :func:`delay_table`'s result."""
+    """Return a Markdown table of :func:`delay_table`'s result."""
     def step(cell: dict[str, Any]) -> str:
         if not cell['stable'] and 'overshoot_percent' not in cell:
             return 'unstable | — | —'

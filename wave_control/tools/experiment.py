@@ -143,7 +143,8 @@ class Graph:
 
 
 class Conductor(ToolNode):
-    """The experiment's own ROS node: follows the driver's /diagnostics, sets parameters.
+    """
+    The experiment's own ROS node: follows the driver's /diagnostics, sets parameters.
 
     It subscribes no sample topic: where the run is, and how it is going, is what the driver
     says about itself.
@@ -198,7 +199,8 @@ class Conductor(ToolNode):
 
     def impulse_record(self, bag: Path, until_s: float, *, exact: bool,
                        timeout_s: float = 10.0) -> np.ndarray:
-        """τ̂ of the samples stamped before ``until_s``, read from the bag being written.
+        """
+        τ̂ of the samples stamped before ``until_s``, read from the bag being written.
 
         Waits (up to ``timeout_s``) until the recorder has the last of them on disk. With
         ``exact``, every sample must be there.
@@ -236,7 +238,6 @@ class Conductor(ToolNode):
                                   'impulse-test samples (see logs/bag_recorder.log)')
         return np.array([value for _, value in rows])
 
-
     def connect(self, node: str) -> Any:
         """Return the parameter client of ``node``, its service found (call before the run)."""
         client = self.parameter_client(node)
@@ -262,7 +263,7 @@ CONTRACT_EDGES = (  # topic, publishers, subscriptions (the recorder included): 
 
 
 def _graph_matched(conductor: Conductor, graph: str) -> bool:
-    """The topics matched as this graph needs them (composed: its path is in-process)."""
+    """Return the topics matched as this graph needs them (composed: its path is in-process)."""
     node = conductor.node
     edges = CONTRACT_EDGES if graph == 'processes' else ()
     return node.count_subscribers('/controller/reference') >= 2 and all(
@@ -346,7 +347,8 @@ def _realtime_figures(conductor: Conductor, rate_hz: float) -> dict[str, Any]:
 def run_experiment(config_path: Path | str, out_dir: Path | str, *, mode: str | None = None,
                    graph: str | None = None, recorder: str | None = None,
                    realtime_priority: int = 0, progress: bool = True) -> dict[str, Any]:
-    """Run an experiment file on a live graph; returns the analysis metrics.
+    """
+    Run an experiment file on a live graph; returns the analysis metrics.
 
     ``mode``, ``graph`` and ``recorder`` override the file's; ``realtime_priority`` > 0 puts
     the control nodes on SCHED_FIFO at that priority (the driver one above).
@@ -486,7 +488,8 @@ def run_experiment(config_path: Path | str, out_dir: Path | str, *, mode: str | 
 
 def run_repeated(config_path: Path | str, out_dir: Path | str, repeat: int, **options: Any,
                  ) -> dict[str, Any]:
-    """Run an experiment ``repeat`` times (``OUT/run_NN``); count and tabulate completions.
+    """
+    Run an experiment ``repeat`` times (``OUT/run_NN``); count and tabulate completions.
 
     A run that fails is recorded with its reason and the next one starts. Writes
     ``OUT/repeat.json``; returns ``completed``, ``runs`` and a plain-text ``table``.

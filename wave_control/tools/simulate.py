@@ -77,7 +77,7 @@ def run(scenario: Scenario) -> RunRecord:
 
 
 def transport_delay(scenario: Scenario) -> TransportDelay | None:
-    """The scenario's command delay (``simulate.transport_delay_periods``, ``jitter_periods``)."""
+    """Return the scenario's command delay (``transport_delay_periods``, ``jitter_periods``)."""
     if not scenario.transport_delay_periods and not scenario.jitter_periods:
         return None
     return TransportDelay(scenario.transport_delay_periods, scenario.jitter_periods,
