@@ -28,10 +28,10 @@ import threading
 import time
 from typing import Any
 
-from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.serialization import serialize_message
 
 from wave_control.io.recording import RecordingError, SafeBagWriter
+from wave_control.nodes import _qos as qos
 from wave_control.nodes._diagnostics import Diagnostics, ERROR, OK
 from wave_control.nodes._local_bus import BusNode, LocalBus
 from wave_control.nodes._params import declare
@@ -102,7 +102,6 @@ class InProcessRecorderNode(BusNode):
         self._error = ''
         wanted = [t.strip() for t in self.values['topics'].split(',') if t.strip()]
         local = bus.published_topics()
-        qos = QoSProfile(depth=self.values['queue_depth'], reliability=ReliabilityPolicy.RELIABLE)
         for topic in wanted or list(CONTRACT_TOPICS):
             msgtype = CONTRACT_TOPICS.get(topic) or CONTRACT_TOPICS.get(topic.lstrip('/'))
             if msgtype is None:
@@ -115,10 +114,10 @@ class InProcessRecorderNode(BusNode):
                 bus.add_tap(resolved, lambda msg, t=resolved: self._queue.append(
                     (t, serialize_message(msg), time.time_ns())))
             else:  # published elsewhere (the experiment's reference): over DDS, raw
-                self.create_subscription(
-                    message_class(msgtype), topic,
+                qos.subscription(
+                    self, message_class(msgtype), topic,
                     lambda raw, t=resolved: self._queue.append((t, raw, time.time_ns())),
-                    qos, raw=True)
+                    self.values['queue_depth'], raw=True)
         self._diagnostics = Diagnostics(self)
         self.create_timer(1.0, self._publish_diagnostics)
         self._stop = threading.Event()
