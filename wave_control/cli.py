@@ -53,6 +53,21 @@ def _check(args: argparse.Namespace) -> int:
     return 0
 
 
+def _live(args: argparse.Namespace) -> int:
+    from wave_control.tools.live import live, LiveOptions, TOPICS
+
+    if args.speed <= 0 or args.rate_hz < 0:
+        raise WaveControlError('--speed must be > 0 and --rate-hz >= 0')
+    topics = tuple(t.strip() for t in args.topics.split(',') if t.strip())
+    unknown = [t for t in topics if t not in TOPICS]
+    if unknown:
+        raise WaveControlError(f'--topics: unknown {unknown}; allowed {sorted(TOPICS)}')
+    return live(LiveOptions(host=args.host, port=args.port, rate_hz=args.rate_hz,
+                            namespace=args.namespace, bag=args.bag, speed=args.speed,
+                            paused=args.paused, wait_for_client=not args.no_wait,
+                            duration_s=args.duration, topics=topics))
+
+
 def _recover(args: argparse.Namespace) -> int:
     from wave_control.io.recording import recover
 
@@ -68,7 +83,8 @@ def _analyze(args: argparse.Namespace) -> int:
     from wave_control.tools.analyze import analyze
 
     metrics = analyze(args.bag, args.out, rig_params=args.rig_params, mass=args.mass,
-                      namespace=args.namespace, identification=args.identification)
+                      namespace=args.namespace, identification=args.identification,
+                      observer_params=args.observer_params, bode=args.bode)
     print(summary_table(metrics))
     print(f'report: {args.out}/report.md')
     return 0
@@ -148,7 +164,7 @@ def _bench(args: argparse.Namespace) -> int:
     rates = [float(r) for r in args.rates.split(',')]
     print(table(bench(duration_s=args.duration, rates=rates, out=Path(args.out),
                       realtime_priority=args.realtime_priority, runs=args.runs,
-                      recorder=args.recorder)))
+                      recorder=args.recorder, with_live=args.with_live)))
     print(f'wrote {args.out}/bench.json')
     return 0
 
@@ -221,6 +237,10 @@ def build_parser() -> argparse.ArgumentParser:
     ana.add_argument('--namespace', default='/', help='namespace of the recorded topics')
     ana.add_argument('--identification', default=None,
                      help='JSON written by identify (adds fig 6 and its metrics)')
+    ana.add_argument('--observer-params', default='torque_observer.yaml',
+                     help="the observer's parameters (for the modelled τ̂ response)")
+    ana.add_argument('--bode', action=argparse.BooleanOptionalAction, default=None,
+                     help='draw the frequency response (default: for open-loop and hold runs)')
     ana.set_defaults(run=_analyze)
     exp = commands.add_parser('experiment', help='the whole graph, one process per node')
     exp.add_argument('config', help='experiment YAML (a path or a name in config/)')
@@ -261,6 +281,8 @@ def build_parser() -> argparse.ArgumentParser:
     ben.add_argument('--experiment', default='', metavar='FILE',
                      help='instead: run this experiment in realtime and in lockstep and print '
                      'their loop, CPU, step and estimation figures side by side')
+    ben.add_argument('--with-live', action='store_true',
+                     help='run `live` and a WebSocket client beside the graph')
     ben.set_defaults(run=_bench)
     dly = commands.add_parser('delay-table', help='transport delay vs overshoot, settling '
                               'and the hold loop, with and without compensation (batch)')
@@ -290,6 +312,22 @@ def build_parser() -> argparse.ArgumentParser:
     rec.add_argument('bag', help='the damaged rosbag2 folder')
     rec.add_argument('--out', default=None, help='new bag folder (default BAG_recovered)')
     rec.set_defaults(run=_recover)
+    liv = commands.add_parser('live', help='serve the graph (or a bag) to Foxglove over '
+                                           'WebSocket')
+    liv.add_argument('--bag', default=None, help='replay this rosbag2 instead of the graph')
+    liv.add_argument('--host', default='127.0.0.1', help='address to listen on')
+    liv.add_argument('--port', type=int, default=8765, help='port (0: any free one, printed)')
+    liv.add_argument('--rate-hz', type=float, default=100.0,
+                     help='at most this many messages a second per topic (0: all)')
+    liv.add_argument('--speed', type=float, default=1.0, help='replay speed (x recorded)')
+    liv.add_argument('--paused', action='store_true', help='replay: wait for Play in Foxglove')
+    liv.add_argument('--no-wait', action='store_true',
+                     help='replay: start at once, not at the first subscription')
+    liv.add_argument('--duration', type=float, default=None, help='live: stop after seconds')
+    liv.add_argument('--namespace', default='/', help='namespace of the topics')
+    liv.add_argument('--topics', default='',
+                     help='live: comma-separated topics to serve (default: every contract one)')
+    liv.set_defaults(run=_live)
     return parser
 
 

@@ -86,7 +86,7 @@ class DelayCompensator:
 
     @property
     def enabled(self) -> bool:
-        """Tell whether the horizon is above 0 (at 0 inputs pass unchanged)."""
+        """Tell whether the horizon is above 0 (else inputs pass unchanged)."""
         return self.config.periods > 0.0
 
     def predict(self, sample: ControlInput) -> ControlInput:
@@ -124,7 +124,7 @@ class DelayCompensator:
                                positions_m=positions)
 
     def sent(self, command_n_m: float) -> None:
-        """Remember the command just sent: in flight for the next ``periods``."""
+        """Remember a command just sent: in flight for the next ``periods`` periods."""
         self._sent.append(command_n_m)
 
 
@@ -142,7 +142,7 @@ class TransportDelay:
         self.dropped = 0
 
     def push(self, k: int, command_n_m: float) -> None:
-        """Queue the command answering sample ``k``; it leaves the controller at ``t_k``."""
+        """Return the command answering sample ``k`` leaves the controller at ``t_k``."""
         jitter = self._random.uniform(0.0, self.jitter_periods) if self.jitter_periods else 0.0
         heapq.heappush(self._pending, (k + self.delay_periods + jitter, k, command_n_m))
 

@@ -16,6 +16,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from wave_control.core.controller import ControlInput, Controller
+from wave_control.core.controller_state import STATE_NAMES
 from wave_control.core.delay import DelayCompensator, TransportDelay
 from wave_control.core.estimators import PositionEstimator
 from wave_control.core.observer import TorqueObserver
@@ -23,7 +24,8 @@ from wave_control.core.record import RunRecord
 from wave_control.core.rig import MotorSample, Rig, TruthSample
 
 CommandFn = Callable[[int, MotorSample, TruthSample, float], float]
-"""``(sample index, motor sample, truth, τ̂_ref or NaN) → torque command [N m]``.
+"""
+``(sample index, motor sample, truth, τ̂_ref or NaN) → torque command [N m]``.
 
 The truth (verification encoders) is there for baselines and logging; the estimation and
 control paths never use it."""
@@ -87,6 +89,8 @@ class ClosedLoopRecord:
     components_n_m: np.ndarray
     reference_m: np.ndarray
     phase: list[str]
+    controller_state: np.ndarray | None = None
+    """One row of :class:`~wave_control.core.controller_state.ControllerTerms` a sample."""
 
 
 @dataclass(frozen=True)
@@ -132,6 +136,7 @@ def run_closed_loop(rig: Rig, count: int, *, observer: TorqueObserver,
     components = np.zeros((count, n))
     references = np.zeros(count)
     phases: list[str] = []
+    states = np.full((count, len(STATE_NAMES)), np.nan)
     changes = sorted(load_changes, key=lambda c: c.time_s)
 
     def command(k: int, motor: MotorSample, truth: TruthSample, tau_hat: float) -> float:
@@ -157,8 +162,10 @@ def run_closed_loop(rig: Rig, count: int, *, observer: TorqueObserver,
         if compensator is not None:
             compensator.sent(torque)
         phases.append(controller.phase)
+        if controller.terms is not None:
+            states[k] = controller.terms
         return torque
 
     record = run_pipeline(rig, count, command, observer, delay)
     return ClosedLoopRecord(record, estimates, estimate_velocities, components, references,
-                            phases)
+                            phases, states)

@@ -5,7 +5,10 @@
 
 Subscribes ``estimator/joint_states`` and ``observer/joint_states`` (paired by stamp) and
 ``controller/reference`` (``[x_ref]`` m); publishes ``motor/effort_command`` (``[τ]`` N m,
-``layout.dim[0].label = stamp=<ns>`` of the sample it answers) and ``/diagnostics``. In mode
+``layout.dim[0].label = stamp=<ns>`` of the sample it answers), ``controller/state`` (a
+JointState stamped with that sample: the entries of
+:data:`~wave_control.core.controller_state.STATE_NAMES` in ``position``, published after the
+command) and ``/diagnostics``. In mode
 ``hold`` it still waits for the estimate (``hold_needs_estimate``), so that in lockstep the
 estimator stays in the loop. It never subscribes to ``encoders/…``.
 
@@ -38,6 +41,7 @@ from wave_control.core.controller import (
     CONTROLLER_PARAMS,
     ControllerConfig,
 )
+from wave_control.core.controller_state import STATE_NAMES, terms
 from wave_control.core.delay import (
     DelayCompensationConfig,
     DelayCompensator,
@@ -46,6 +50,7 @@ from wave_control.core.delay import (
 from wave_control.core.errors import ParameterError
 from wave_control.core.pairing import StampPairer
 from wave_control.io.topics import (
+    CONTROLLER_STATE,
     DIAGNOSTICS,
     EFFORT_COMMAND,
     ESTIMATOR_STATES,
@@ -116,6 +121,9 @@ class ControllerNode(BusNode):
         qos.subscription(self, DiagnosticArray, DIAGNOSTICS, self._on_diagnostics, 10)
         self._command = Float64MultiArray(data=[0.0])
         self._command.layout.dim = [MultiArrayDimension(label='', size=1, stride=1)]
+        self._state_pub = (self.create_publisher(JointState, CONTROLLER_STATE, qos)
+                           if values['publish_state'] else None)
+        self._state = JointState(name=list(STATE_NAMES))
         self._diagnostics = Diagnostics(self)
         self._error_text = ''
         self._seen = (0, 0)  # (observer samples, commands) at the last diagnostics
@@ -224,6 +232,7 @@ class ControllerNode(BusNode):
     def _answer(self, stamp: int, observed: tuple[float, float, float],
                 estimate: tuple[list[float], list[float]]) -> None:
         positions, velocities = estimate
+        torque_from_controller = False
         if not all(math.isfinite(v) for v in (*positions, *velocities)):
             torque = 0.0
             self.counters['zero_torque_nonfinite'] += 1
@@ -240,10 +249,20 @@ class ControllerNode(BusNode):
             torque = self.controller.update(
                 compensator.predict(sample) if compensator.enabled else sample)
             compensator.sent(torque)
+            torque_from_controller = True
         self._command.data = [torque]
         self._command.layout.dim[0].label = stamp_label(stamp)
         self._command_pub.publish(self._command)
         self.counters['commands'] += 1
+        if self._state_pub is not None:
+            state = self.controller.terms if torque_from_controller else None
+            if state is None:
+                state = terms(self._values['mode'], self.controller.phase, self.reference_m,
+                              math.nan, 0.0, 0.0, 0.0, 0.0, torque)
+            self._state.header.stamp.sec, self._state.header.stamp.nanosec = divmod(
+                stamp, 1_000_000_000)
+            self._state.position = list(state)
+            self._state_pub.publish(self._state)
 
     def _publish_diagnostics(self) -> None:
         values: dict[str, object] = dict(self.counters)

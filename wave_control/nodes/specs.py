@@ -82,6 +82,8 @@ CONTROLLER_NODE_PARAMS: tuple[ParamSpec, ...] = (
     ParamSpec(name='hold_needs_estimate', default=True,
               description='in mode hold also wait for the estimate (keeps the estimator in '
                           'the lockstep loop); false: answer the observer alone'),
+    ParamSpec(name='publish_state', default=True,
+              description='publish controller/state (the terms of every command)'),
     *PAIRING_PARAMS,
 )
 

@@ -21,12 +21,15 @@ import os
 from pathlib import Path
 import re
 import subprocess
+import sys
+import threading
 import time
 from typing import Any
 
 import numpy as np
 import yaml
 
+from wave_control.io.topics import absolute, DIAGNOSTICS, EFFORT_COMMAND, MOTOR_STATES
 from wave_control.io.yaml_params import ros_parameter_file
 from wave_control.nodes._realtime import make_realtime
 from wave_control.tools._ros import private_domain, ToolNode
@@ -47,9 +50,13 @@ def _cpu_seconds(pid: int) -> float | None:
 
 
 def graph_run(*, composed: bool, rate_hz: float, duration_s: float, out: Path,
-              realtime_priority: int = 0, recorder: str = 'none') -> dict[str, Any]:
+              realtime_priority: int = 0, recorder: str = 'none',
+              with_live: bool = False) -> dict[str, Any]:
     """
     One run of the live graph; returns its loop figures.
+
+    ``with_live``: ``wave-control live`` runs beside the graph, with a WebSocket client (a
+    thread of the bench) subscribed to every topic it serves.
 
     ``realtime_priority`` > 0: every node (and the bench's own listener) on SCHED_FIFO at
     that priority, the driver one above it so its clock preempts the pipeline.
@@ -92,21 +99,25 @@ def graph_run(*, composed: bool, rate_hz: float, duration_s: float, out: Path,
     stamps: list[int] = []
     latencies: list[float] = []
     qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
-    node.create_subscription(JointState, 'motor/joint_states', lambda m: stamps.append(
+    node.create_subscription(JointState, MOTOR_STATES, lambda m: stamps.append(
         m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec), qos)
 
     def on_command(msg: Float64MultiArray) -> None:
         if msg.layout.dim and msg.layout.dim[0].label.startswith('stamp='):
             latencies.append(node.get_clock().now().nanoseconds - int(msg.layout.dim[0].label[6:]))
 
-    commands = node.create_subscription(Float64MultiArray, 'motor/effort_command', on_command,
+    commands = node.create_subscription(Float64MultiArray, EFFORT_COMMAND, on_command,
                                         qos)
     processes: dict[str, subprocess.Popen] = {}
     names = ('composed',) if composed else NODES
     if recorder == 'process':
         names = ('bag_recorder', *names)
     cpu: dict[str, float] = {}
+    watched: dict[str, int] = {}
+    stop_watch = threading.Event()
     try:
+        if with_live:
+            processes['live'] = _start_live(out, env, stop_watch, watched)
         for name in names:
             log = open(out / f'{name}.log', 'wb')  # noqa: SIM115 - closed with the process
             extra = ['--record'] if name == 'composed' and recorder == 'inprocess' else []
@@ -116,14 +127,14 @@ def graph_run(*, composed: bool, rate_hz: float, duration_s: float, out: Path,
             if name == 'bag_recorder':  # up before the graph, as experiment starts it
                 wait_until = time.monotonic() + 30.0
                 while time.monotonic() < wait_until and \
-                        node.count_publishers('/diagnostics') == 0:
+                        node.count_publishers(DIAGNOSTICS) == 0:
                     spinner.spin_once(timeout_sec=0.05)
             if not composed and name == 'controller':
                 # the consumers up and heard before the driver starts
                 wait_until = time.monotonic() + 30.0
                 while time.monotonic() < wait_until and (
                         commands.get_publisher_count() == 0
-                        or node.count_subscribers('/motor/joint_states') < 3):
+                        or node.count_subscribers(absolute(MOTOR_STATES)) < 3):
                     spinner.spin_once(timeout_sec=0.05)
                 time.sleep(0.5)
         driver = processes['composed' if composed else 'motor_driver']
@@ -145,6 +156,7 @@ def graph_run(*, composed: bool, rate_hz: float, duration_s: float, out: Path,
                     process.wait(timeout=10)
                 except subprocess.TimeoutExpired:
                     process.kill()
+        stop_watch.set()
         tool.close()
     driver_log = (out / f"{'composed' if composed else 'motor_driver'}.log").read_text(
         errors='replace')
@@ -173,7 +185,28 @@ def graph_run(*, composed: bool, rate_hz: float, duration_s: float, out: Path,
         'driver_latency_p99_s': float(at_driver['p99']) * 1e-3 if at_driver else None,
         'driver_latency_max_s': float(at_driver['max']) * 1e-3 if at_driver else None,
         'cpu_fraction': {k: v / duration_s for k, v in cpu.items()},
+        **({'live_messages': dict(watched)} if with_live else {}),
     }
+
+
+def _start_live(out: Path, env: dict[str, str], stop: threading.Event,
+                counts: dict[str, int]) -> subprocess.Popen:
+    """``wave-control live`` on a free port, and a client thread counting what it serves."""
+    from wave_control.tools.live import watch
+
+    log_path = out / 'live.log'
+    log = open(log_path, 'wb')  # noqa: SIM115 - closed with the process
+    process = subprocess.Popen([sys.executable, '-m', 'wave_control', 'live', '--port', '0'],
+                               env=env, stdout=log, stderr=subprocess.STDOUT)
+    deadline = time.monotonic() + 60.0
+    while time.monotonic() < deadline:
+        found = re.search(r'ws://[\d.]+:(\d+)', log_path.read_text(errors='replace'))
+        if found:
+            threading.Thread(target=watch, args=(int(found.group(1)), stop, counts),
+                             daemon=True).start()
+            return process
+        time.sleep(0.1)
+    raise RuntimeError(f'live did not start: {log_path.read_text(errors="replace")}')
 
 
 def batch_throughput(seconds: float = 5.0) -> float:
@@ -249,7 +282,8 @@ def median_row(rows: list[dict[str, Any]]) -> dict[str, Any]:
 
 
 def bench(*, duration_s: float, rates: list[float], out: Path, realtime_priority: int = 0,
-          runs: int = 1, recorder: str = 'none') -> dict[str, Any]:
+          runs: int = 1, recorder: str = 'none', with_live: bool = False,
+          ) -> dict[str, Any]:
     """
     All the figures, medians over ``runs`` runs; also written to ``out/bench.json``.
 
@@ -265,7 +299,7 @@ def bench(*, duration_s: float, rates: list[float], out: Path, realtime_priority
                 results['graph'].append(graph_run(composed=composed, rate_hz=rate,
                                                   duration_s=duration_s, out=folder,
                                                   realtime_priority=realtime_priority,
-                                                  recorder=recorder))
+                                                  recorder=recorder, with_live=with_live))
         results['batch_samples_per_s'] = batch_throughput()
         results['per_sample_cost_us'] = per_sample_cost_us()
         results['per_sample_cost_chosen_method_us'] = per_sample_cost_us(all_methods=False)
@@ -330,8 +364,7 @@ def experiment_comparison(path: str, out: Path, *, realtime_priority: int = 0,
     """
     Run the experiment file in realtime and in lockstep, figures side by side.
 
-    Each runs on its default graph, unless ``graph``; their loop, CPU, step and estimation
-    figures are compared.
+    Each on its default graph, unless ``graph``: their loop, CPU, step and estimation figures.
 
     Written to ``out/experiment.json``; :func:`experiment_table` prints it.
     """
