@@ -121,7 +121,7 @@ class ControllerNode(BusNode):
         qos.subscription(self, DiagnosticArray, DIAGNOSTICS, self._on_diagnostics, 10)
         self._command = Float64MultiArray(data=[0.0])
         self._command.layout.dim = [MultiArrayDimension(label='', size=1, stride=1)]
-        self._state_pub = (self.create_publisher(JointState, CONTROLLER_STATE, qos)
+        self._state_pub = (qos.publisher(self, JointState, CONTROLLER_STATE, 100)
                            if values['publish_state'] else None)
         self._state = JointState(name=list(STATE_NAMES))
         self._diagnostics = Diagnostics(self)
