@@ -335,3 +335,36 @@ def rederive(values: Mapping[str, Any], chain: ChainModel, derive: Any,
         if item.name not in keep:
             out[item.name] = list(item.value) if isinstance(item.value, tuple) else item.value
     return out
+
+
+class ModelConfig:
+    """
+    Mixin of the config dataclasses completed from the chain model (estimator, controller).
+
+    A subclass sets ``PARAMS`` (its ParamSpec table) and ``DERIVE`` (what follows from the
+    chain) and defines ``from_values`` (the checks of complete values).
+    """
+
+    PARAMS: tuple[ParamSpec, ...] = ()
+    DERIVE: Any = None
+
+    @classmethod
+    def complete(cls, values: Mapping[str, Any] | None = None, chain: ChainModel | None = None,
+                 source: str = 'the chain model') -> dict[str, Any]:
+        """
+        Complete flat values from ``chain`` (see the subclass's ``DERIVE``).
+
+        Without a chain the ``chain.*`` values given are the model.
+        """
+        return complete(cls.PARAMS, cls.DERIVE, values or {}, chain, source)
+
+    @classmethod
+    def from_params(cls, values: Mapping[str, Any] | None = None,
+                    chain: ChainModel | None = None, source: str = 'the chain model') -> Any:
+        """Return the config of values completed from the chain model, then checked."""
+        return cls.from_values(cls.complete(values, chain, source))
+
+    @classmethod
+    def from_values(cls, values: Mapping[str, Any]) -> Any:
+        """Check complete flat values (no derivation)."""
+        raise NotImplementedError

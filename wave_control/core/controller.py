@@ -27,10 +27,10 @@ from typing import Any, NamedTuple
 from wave_control.core.chain_model import (
     CHAIN_PARAMS,
     ChainModel,
-    complete,
     Derived,
     DRIVE_TORQUE_CONSTANT_SPEC,
     model_parameters,
+    ModelConfig,
     nominal_specs,
     NominalMotor,
 )
@@ -155,7 +155,7 @@ def controller_derived(chain: ChainModel, values: Mapping[str, Any]) -> list[Der
 
 
 @dataclass(frozen=True, kw_only=True)
-class ControllerConfig(SampledChain):
+class ControllerConfig(ModelConfig, SampledChain):
     """Validated controller parameters (SI units; see :data:`CONTROLLER_PARAMS`)."""
 
     rate_hz: float
@@ -194,22 +194,8 @@ class ControllerConfig(SampledChain):
     startup_ring_s: float
     hold: HoldConfig
 
-    @classmethod
-    def complete(cls, values: Mapping[str, Any] | None = None, chain: ChainModel | None = None,
-                 source: str = 'the chain model') -> dict[str, Any]:
-        """
-        Complete flat values from ``chain`` (see :func:`controller_derived`).
-
-        Without a chain the ``chain.*`` values given are the model.
-        """
-        return complete(CONTROLLER_PARAMS, controller_derived, values or {}, chain, source)
-
-    @classmethod
-    def from_params(cls, values: Mapping[str, Any] | None = None,
-                    chain: ChainModel | None = None, source: str = 'the chain model',
-                    ) -> ControllerConfig:
-        """Values completed from the chain model (:meth:`complete`), then checked."""
-        return cls.from_values(cls.complete(values, chain, source))
+    PARAMS = CONTROLLER_PARAMS
+    DERIVE = staticmethod(controller_derived)
 
     @classmethod
     def from_values(cls, values: Mapping[str, Any]) -> ControllerConfig:

@@ -12,10 +12,10 @@ from wave_control.core.chain import natural_frequencies
 from wave_control.core.chain_model import (
     CHAIN_PARAMS,
     ChainModel,
-    complete,
     Derived,
     DRIVE_TORQUE_CONSTANT_SPEC,
     model_parameters,
+    ModelConfig,
     nominal_specs,
     NominalMotor,
 )
@@ -123,7 +123,7 @@ def estimator_derived(chain: ChainModel, _values: Mapping[str, Any] | None = Non
 
 
 @dataclass(frozen=True, kw_only=True)
-class EstimatorConfig(SampledChain):
+class EstimatorConfig(ModelConfig, SampledChain):
     """Validated estimator parameters (SI units; see :data:`ESTIMATOR_PARAMS`)."""
 
     rate_hz: float
@@ -150,22 +150,8 @@ class EstimatorConfig(SampledChain):
     reflected_torque_noise_n_m: float
     g_dist_rad_s: float
 
-    @classmethod
-    def complete(cls, values: Mapping[str, Any] | None = None, chain: ChainModel | None = None,
-                 source: str = 'the chain model') -> dict[str, Any]:
-        """
-        Complete flat values from ``chain`` (see :func:`estimator_derived`).
-
-        Without a chain the ``chain.*`` values given are the model.
-        """
-        return complete(ESTIMATOR_PARAMS, estimator_derived, values or {}, chain, source)
-
-    @classmethod
-    def from_params(cls, values: Mapping[str, Any] | None = None,
-                    chain: ChainModel | None = None, source: str = 'the chain model',
-                    ) -> EstimatorConfig:
-        """Values completed from the chain model (:meth:`complete`), then checked."""
-        return cls.from_values(cls.complete(values, chain, source))
+    PARAMS = ESTIMATOR_PARAMS
+    DERIVE = staticmethod(estimator_derived)
 
     @classmethod
     def from_values(cls, values: Mapping[str, Any]) -> EstimatorConfig:
