@@ -139,3 +139,40 @@ def test_zstd_split_and_topic_regex(start_node, probe, tmp_path):
         chunks = [r for r in StreamReader(stream, emit_chunks=True).records
                   if isinstance(r, Chunk)]
     assert chunks and all(chunk.compression == 'zstd' for chunk in chunks)
+
+
+def test_a_write_error_stops_writing_and_is_an_error_on_diagnostics_at_once(tmp_path):
+    import rclpy
+    from rclpy.parameter import Parameter
+
+    from wave_control.nodes._diagnostics import ERROR
+    from wave_control.nodes.bag_recorder import BagRecorderNode
+
+    context = rclpy.Context()
+    rclpy.init(context=context, args=[])
+    node = BagRecorderNode(context=context, parameter_overrides=[
+        Parameter('output', value=str(tmp_path / 'bag'))])
+    try:
+        published: list[tuple[int, str, dict]] = []
+        node._diagnostics.publish = lambda level, text, values: published.append(
+            (level, text, dict(values)))
+        attempts = []
+
+        def full_disk(topic, raw, stamp):
+            attempts.append(topic)
+            raise OSError(27, 'File too large')
+
+        node._writer.write = full_disk
+        topic = next(iter(node._types))
+        for _ in range(5):
+            node._on_message(topic, b'\x00\x01\x00\x00' + bytes(12))
+        assert len(attempts) == 1  # one failed write, then messages are dropped unwritten
+        assert len(published) == 1  # published at once, not at the next 1 Hz tick
+        level, text, _ = published[0]
+        assert level == ERROR and 'File too large' in text
+        node._publish_diagnostics()
+        assert published[-1][2]['messages dropped (bag not writable)'] == 4
+    finally:
+        node.close()
+        node.destroy_node()
+        context.try_shutdown()

@@ -51,3 +51,12 @@ def test_a_former_name_still_works_and_warns(tmp_path: Path, start_node, probe):
     output = controller.output()
     assert "parameter 'torque_limit_n_m' is deprecated: use 'drive.torque_limit_n_m'" in output
     assert "parameter 'crank.radius_m' is deprecated: use 'nominal.crank_radius_m'" in output
+
+
+def test_only_ros_arguments_name_parameters():
+    from wave_control.nodes._params import _ros_arguments
+
+    argv = ['pytest', '-p', 'no:cacheprovider', '--ros-args', '-p', 'rate_hz:=500.0',
+            '--params-file', 'a.yaml', '--', '-p', 'other', '--ros-args', '--param',
+            'driver:pid.p:=2.0']
+    assert _ros_arguments(argv) == (['a.yaml'], ['rate_hz', 'pid.p'])

@@ -131,14 +131,25 @@ SHARED_KEY = '/**'
 
 
 def _ros_arguments(argv: list[str]) -> tuple[list[str], list[str]]:
-    """Return the ``--params-file`` paths and ``-p`` parameter names of a command line."""
+    """
+    Return the ``--params-file`` paths and ``-p`` parameter names of a command line.
+
+    Only what stands between ``--ros-args`` and ``--`` (or the end) is ROS's, as rcl reads it:
+    a ``-p`` of the program itself (pytest's ``-p no:cacheprovider``) is not a parameter.
+    """
     files, names = [], []
-    for i, arg in enumerate(argv[:-1]):
-        if arg == '--params-file':
-            files.append(argv[i + 1])
-        elif arg in ('-p', '--param'):
-            name = argv[i + 1].split(':=', 1)[0]
-            names.append(name.split(':', 1)[-1])  # node:name:=value names one node
+    inside = False
+    for i, arg in enumerate(argv):
+        if arg == '--ros-args':
+            inside = True
+        elif arg == '--':
+            inside = False
+        elif inside and i + 1 < len(argv):
+            if arg == '--params-file':
+                files.append(argv[i + 1])
+            elif arg in ('-p', '--param'):
+                name = argv[i + 1].split(':=', 1)[0]
+                names.append(name.split(':', 1)[-1])  # node:name:=value names one node
     return files, names
 
 

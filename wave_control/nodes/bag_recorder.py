@@ -118,6 +118,7 @@ class BagRecorderNode(Node):
         self._types: dict[str, str] = {}
         self._gap_ns = 1.5e9 / self.values['rate_hz']
         self._error = ''
+        self._dropped = 0
         wanted = [t.strip() for t in self.values['topics'].split(',') if t.strip()]
         for topic in wanted or list(CONTRACT_TOPICS):
             msgtype = CONTRACT_TOPICS.get(topic) or CONTRACT_TOPICS.get(topic.lstrip('/'))
@@ -166,6 +167,9 @@ class BagRecorderNode(Node):
             return
         now = self.get_clock().now().nanoseconds
         self._counts[topic] += 1
+        if self._error:  # the bag cannot be written: drop cheaply, never fall behind
+            self._dropped += 1
+            return
         if self._types[topic] in _STAMPED and len(raw) >= 12 and topic != DIAGNOSTICS:
             stamp = header_stamp_ns(raw)
             last = self._last_stamp.get(topic)
@@ -178,17 +182,22 @@ class BagRecorderNode(Node):
             self._writer.write(topic, raw, now)
             self._maybe_split(now)
         except (OSError, RecordingError) as exc:
-            self._error = f'writing {self._writer.path} failed: {exc}'
-            self.get_logger().error(self._error, throttle_duration_sec=1.0)
+            self._fail(exc)
 
     def _flush_if_due(self) -> None:
-        if self.done or self._writer.closed:
+        if self.done or self._writer.closed or self._error:
             return
         try:
             self._writer.flush_if_due()
         except (OSError, RecordingError) as exc:
-            self._error = f'writing {self._writer.path} failed: {exc}'
-            self.get_logger().error(self._error, throttle_duration_sec=1.0)
+            self._fail(exc)
+
+    def _fail(self, exc: Exception) -> None:
+        """Stop writing after a write error; say so at once (log and ERROR on /diagnostics)."""
+        self._error = (f'writing {self._writer.path} failed: {exc}; later messages are dropped, '
+                       f'what was flushed can be read back with `wave-control recover`')
+        self.get_logger().error(self._error)
+        self._publish_diagnostics()
 
     def _maybe_split(self, now_ns: int) -> None:
         size = self.values['split_size_mb'] * 2**20
@@ -225,6 +234,7 @@ class BagRecorderNode(Node):
         values: dict[str, object] = {f'messages {k}': v for k, v in self._counts.items()}
         values.update({f'gaps {k}': v for k, v in self._gaps.items()})
         values['bag'] = str(self._writer.path)
+        values['messages dropped (bag not writable)'] = self._dropped
         level, text = (ERROR, self._error) if self._error else (OK, 'recording')
         self._diagnostics.publish(level, text, values)
 
