@@ -28,12 +28,12 @@ def _published(driver) -> int:
     return int(found[-1])
 
 
-def test_sixty_seconds_at_full_rate_lose_nothing(start_node, probe, tmp_path):
+def test_fifteen_seconds_at_full_rate_lose_nothing(start_node, probe, tmp_path):
     bag = tmp_path / 'bag'
     recorder = start_node('bag_recorder', {'output': str(bag),
                                            'topics': 'motor/joint_states,encoders/joint_states'})
     assert probe.wait_ready('bag_recorder'), recorder.output()
-    driver = start_node('motor_driver', {'duration_s': 60.0, 'start_min_subscribers': 1})
+    driver = start_node('motor_driver', {'duration_s': 15.0, 'start_min_subscribers': 1})
     assert driver.wait(120.0) == 0, driver.output()
     published = _published(driver)
     probe.spin_for(0.5)

@@ -20,7 +20,13 @@ import warnings
 
 from rclpy.node import Node
 
-from wave_control.core.chain_model import CHAIN_FILE_SPEC, ChainModel, Derived, hand_written
+from wave_control.core.chain_model import (
+    CHAIN_FILE_SPEC,
+    ChainModel,
+    Derived,
+    hand_written,
+    rederive,
+)
 from wave_control.core.errors import ModelMismatch, ParameterError, WaveControlError
 from wave_control.core.params import ParamSpec
 from wave_control.io.chain_file import load_chain
@@ -90,3 +96,31 @@ def log_warnings(node: Node, build: Callable[[], Any]) -> Any:
         if issubclass(warning.category, ModelMismatch | FutureWarning):
             node.get_logger().warn(str(warning.message))
     return result
+
+
+def changed_config(node: Node, *, values: Mapping[str, Any], changes: Mapping[str, Any],
+                   names: Iterable[str], source: ChainSource, config: Any, derive: Derive,
+                   ) -> tuple[dict[str, Any], Any, ChainSource]:
+    """
+    Check run-time ``changes`` of a model node; return its new values, config and chain.
+
+    ``config`` is the node's current configuration (a ``ModelConfig``: ``n``, ``chain()``,
+    ``from_params``, ``from_values``); ``names`` the parameters it is built from. A new
+    ``chain_file`` is loaded and the derived values follow it unless they were hand-written.
+    The number of masses is kept at run time: a :class:`ParameterError` says so.
+    """
+    names = set(names)
+    values = {**values, **{k: v for k, v in changes.items() if k in names}}
+    kind = type(config)
+    if changes.get('chain_file'):
+        chain, text = load_chain_parameter(changes['chain_file'], config.chain())
+        values = rederive(values, chain, derive, source.explicit)
+        new = log_warnings(node, lambda: kind.from_params(values, chain, text))
+        source = ChainSource(chain, text, source.explicit)
+    else:
+        new = kind.from_values(values)
+    if new.n != config.n:
+        raise ParameterError(
+            f"parameter 'chain.masses_kg' must keep {config.n} entries at run time "
+            '(restart the node for another chain)')
+    return values, new, source

@@ -33,7 +33,6 @@ from diagnostic_msgs.msg import DiagnosticArray
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
-from wave_control.core.chain_model import rederive
 from wave_control.core.controller import (
     ControlInput,
     Controller,
@@ -62,9 +61,8 @@ from wave_control.io.topics import (
 )
 from wave_control.nodes import _qos as qos
 from wave_control.nodes._chain import (
-    ChainSource,
+    changed_config,
     declare_with_chain,
-    load_chain_parameter,
     log_warnings,
 )
 from wave_control.nodes._diagnostics import Diagnostics, ERROR, OK, WARN
@@ -93,7 +91,6 @@ class ControllerNode(BusNode):
             raise ParameterError(f"parameter 'n_masses' = {values['n_masses']} contradicts "
                                  f'{self._chain.source}, which has {config.n} masses: remove '
                                  "'n_masses' (deprecated)")
-        self._n_masses = config.n
         self.controller = Controller(config)
         self._estimator_fingerprint: str | None = None
         self._fingerprint_warned = ''
@@ -134,21 +131,9 @@ class ControllerNode(BusNode):
 
     def _prepare(self, changes: Mapping[str, Any]) -> Callable[[], None]:
         """Check run-time changes (a new ``chain_file`` is loaded here); return their effect."""
-        values = dict(self._values)
-        values.update({k: v for k, v in changes.items() if k in _CONTROLLER_NAMES})
-        source = self._chain
-        if changes.get('chain_file'):
-            chain, text = load_chain_parameter(changes['chain_file'],
-                                               self.controller.config.chain())
-            values = rederive(values, chain, controller_derived, source.explicit)
-            config = log_warnings(self, lambda: ControllerConfig.from_params(values, chain, text))
-            source = ChainSource(chain, text, source.explicit)
-        else:
-            config = ControllerConfig.from_values(values)
-        if config.n != self._n_masses:
-            raise ParameterError(
-                f"parameter 'chain.masses_kg' must keep {self._n_masses} entries at run time "
-                '(restart the node for another chain)')
+        values, config, source = changed_config(
+            self, values=self._values, changes=changes, names=_CONTROLLER_NAMES,
+            source=self._chain, config=self.controller.config, derive=controller_derived)
         delay = split_delay_params(changes)[1]
         delay_values = {**self._delay_values, **delay}
         motor = (config.inertia_kg_m2, config.motor_damping_n_m_s_rad)

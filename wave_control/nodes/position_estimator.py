@@ -23,8 +23,6 @@ from typing import Any
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
-from wave_control.core.chain_model import rederive
-from wave_control.core.errors import ParameterError
 from wave_control.core.estimators import ESTIMATOR_PARAMS, EstimatorConfig, PositionEstimator
 from wave_control.core.estimators.config import estimator_derived
 from wave_control.core.estimators.mismatch import MismatchConfig
@@ -39,9 +37,8 @@ from wave_control.io.topics import (
 )
 from wave_control.nodes import _qos as qos
 from wave_control.nodes._chain import (
-    ChainSource,
+    changed_config,
     declare_with_chain,
-    load_chain_parameter,
     log_warnings,
 )
 from wave_control.nodes._diagnostics import Diagnostics, OK, WARN
@@ -95,21 +92,9 @@ class PositionEstimatorNode(BusNode):
     # ----------------------------------------------------------------- parameters
     def _prepare(self, changes: Mapping[str, Any]) -> Callable[[], None]:
         """Check run-time changes (a new ``chain_file`` is loaded here); return their effect."""
-        values = dict(self._values)
-        values.update({k: v for k, v in changes.items() if k in _ESTIMATOR_NAMES})
-        source = self._chain
-        if changes.get('chain_file'):
-            chain, text = load_chain_parameter(changes['chain_file'],
-                                               self.estimator.config.chain())
-            values = rederive(values, chain, estimator_derived, source.explicit)
-            config = log_warnings(self, lambda: EstimatorConfig.from_params(values, chain, text))
-            source = ChainSource(chain, text, source.explicit)
-        else:
-            config = EstimatorConfig.from_values(values)
-        if config.n != self.estimator.config.n:
-            raise ParameterError(
-                f"parameter 'chain.masses_kg' must keep {self.estimator.config.n} entries at "
-                'run time (restart the node for another chain)')
+        values, config, source = changed_config(
+            self, values=self._values, changes=changes, names=_ESTIMATOR_NAMES, source=self._chain,
+            config=self.estimator.config, derive=estimator_derived)
         mismatch = self._mismatch
         if any(name.startswith('mismatch.') for name in changes):
             mismatch = MismatchConfig.from_params(
