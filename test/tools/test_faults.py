@@ -10,13 +10,16 @@ import pytest
 
 from wave_control.tools.faults import format_table, run_faults, TIMEOUT_PERIODS
 
+# The campaign's logic counts periods, so it holds at any rate; 250 Hz keeps seven Python
+# processes and the probe's floods within two busy cores (`wave-control faults` runs 1 kHz).
+RATE_HZ = 250.0
 CATEGORIES = {'node death': 5, 'rogue input': 44, 'bad configuration': 17, 'recorder': 2}
 
 
 @pytest.fixture(scope='module')
 def campaign(tmp_path_factory):
     out = tmp_path_factory.mktemp('faults')
-    result = run_faults(out)
+    result = run_faults(out, rate_hz=RATE_HZ)
     print('\n' + format_table(result))
     return out, result
 
