@@ -189,6 +189,19 @@ def _compare(args: argparse.Namespace) -> int:
     return 0
 
 
+def _sweep(args: argparse.Namespace) -> int:
+    from wave_control.tools.sweep import sweep
+
+    summary = sweep(args.sweep, args.out, workers=args.workers, scheduler=args.scheduler)
+    rate = summary.get('samples_per_s')
+    print(f"swept {summary['runs']} runs in {summary['chunks']} chunks "
+          f"({summary['chunks_written']} run now, {summary['compute_time_s']:.1f} s"
+          + (f', median {rate:.3g} closed-loop samples/s a chunk' if rate else '') + ')')
+    if summary['complete']:
+        print(f'wrote {args.out}/runs.csv and {args.out}/report.md')
+    return 0
+
+
 def _bench(args: argparse.Namespace) -> int:
     from pathlib import Path
 
@@ -255,6 +268,15 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument('--out', required=True, help='output folder (bag/ and metrics.json)')
     sim.add_argument('--plot', action='store_true', help='also write positions.png')
     sim.set_defaults(run=_simulate)
+    swp = commands.add_parser('sweep', help='many closed-loop runs as vectorised ensembles '
+                              '(axes over any scenario parameter), resumable, with a report')
+    swp.add_argument('sweep', help='sweep YAML (a path, or a name in the config folder)')
+    swp.add_argument('--out', required=True, help='output folder (chunks/, runs.csv, report)')
+    swp.add_argument('--workers', type=int, default=1,
+                     help='run the chunks on a local dask.distributed cluster of N workers')
+    swp.add_argument('--scheduler', default=None,
+                     help='tcp://HOST:PORT of an existing dask.distributed scheduler')
+    swp.set_defaults(run=_sweep)
     ident = commands.add_parser('identify', help='natural frequencies from an impulse test')
     ident.add_argument('bag', help='rosbag2 folder of the impulse test')
     ident.add_argument('--out', required=True, help='position_estimator parameter YAML')

@@ -24,6 +24,8 @@ from dataclasses import dataclass, replace
 import math
 from typing import Any, NamedTuple
 
+import numpy as np
+
 from wave_control.core.chain_model import (
     CHAIN_PARAMS,
     ChainModel,
@@ -35,6 +37,7 @@ from wave_control.core.chain_model import (
     NominalMotor,
 )
 from wave_control.core.controller_state import ControllerTerms, terms
+from wave_control.core.ensemble import clip, common, isfinite, stacked
 from wave_control.core.errors import ParameterError
 from wave_control.core.hold import HOLD_PARAMS, HoldConfig, HoldLoop
 from wave_control.core.params import (
@@ -253,6 +256,7 @@ class Controller:
     """Per-sample controller: :meth:`update` returns the torque command [N m]."""
 
     def __init__(self, config: ControllerConfig) -> None:
+        self.members: list[ControllerConfig] | None = None
         self.pid = Pid(config.pid_gains())
         self.start_time_s: float | None = None
         self.phase = 'hold'
@@ -260,8 +264,34 @@ class Controller:
         self.terms: ControllerTerms | None = None  # the last sample's (controller/state)
         self.configure(config)
 
+    @classmethod
+    def ensemble(cls, configs: list[ControllerConfig]) -> Controller:
+        """
+        Return M controllers updated together (mode ``pid``, see :mod:`.ensemble`).
+
+        The members may differ in gains, limits, torque constant and crank; the mode, target
+        mass, anti-windup and derivative source are one for all. The start-up impulse, the
+        shaper and the other modes run one controller at a time (ValueError here).
+        """
+        first = configs[0]
+        for name in ('rate_hz', 'mode', 'target_mass', 'pid_antiwindup', 'pid_derivative_on',
+                     'startup_impulse', 'shaping_kind'):
+            common([getattr(c, name) for c in configs], name)
+        if first.mode != 'pid' or first.startup_impulse or first.shaping_kind != 'none':
+            raise ValueError('an ensemble of controllers runs mode pid without the start-up '
+                             'impulse or a shaper')
+        controller = cls(first)
+        controller.members = list(configs)
+        controller.pid = Pid.ensemble([c.pid_gains() for c in configs])
+        controller._radius_m = stacked(configs, lambda c: c.crank_radius_m)
+        controller._torque_limit = stacked(configs, lambda c: c.torque_limit_n_m)
+        controller._torque_constant = stacked(configs, lambda c: c.torque_constant_n_m_a)
+        return controller
+
     def configure(self, config: ControllerConfig) -> None:
         """Take new parameters from the next sample (PID integral and wave state kept)."""
+        if self.members is not None:
+            raise ValueError('an ensemble of controllers is not reconfigured at run time')
         previous = getattr(self, 'config', None)
         self.config = config
         # What every sample reads, looked up once (the per-sample path is plain attributes).
@@ -312,14 +342,17 @@ class Controller:
 
     def _limit(self, torque: float) -> float:
         limit = self._torque_limit
-        return min(max(torque, -limit), limit)
+        return clip(torque, -limit, limit)
 
     def update(self, sample: ControlInput) -> float:
         """Torque command [N m] for one sample (0 for non-finite inputs)."""
         c = self.config
-        isfinite = math.isfinite
-        if not (isfinite(sample.motor_position_rad) and isfinite(sample.motor_velocity_rad_s)
-                and isfinite(sample.reflected_torque_n_m) and isfinite(sample.reference_m)):
+        finite = (isfinite(sample.motor_position_rad) & isfinite(sample.motor_velocity_rad_s)
+                  & isfinite(sample.reflected_torque_n_m) & isfinite(sample.reference_m))
+        batch = self.members is not None
+        if batch and finite.all():
+            finite = True
+        if not batch and not finite:
             self.terms = terms(self._mode, self.phase, sample.reference_m, math.nan, 0.0, 0.0,
                                0.0, 0.0, 0.0)
             return 0.0
@@ -348,7 +381,12 @@ class Controller:
             return command
         mode = self._mode
         if mode == 'pid':
+            if finite is not True:  # a member with a non-finite input: 0, its PID state kept
+                reference = np.where(finite, reference, np.nan)
             command = self._limit(self._torque_constant * self._pid(sample, reference, dt))
+            if batch:
+                self.terms = None  # controller/state is one run's
+                return command if finite is True else np.where(finite, command, 0.0)
             k_tn = self._torque_constant
             p, i, d = self.pid.terms
             self.terms = terms(mode, self.phase, reference, self._estimate(sample), k_tn * p,
@@ -380,6 +418,15 @@ class Controller:
 
     def _pid(self, sample: ControlInput, reference: float, dt: float) -> float:
         index = self._target_index
+        if self.members is not None:  # M × n estimates; the PID masks non-finite errors
+            error = reference - sample.positions_m[:, index]
+            where = self._derivative_on
+            if where == 'error':
+                return self.pid.compute(error, dt)
+            if where == 'measurement':
+                return self.pid.compute(error, dt, error_dot=-sample.velocities_m_s[:, index])
+            return self.pid.compute(error, dt,
+                                    error_dot=-self._radius_m * sample.motor_velocity_rad_s)
         if index >= len(sample.positions_m):
             raise ParameterError(f"parameter 'target_mass' = {index + 1}: the chain has "
                                  f'{len(sample.positions_m)} masses')

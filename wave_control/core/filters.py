@@ -21,6 +21,12 @@ class FirstOrderSection:
         self.b0, self.b1, self.a1 = b0, b1, a1
         self.state = 0.0  # z = b1 u_{k-1} - a1 y_{k-1}
 
+    @classmethod
+    def stack(cls, sections: list[FirstOrderSection]) -> FirstOrderSection:
+        """One section whose coefficients are arrays: the ensemble of ``sections``."""
+        return cls(*(np.array([getattr(s, name) for s in sections]) for name in
+                     ('b0', 'b1', 'a1')))
+
     def set_coefficients(self, b0: float, b1: float, a1: float) -> None:
         """Set new coefficients, keeping the last output (the caller re-seats the state)."""
         self.b0, self.b1, self.a1 = b0, b1, a1
@@ -66,6 +72,14 @@ class DoubleIntegrator:
         self.velocity = trapezoid_integrator(period_s, leak_time_s)
         self.position = trapezoid_integrator(period_s, leak_time_s)
 
+    @classmethod
+    def stack(cls, integrators: list[DoubleIntegrator]) -> DoubleIntegrator:
+        """One double integrator whose coefficients are arrays (an ensemble)."""
+        stacked = cls(1.0)
+        stacked.velocity = FirstOrderSection.stack([i.velocity for i in integrators])
+        stacked.position = FirstOrderSection.stack([i.position for i in integrators])
+        return stacked
+
     def update(self, acceleration: float) -> tuple[float, float]:
         """One sample → (position, velocity)."""
         v = self.velocity.update(acceleration)
@@ -92,6 +106,23 @@ class SosBank:
         self._coefficients = [[tuple(float(v) for v in row) for row in sos]
                               for sos in self.sections]
         self._state = [[[0.0, 0.0] for _ in sos] for sos in self.sections]
+        self.members: int | None = None
+
+    @classmethod
+    def ensemble(cls, banks: list[SosBank]) -> SosBank:
+        """
+        Return the banks of M members as one (every coefficient and state an array of M).
+
+        The same :meth:`update`; its output is members × filters.
+        """
+        bank = cls(banks[0].sections)
+        count = len(banks)
+        bank.members = count
+        bank._coefficients = [
+            [tuple(np.array([b._coefficients[f][s][v] for b in banks]) for v in range(6))
+             for s in range(len(sos))] for f, sos in enumerate(bank._coefficients)]
+        bank._state = [[[np.zeros(count), np.zeros(count)] for _ in sos] for sos in bank.sections]
+        return bank
 
     @property
     def states(self) -> list[NDArray[np.float64]]:
@@ -113,7 +144,7 @@ class SosBank:
                 z[0] = b1 * value - a1 * y + z[1]
                 z[1] = b2 * value - a2 * y
             outputs.append(y)
-        return np.array(outputs)
+        return np.array(outputs) if self.members is None else np.stack(outputs, axis=-1)
 
     def run(self, x: NDArray[np.float64]) -> NDArray[np.float64]:
         """Return a whole record → array (samples × filters)."""

@@ -43,6 +43,7 @@ from wave_control.core.chain_model import (
     nominal_specs,
     reconcile,
 )
+from wave_control.core.ensemble import common, stacked, unique_map
 from wave_control.core.filters import FirstOrderSection
 from wave_control.core.params import build, canonical, ParamSpec, RATE_SPEC
 
@@ -118,19 +119,39 @@ def lowpass_coefficients(g_rad_s: float, rate_hz: float,
 class TorqueObserver:
     """Per-sample reflected-torque observer; :meth:`run` processes a whole record."""
 
-    def __init__(self, config: ObserverConfig) -> None:
+    def __init__(self, config: ObserverConfig, *,
+                 members: list[ObserverConfig] | None = None) -> None:
         self.config = config
-        self._filter = FirstOrderSection(*lowpass_coefficients(
-            config.g_dist_rad_s, config.rate_hz, config.discretisation))
+        self.members = members
+        if members is not None:
+            common([m.discretisation for m in members], 'discretisation')
+        self._filter = FirstOrderSection(0.0, 0.0, 0.0)
         self._design()
         self.reset()
 
+    @classmethod
+    def ensemble(cls, configs: list[ObserverConfig]) -> TorqueObserver:
+        """Return M observers updated together (one element of every array a member)."""
+        return cls(configs[0], members=list(configs))
+
     def _design(self) -> None:
-        c = self.config
-        self._filter.set_coefficients(*lowpass_coefficients(c.g_dist_rad_s, c.rate_hz,
-                                                            c.discretisation))
-        self._gain_j = c.g_dist_rad_s * c.inertia_kg_m2
-        self._torque_scale = c.torque_constant_n_m_a / c.drive_torque_constant_n_m_a
+        if self.members is None:
+            c = self.config
+            self._filter.set_coefficients(*lowpass_coefficients(c.g_dist_rad_s, c.rate_hz,
+                                                                c.discretisation))
+            self._gain_j = c.g_dist_rad_s * c.inertia_kg_m2
+            self._torque_scale = c.torque_constant_n_m_a / c.drive_torque_constant_n_m_a
+            self._damping = c.damping_n_m_s_rad
+            return
+        members = self.members
+        coefficients = np.array(unique_map(
+            [(c.g_dist_rad_s, c.rate_hz, c.discretisation) for c in members],
+            lambda key: lowpass_coefficients(*key)))
+        self._filter.set_coefficients(*coefficients.T)
+        self._gain_j = stacked(members, lambda c: c.g_dist_rad_s * c.inertia_kg_m2)
+        self._torque_scale = stacked(
+            members, lambda c: c.torque_constant_n_m_a / c.drive_torque_constant_n_m_a)
+        self._damping = stacked(members, lambda c: c.damping_n_m_s_rad)
 
     def reset(self) -> None:
         """Forget the filter state (the next sample starts from rest on its own value)."""
@@ -152,7 +173,7 @@ class TorqueObserver:
 
     def _filter_input(self, effort_n_m, velocity_rad_s):
         return (self._torque_scale * effort_n_m
-                - self.config.damping_n_m_s_rad * velocity_rad_s
+                - self._damping * velocity_rad_s
                 + self._gain_j * velocity_rad_s)
 
     def update(self, effort_n_m: float, velocity_rad_s: float) -> float:

@@ -24,6 +24,19 @@ from dataclasses import dataclass
 import math
 from typing import Any
 
+import numpy as np
+
+from wave_control.core.ensemble import (
+    absolute,
+    all_true,
+    clip,
+    copysign,
+    FieldStack,
+    is_batch,
+    isfinite,
+    sqrt,
+    where,
+)
 from wave_control.core.errors import ParameterError
 
 ANTIWINDUP = ('none', 'back_calculation', 'conditional_integration')
@@ -60,37 +73,68 @@ class PidGains:
 
 
 class Pid:
-    """Per-sample PID; :meth:`compute` with an error and a time step."""
+    """
+    Per-sample PID; :meth:`compute` with an error and a time step.
 
-    def __init__(self, gains: PidGains) -> None:
-        self.gains = gains
+    :meth:`ensemble` gives M PIDs computed together (gains, state and errors with a leading
+    axis of M, see :mod:`wave_control.core.ensemble`); ``antiwindup`` is one for all.
+    """
+
+    def __init__(self, gains: PidGains, *, members: int | None = None) -> None:
+        self.members = members
+        self.set_gains(gains)
         self.reset()
+
+    @classmethod
+    def ensemble(cls, gains: list[PidGains]) -> Pid:
+        """Return M PIDs computed together, one element of every array a member."""
+        return cls(FieldStack(gains), members=len(gains))
 
     def reset(self) -> None:
         """Zero the integral, derivative filter and memory of the last error."""
-        self.integral_term = 0.0
-        self.derivative = 0.0
+        zero = 0.0 if self.members is None else np.zeros(self.members)
+        self.integral_term = zero
+        self.derivative = zero
         self._last_error: float | None = None
-        self.command = 0.0
-        self.terms = (0.0, 0.0, 0.0)  # the last sample's (p, i, d) terms, their sum unclamped
+        self.command = zero
+        self.terms = (zero, zero, zero)  # the last sample's (p, i, d) terms, their sum unclamped
 
     def set_gains(self, gains: PidGains) -> None:
         """Take new gains from the next sample on; the integral term is kept (bumpless)."""
-        self.gains = gains
-        self.integral_term = min(max(self.integral_term, gains.i_min), gains.i_max)
+        self.gains = g = gains
+        if hasattr(self, 'integral_term'):
+            self.integral_term = clip(self.integral_term, gains.i_min, gains.i_max)
+        # What the gains alone decide, once: is the derivative filtered, the tracking time.
+        self._filtered = g.derivative_filter_s > 0.0
+        self._all_filtered = all_true(self._filtered)
+        self._tracking = where(g.tracking_time_s != 0.0, g.tracking_time_s,
+                               where((g.d > 0) & (g.i > 0),
+                                     sqrt(g.d / where(g.i != 0.0, g.i, 1.0)), 1.0))
+        self._tracked = g.i != 0.0
+        self._all_tracked = all_true(self._tracked)
 
     def _deadband(self, error: float) -> float:
         band = self.gains.deadband
-        if abs(error) <= band:
-            return 0.0
-        return error - math.copysign(band, error)
+        return where(absolute(error) <= band, 0.0, error - copysign(band, error))
 
     def compute(self, error: float, dt: float, error_dot: float | None = None) -> float:
-        """Command for one sample; ``error_dot`` replaces the differenced error if given."""
-        if not dt > 0.0 or not math.isfinite(error) or (
-                error_dot is not None and not math.isfinite(error_dot)):
-            self.terms = (0.0, 0.0, 0.0)
-            return 0.0
+        """
+        Command for one sample; ``error_dot`` replaces the differenced error if given.
+
+        For an ensemble, a member whose error (or rate) is not finite gets 0 and keeps its
+        state, as one PID does.
+        """
+        valid = isfinite(error) if error_dot is None else isfinite(error) & isfinite(error_dot)
+        if not dt > 0.0 or not (is_batch(valid) or valid):
+            zero = 0.0 if self.members is None else np.zeros(self.members)
+            self.terms = (zero, zero, zero)
+            return zero
+        batch = is_batch(valid) and not valid.all()
+        if batch:
+            error = np.where(valid, error, 0.0)
+            if error_dot is not None:
+                error_dot = np.where(valid, error_dot, 0.0)
+            before = (self.integral_term, self.derivative, self._last_error)
         g = self.gains
         error = self._deadband(error)
         if error_dot is None:
@@ -98,29 +142,38 @@ class Pid:
         else:
             raw = error_dot
         self._last_error = error
-        if g.derivative_filter_s > 0.0:
-            alpha = dt / (g.derivative_filter_s + dt)
-            self.derivative += alpha * (raw - self.derivative)
-        else:
-            self.derivative = raw
+        alpha = dt / (g.derivative_filter_s + dt)
+        filtered = self.derivative + alpha * (raw - self.derivative)
+        self.derivative = filtered if self._all_filtered else where(self._filtered, filtered, raw)
         p_term = g.p * error
         d_term = g.d * self.derivative
         candidate = self.integral_term + g.i * error * dt
         if g.antiwindup == 'conditional_integration':
             unclamped = p_term + candidate + d_term
-            saturating = (unclamped > g.u_max and error > 0) or (unclamped < g.u_min and error < 0)
-            if not saturating:
-                self.integral_term = candidate
+            saturating = ((unclamped > g.u_max) & (error > 0)) | (
+                (unclamped < g.u_min) & (error < 0))
+            self.integral_term = where(saturating, self.integral_term, candidate)
         else:
             self.integral_term = candidate
-        self.integral_term = min(max(self.integral_term, g.i_min), g.i_max)
+        self.integral_term = clip(self.integral_term, g.i_min, g.i_max)
         unsaturated = p_term + self.integral_term + d_term
+        command = clip(unsaturated, g.u_min, g.u_max)
+        if g.antiwindup == 'back_calculation':
+            tracked = clip(self.integral_term + dt * (command - unsaturated) / self._tracking,
+                           g.i_min, g.i_max)
+            integral = (tracked if self._all_tracked
+                        else where(self._tracked, tracked, self.integral_term))
+        else:
+            integral = self.integral_term
         self.terms = (p_term, self.integral_term, d_term)
-        command = min(max(unsaturated, g.u_min), g.u_max)
-        if g.antiwindup == 'back_calculation' and g.i != 0.0:
-            tracking = g.tracking_time_s or (math.sqrt(g.d / g.i) if g.d > 0 and g.i > 0
-                                             else 1.0)
-            self.integral_term += dt * (command - unsaturated) / tracking
-            self.integral_term = min(max(self.integral_term, g.i_min), g.i_max)
+        self.integral_term = integral
+        if batch:
+            integral, derivative, last = before
+            self.integral_term = np.where(valid, self.integral_term, integral)
+            self.derivative = np.where(valid, self.derivative, derivative)
+            if last is not None:
+                self._last_error = np.where(valid, self._last_error, last)
+            command = np.where(valid, command, 0.0)
+            self.terms = tuple(np.where(valid, term, 0.0) for term in self.terms)
         self.command = command
         return command

@@ -169,3 +169,62 @@ def run_closed_loop(rig: Rig, count: int, *, observer: TorqueObserver,
     record = run_pipeline(rig, count, command, observer, delay)
     return ClosedLoopRecord(record, estimates, estimate_velocities, components, references,
                             phases, states)
+
+
+@dataclass
+class EnsembleRecord:
+    """
+    M closed-loop runs stepped together; arrays are members × samples (× masses).
+
+    The same signals as :class:`ClosedLoopRecord` keeps for the metrics (the rig's truth, the
+    estimate, the reference and the command); ``samples_per_s`` is the wall-clock rate of the
+    loop (members × samples / seconds).
+    """
+
+    time_s: np.ndarray
+    mass_positions_m: np.ndarray
+    estimate_positions_m: np.ndarray
+    reference_m: np.ndarray
+    torque_command_n_m: np.ndarray
+
+
+def run_closed_loop_ensemble(rig: Rig, count: int, *, observer: TorqueObserver,
+                             estimator: PositionEstimator, controller: Controller,
+                             reference_m: np.ndarray, encoder_feedback: np.ndarray,
+                             ) -> EnsembleRecord:
+    """
+    Run M closed loops at once: :func:`run_closed_loop`'s order on ensembles of the core.
+
+    ``rig``, ``observer``, ``estimator`` and ``controller`` are built by their ``ensemble``
+    constructors; ``reference_m`` (members × samples) is every member's reference at
+    ``t_k = k × period``; ``encoder_feedback`` (members, bool) hands those members' controller
+    the verification encoders (the baseline) instead of the estimate. Transport delay, delay
+    compensation and load changes run one run at a time (:func:`run_closed_loop`).
+    """
+    members, n = reference_m.shape[0], rig.config.n
+    truth_m = np.zeros((count, members, n))
+    estimate_m = np.zeros((count, members, n))
+    commands = np.zeros((count, members))
+    encoder = np.asarray(encoder_feedback, dtype=bool)[:, None]
+    any_encoder, all_encoder = bool(encoder.any()), bool(encoder.all())
+    period_ns = rig.config.period_ns
+    for k in range(count):
+        motor, truth = rig.sample()
+        tau_hat = observer.update(motor.effort_n_m, motor.velocity_rad_s)
+        t = k * period_ns * 1e-9  # as a node computes it from the stamp
+        positions, velocities, _ = estimator.update(motor.effort_n_m, motor.position_rad,
+                                                    tau_hat)
+        estimate_m[k] = positions
+        truth_m[k] = truth.positions_m
+        if all_encoder:
+            positions, velocities = truth.positions_m, truth.velocities_m_s
+        elif any_encoder:
+            positions = np.where(encoder, truth.positions_m, positions)
+            velocities = np.where(encoder, truth.velocities_m_s, velocities)
+        torque = controller.update(ControlInput(t, motor.position_rad, motor.velocity_rad_s,
+                                                tau_hat, positions, velocities,
+                                                reference_m[:, k]))
+        commands[k] = torque
+        rig.advance(torque)
+    return EnsembleRecord(np.arange(count) * period_ns * 1e-9, truth_m.transpose(1, 0, 2),
+                          estimate_m.transpose(1, 0, 2), reference_m, commands.T)

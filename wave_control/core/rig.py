@@ -18,7 +18,6 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass, replace
-import math
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -27,6 +26,24 @@ import scipy.linalg
 
 from wave_control.core.chain import chain_matrices
 from wave_control.core.chain_model import DRIVE_TORQUE_CONSTANT_SPEC, PAPER
+from wave_control.core.ensemble import (
+    absolute,
+    all_true,
+    any_true,
+    clip,
+    column,
+    common,
+    copysign,
+    is_batch,
+    isfinite,
+    matvec,
+    negate,
+    rounded,
+    scalar,
+    stacked,
+    unique_map,
+    where,
+)
 from wave_control.core.params import build, ParamSpec, RATE_SPEC, require_length, SampledChain
 
 RIG_PARAMS: tuple[ParamSpec, ...] = (
@@ -226,26 +243,81 @@ class TruthSample(NamedTuple):
 
 
 class Rig:
-    """The simulated rig, advanced one sample at a time (shared by the node and the tools)."""
+    """
+    The simulated rig, advanced one sample at a time (shared by the node and the tools).
 
-    def __init__(self, config: RigConfig) -> None:
+    :meth:`ensemble` builds M rigs stepped together (see :mod:`wave_control.core.ensemble`):
+    the same :meth:`sample` and :meth:`advance`, every value with a leading axis of M.
+    """
+
+    NOISE_BLOCK = 1024
+    """Samples of current noise an ensemble draws per member at a time (the same sequence)."""
+
+    def __init__(self, config: RigConfig, *, members: list[RigConfig] | None = None) -> None:
         self.config = config
-        self._rng = np.random.default_rng(config.seed)
-        self._angle_step = 2.0 * np.pi / config.encoder_counts_per_rev
+        self.members = members
+        if members is None:
+            self._rng = np.random.default_rng(config.seed)
+        else:
+            common([m.n for m in members], 'the number of masses')
+            common([m.rate_hz for m in members], 'rate_hz')
+            common([m.current_loop_bandwidth_rad_s > 0.0 for m in members],
+                   'a finite current-loop bandwidth')
+            self._rngs = [np.random.default_rng(m.seed) for m in members]
+            self._noise = np.zeros((len(members), 0))
+            self._noise_at = 0
         self.sample_index = 0
         self._build()
-        self.state = np.zeros(self._a_d.shape[0])
-        self._applied_current_a = 0.0
-        self.position_limited_samples = 0
+        size = self._a_d.shape[-1]
+        shape = (size,) if members is None else (len(members), size)
+        self.state = np.zeros(shape)
+        self._applied_current_a = 0.0 if members is None else np.zeros(len(members))
+        self.position_limited_samples = 0 if members is None else np.zeros(len(members), int)
         self._previous_angle_rad = 0.0
 
+    @classmethod
+    def ensemble(cls, configs: list[RigConfig]) -> Rig:
+        """Return M rigs stepped together (one row of every array a member)."""
+        return cls(configs[0], members=list(configs))
+
+    def _values(self, get: Any) -> Any:
+        """Return ``get(config)``: a float for one rig, an array (one a member) otherwise."""
+        if self.members is None:
+            return get(self.config)
+        return stacked(self.members, get)
+
     def _build(self) -> None:
-        a, b = continuous_model(self.config)
-        self._a_d, self._b_d = discretise_zoh(a, b, self.config.period_s)
+        if self.members is None:
+            a, b = continuous_model(self.config)
+            self._a_d, self._b_d = discretise_zoh(a, b, self.config.period_s)
+        else:
+            models = [continuous_model(m) for m in self.members]  # cheap; the expm is not
+            keys = [(a.tobytes(), b.tobytes(), m.period_s)
+                    for (a, b), m in zip(models, self.members, strict=True)]
+            built = dict(zip(keys, models, strict=True))
+            pairs = unique_map(keys, lambda key: discretise_zoh(*built[key], key[2]))
+            self._a_d = np.array([a for a, _ in pairs])
+            self._b_d = np.array([b for _, b in pairs])
+        self._b_current = self._b_d[..., 0].copy()
         self._has_loop = self.config.current_loop_bandwidth_rad_s > 0.0
-        self._friction = np.asarray(self.config.coulomb_friction_n)
+        v = self._values
+        self._friction = v(lambda c: np.asarray(c.coulomb_friction_n, dtype=float))
         self._any_friction = bool(np.any(self._friction > 0.0))
-        self._input = np.zeros(1 + self.config.n)
+        self._angle_step = v(lambda c: 2.0 * np.pi / c.encoder_counts_per_rev)
+        self._torque_limit = v(lambda c: c.torque_limit_n_m)
+        self._position_limit = v(lambda c: c.position_limit_rad)
+        self._any_position_limit = any_true(self._position_limit > 0.0)
+        self._torque_constant = v(lambda c: c.nominal_torque_constant_n_m_a)
+        self._current_limit = v(lambda c: c.current_limit_a)
+        self._current_noise = v(lambda c: c.current_noise_a)
+        self._resolution = v(lambda c: c.linear_encoder_resolution_m)
+        self._any_resolution = any_true(self._resolution > 0.0)
+        self._radius = v(lambda c: c.crank_radius_m)
+        self._k1 = v(lambda c: c.stiffness_n_m[0])
+        self._c1 = v(lambda c: c.damping_n_s_m[0])
+        shape = (1 + self.config.n,) if self.members is None else (len(self.members),
+                                                                   1 + self.config.n)
+        self._input = np.zeros(shape)
 
     @property
     def time_s(self) -> float:
@@ -254,6 +326,8 @@ class Rig:
 
     def reconfigure(self, **changes: Any) -> None:
         """Change run-time parameters (loads, limits, noise) keeping the mechanical state."""
+        if self.members is not None:
+            self.members = [replace(m, **changes) for m in self.members]
         config = replace(self.config, **changes)
         if len(config.load_masses_kg) != config.n:
             require_length('plant.chain.load_masses_kg', config.load_masses_kg, config.n,
@@ -264,58 +338,79 @@ class Rig:
     @property
     def applied_torque_n_m(self) -> float:
         """Torque [N m] the drive was asked for over the last period (k_tn · current reference)."""
-        return self._applied_current_a * self.config.nominal_torque_constant_n_m_a
+        return self._applied_current_a * self._torque_constant
 
     def current_command_a(self, torque_command_n_m: float) -> float:
         """Drive's current reference for a torque command: clipped, divided by k_tn, clipped."""
-        c = self.config
-        if not np.isfinite(torque_command_n_m):
+        finite = isfinite(torque_command_n_m)
+        if all_true(finite):
+            finite = True
+        elif not is_batch(finite):
             return 0.0
-        torque = min(max(torque_command_n_m, -c.torque_limit_n_m), c.torque_limit_n_m)
-        limit = c.position_limit_rad
-        angle = self.state[0]
-        if limit > 0.0 and abs(angle) > limit:
-            outward_speed = angle * self.state[c.n + 1]
-            if outward_speed > 0.0:  # still moving out: brake at the torque limit
-                self.position_limited_samples += 1
-                torque = -math.copysign(c.torque_limit_n_m, angle)
-            elif torque * angle > 0.0:  # pushing out again: nothing
-                self.position_limited_samples += 1
-                torque = 0.0
-        current = torque / c.nominal_torque_constant_n_m_a
-        return min(max(current, -c.current_limit_a), c.current_limit_a)
+        limit_torque = self._torque_limit
+        torque = clip(torque_command_n_m if finite is True else where(
+            finite, torque_command_n_m, 0.0), -limit_torque, limit_torque)
+        if self._any_position_limit:
+            limit = self._position_limit
+            angle = self.state[..., 0]
+            outside = (limit > 0.0) & (absolute(angle) > limit)
+            outward = angle * self.state[..., self.config.n + 1] > 0.0
+            brake = outside & outward  # still moving out: brake at the torque limit
+            push = outside & negate(outward) & (torque * angle > 0.0)  # pushing out again: nothing
+            self.position_limited_samples += (brake | push) & finite
+            torque = where(brake, -copysign(limit_torque, angle), where(push, 0.0, torque))
+        current = clip(torque / self._torque_constant, -self._current_limit,
+                       self._current_limit)
+        return current if finite is True else where(finite, current, 0.0)
+
+    def _normal(self) -> Any:
+        """Return the next standard-normal draw of the current noise (one per member)."""
+        if self.members is None:
+            return float(self._rng.standard_normal())
+        if self._noise_at >= self._noise.shape[1]:
+            self._noise = np.array([rng.standard_normal(self.NOISE_BLOCK) for rng in self._rngs])
+            self._noise_at = 0
+        draw = self._noise[:, self._noise_at]
+        self._noise_at += 1
+        return draw
 
     def sample(self) -> tuple[MotorSample, TruthSample]:
         """Measure the rig at the current sample time (call exactly once per sample)."""
         c = self.config
         n = c.n
         z = self.state
-        angle = round(float(z[0]) / self._angle_step) * self._angle_step  # half to even
+        step = self._angle_step
+        angle = rounded(z[..., 0] / step) * step  # half to even
         if self.sample_index == 0:
             self._previous_angle_rad = angle
         velocity = (angle - self._previous_angle_rad) * c.rate_hz
         self._previous_angle_rad = angle
-        true_current = float(z[-1]) if self._has_loop else self._applied_current_a
-        current = true_current + c.current_noise_a * float(self._rng.standard_normal())
-        positions = z[1:n + 1].copy()
-        if c.linear_encoder_resolution_m > 0.0:
-            res = c.linear_encoder_resolution_m
-            positions = np.round(positions / res) * res
-        r = c.crank_radius_m
-        elongation = r * z[0] - z[1]
-        rate = r * z[n + 1] - z[n + 2]
-        reflected = r * (c.stiffness_n_m[0] * elongation + c.damping_n_s_m[0] * rate)
-        motor = MotorSample(angle, velocity, current, c.nominal_torque_constant_n_m_a * current)
-        truth = TruthSample(positions, z[n + 2:2 * n + 2].copy(), float(reflected), float(z[0]))
+        true_current = scalar(z[..., -1]) if self._has_loop else self._applied_current_a
+        current = true_current + self._current_noise * self._normal()
+        positions = z[..., 1:n + 1].copy()
+        if self._any_resolution:
+            res = column(self._resolution)
+            safe = where(res > 0.0, res, 1.0)
+            positions = where(res > 0.0, np.round(positions / safe) * safe, positions)
+        r = self._radius
+        elongation = r * z[..., 0] - z[..., 1]
+        rate = r * z[..., n + 1] - z[..., n + 2]
+        reflected = r * (self._k1 * elongation + self._c1 * rate)
+        motor = MotorSample(angle, velocity, current, self._torque_constant * current)
+        truth = TruthSample(positions, z[..., n + 2:2 * n + 2].copy(), scalar(reflected),
+                            scalar(z[..., 0]))
         return motor, truth
 
     def advance(self, torque_command_n_m: float) -> None:
         """Apply a torque command [N m] (drive-limited) over one sample period."""
         u = self._input
-        u[0] = self.current_command_a(torque_command_n_m)
+        u[..., 0] = self.current_command_a(torque_command_n_m)
         n = self.config.n
         if self._any_friction:
-            u[1:] = -self._friction * np.sign(self.state[n + 2:2 * n + 2])
-        self.state = self._a_d @ self.state + self._b_d @ u
-        self._applied_current_a = float(u[0])
+            u[..., 1:] = -self._friction * np.sign(self.state[..., n + 2:2 * n + 2])
+        if self._any_friction:
+            self.state = matvec(self._a_d, self.state) + matvec(self._b_d, u)
+        else:  # the friction inputs are zero: B u is its first column times the current
+            self.state = matvec(self._a_d, self.state) + self._b_current * column(u[..., 0])
+        self._applied_current_a = scalar(u[..., 0]) if self.members is None else u[:, 0].copy()
         self.sample_index += 1

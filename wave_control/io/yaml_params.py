@@ -13,12 +13,16 @@ import yaml
 from wave_control.core.errors import ConfigFileError
 from wave_control.core.params import flatten
 
+# libyaml's loader when PyYAML has it (same documents, a tenth of the time: a sweep reads the
+# scenario's files once a run).
+_LOADER = getattr(yaml, 'CSafeLoader', yaml.SafeLoader)
+
 
 def load_yaml(path: Path | str) -> dict[str, Any]:
     """Return a YAML mapping from a file, with a clear error when it is missing or malformed."""
     try:
         with open(path, encoding='utf-8') as stream:
-            data = yaml.safe_load(stream)
+            data = yaml.load(stream, Loader=_LOADER)
     except OSError as exc:
         raise ConfigFileError(f"cannot read '{path}': {exc.strerror}") from exc
     except yaml.YAMLError as exc:

@@ -29,7 +29,9 @@ from wave_control.core.observer import TorqueObserver
 from wave_control.core.pipeline import (
     ClosedLoopRecord,
     CommandFn,
+    EnsembleRecord,
     run_closed_loop,
+    run_closed_loop_ensemble,
     run_pipeline,
     step_reference,
 )
@@ -97,6 +99,57 @@ def run_closed(scenario: Scenario) -> ClosedLoopRecord:
         load_changes=scenario.load_changes, delay=transport_delay(scenario),
         compensator=DelayCompensator(compensation, scenario.rig.period_s)
         if compensation.periods > 0 else None)
+
+
+def ensemble_key(scenario: Scenario) -> tuple[Any, ...]:
+    """
+    Return what members of one ensemble must share (runs with equal keys step together).
+
+    The chain's size, the rate, the length, the estimator's method and filter order, the
+    controller's mode and PID structure, the observer's discretisation, the current loop.
+    """
+    c = scenario.controller
+    return (scenario.rig.n, scenario.rig.rate_hz, scenario.samples,
+            scenario.rig.current_loop_bandwidth_rad_s > 0.0, scenario.estimator.method,
+            scenario.estimator.filter_order, scenario.estimator.use_reflected_torque,
+            scenario.observer.discretisation, c.mode, c.target_mass, c.pid_antiwindup,
+            c.pid_derivative_on, c.startup_impulse, c.shaping_kind)
+
+
+def check_ensemble_scenario(scenario: Scenario) -> None:
+    """Raise ValueError when a scenario needs what only the one-run loop does."""
+    if scenario.control != 'closed_loop':
+        raise ValueError('an ensemble runs closed-loop scenarios (simulate.control: closed_loop)')
+    if scenario.load_changes or scenario.transport_delay_periods or scenario.jitter_periods \
+            or scenario.delay_compensation.periods > 0:
+        raise ValueError('load changes, transport delay and delay compensation run one run at '
+                         'a time (simulate), not in an ensemble')
+
+
+def run_closed_ensemble(scenarios: list[Scenario]) -> EnsembleRecord:
+    """
+    Run closed-loop scenarios as one ensemble (members equal :func:`run_closed` of each).
+
+    They must share :func:`ensemble_key`; every other parameter may differ.
+    """
+    for scenario in scenarios:
+        check_ensemble_scenario(scenario)
+    keys = {ensemble_key(s) for s in scenarios}
+    if len(keys) != 1:
+        raise ValueError(f'the scenarios of one ensemble differ in structure: {sorted(keys)}')
+    count = scenarios[0].samples
+    period = scenarios[0].rig.period_ns * 1e-9
+    reference = np.zeros((len(scenarios), count))
+    for i, scenario in enumerate(scenarios):
+        ref = step_reference(scenario.reference_steps)
+        reference[i] = [ref(k * period) for k in range(count)]
+    return run_closed_loop_ensemble(
+        Rig.ensemble([s.rig for s in scenarios]), count,
+        observer=TorqueObserver.ensemble([s.observer for s in scenarios]),
+        estimator=PositionEstimator.ensemble([s.estimator for s in scenarios]),
+        controller=Controller.ensemble([s.controller for s in scenarios]),
+        reference_m=reference,
+        encoder_feedback=np.array([s.feedback == 'encoder' for s in scenarios]))
 
 
 def estimate_offline(scenario: Scenario, record: RunRecord) -> ClosedLoopRecord:
@@ -172,17 +225,22 @@ def write_bag(record: RunRecord, path: Path, *, period_ns: int, storage: str = '
 
 def closed_loop_metrics(scenario: Scenario, closed: ClosedLoopRecord) -> dict[str, Any]:
     """Return the contract's ``estimation`` and ``step`` blocks for a closed-loop run."""
+    return run_metrics(scenario, closed.run.time_s, closed.run.mass_positions_m,
+                       closed.estimate_positions_m)
+
+
+def run_metrics(scenario: Scenario, time_s: np.ndarray, positions_m: np.ndarray,
+                estimate_m: np.ndarray) -> dict[str, Any]:
+    """:func:`closed_loop_metrics` from the arrays (samples × masses) of one run [s, m]."""
     names = mass_names(scenario.rig.n)
-    out: dict[str, Any] = {'estimation': estimation_metrics(
-        closed.estimate_positions_m, closed.run.mass_positions_m, names)}
+    out: dict[str, Any] = {'estimation': estimation_metrics(estimate_m, positions_m, names)}
     steps = [s for s in scenario.reference_steps if s[1] != 0.0]
     if steps:
         target = scenario.controller.target_mass
         step_time, final = steps[0]
-        until = steps[1][0] if len(steps) > 1 else closed.run.time_s[-1] + 1.0
-        window = closed.run.time_s < until
-        out['step'] = step_metrics(closed.run.time_s[window],
-                                   closed.run.mass_positions_m[window, target - 1],
+        until = steps[1][0] if len(steps) > 1 else time_s[-1] + 1.0
+        window = time_s < until
+        out['step'] = step_metrics(time_s[window], positions_m[window, target - 1],
                                    step_time_s=step_time, initial_m=0.0, final_m=final,
                                    mass=names[target - 1])
     return out

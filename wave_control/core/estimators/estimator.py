@@ -4,11 +4,12 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import NDArray
 
+from wave_control.core.ensemble import common
 from wave_control.core.estimators.config import EstimatorConfig
 from wave_control.core.estimators.factoriser import (
     band_labels,
@@ -47,6 +48,30 @@ class PositionEstimator:
         self.factoriser = FactoriserEstimator(config)
         self.kalman = KalmanEstimator(config)
 
+    @classmethod
+    def ensemble(cls, configs: list[EstimatorConfig]) -> PositionEstimator:
+        """
+        Return M estimators updated together (inputs arrays of M; outputs M × n).
+
+        Only the chosen ``method`` (one for all members) runs, as with ``all_methods: false``;
+        the band components are computed only for the modal factoriser (else zeros).
+        """
+        for name in ('method', 'n', 'rate_hz', 'filter_order'):
+            common([getattr(c, name) for c in configs], name)
+        estimator = cls.__new__(cls)
+        estimator.config = replace(configs[0], all_methods=False)
+        estimator.members = list(configs)
+        estimator.labels = band_labels(configs[0].n)
+        method = configs[0].method
+        estimator.bank = (SosBank.ensemble([SosBank(design_bank(c)) for c in configs])
+                          if method == 'modal_factoriser' else None)
+        estimator._no_components = np.zeros((len(configs), configs[0].n))
+        estimator.rigid = RigidEstimator.ensemble(configs) if method == 'rigid' else None
+        estimator.factoriser = (FactoriserEstimator.ensemble(configs)
+                                if method == 'modal_factoriser' else None)
+        estimator.kalman = KalmanEstimator.ensemble(configs) if method == 'kalman' else None
+        return estimator
+
     def reconfigure(self, config: EstimatorConfig) -> None:
         """Take new masses, frequencies, noise levels or method from the next sample."""
         if config.n != self.config.n:
@@ -67,7 +92,8 @@ class PositionEstimator:
     def update(self, effort_n_m: float, position_rad: float, tau_hat_n_m: float,
                ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
         """One sample → (positions, velocities of the chosen method, band components)."""
-        components = self.bank.update(tau_hat_n_m)
+        components = (self.bank.update(tau_hat_n_m) if self.bank is not None
+                      else self._no_components)
         method = self.config.method
         chosen = {}
         if self.config.all_methods or method == 'rigid':

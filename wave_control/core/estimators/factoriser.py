@@ -26,6 +26,7 @@ import numpy as np
 from numpy.typing import NDArray
 import scipy.signal
 
+from wave_control.core.ensemble import column, common, matvec
 from wave_control.core.estimators.config import EstimatorConfig
 from wave_control.core.filters import DoubleIntegrator
 
@@ -71,7 +72,19 @@ class FactoriserEstimator:
     """Eq 30: per-band components → per-mass double integrals."""
 
     def __init__(self, config: EstimatorConfig) -> None:
+        self.members: list[EstimatorConfig] | None = None
         self.configure(config, keep_state=False)
+
+    @classmethod
+    def ensemble(cls, configs: list[EstimatorConfig]) -> FactoriserEstimator:
+        """Return M factorisers updated together (components and output: M × n)."""
+        singles = [cls(c) for c in configs]
+        estimator = cls(configs[0])
+        estimator.members = list(configs)
+        estimator.integrators = [DoubleIntegrator.stack([s.integrators[i] for s in singles])
+                                 for i in range(configs[0].n)]
+        estimator.weights = np.array([s.weights for s in singles])
+        return estimator
 
     def configure(self, config: EstimatorConfig, *, keep_state: bool = True) -> None:
         """Adopt new masses, mapping or drift control; integrator states are kept if asked."""
@@ -91,10 +104,15 @@ class FactoriserEstimator:
     def update(self, components: NDArray[np.float64]) -> tuple[NDArray[np.float64],
                                                                NDArray[np.float64]]:
         """Band components [N m] of one sample → (positions [m], velocities [m/s])."""
-        acceleration = self.weights @ components
-        out = [integrator.update(float(a))
-               for integrator, a in zip(self.integrators, acceleration, strict=True)]
-        return np.array([p for p, _ in out]), np.array([v for _, v in out])
+        if self.members is None:
+            acceleration = self.weights @ components
+            out = [integrator.update(float(a))
+                   for integrator, a in zip(self.integrators, acceleration, strict=True)]
+            return np.array([p for p, _ in out]), np.array([v for _, v in out])
+        acceleration = matvec(self.weights, components)
+        out = [integrator.update(acceleration[:, i])
+               for i, integrator in enumerate(self.integrators)]
+        return np.stack([p for p, _ in out], axis=-1), np.stack([v for _, v in out], axis=-1)
 
     def run(self, components: NDArray[np.float64]) -> tuple[NDArray[np.float64],
                                                             NDArray[np.float64]]:
@@ -113,16 +131,24 @@ class RigidEstimator:
         self.integrator = DoubleIntegrator(config.period_s)
         self.configure(config)
 
+    @classmethod
+    def ensemble(cls, configs: list[EstimatorConfig]) -> RigidEstimator:
+        """Return M rigid estimates updated together (τ̂: M; output M × n)."""
+        common([c.rate_hz for c in configs], 'rate_hz')
+        estimator = cls(configs[0])
+        estimator.scale = np.array([cls(c).scale for c in configs])
+        return estimator
+
     def configure(self, config: EstimatorConfig) -> None:
         """Take new masses; the integrator state (the estimate so far) is kept."""
         self.config = config
         self.scale = 1.0 / (config.crank_radius_m * float(np.sum(config.masses_kg)))
+        self._ones = np.ones(config.n)
 
     def update(self, tau_hat_n_m: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """τ̂_ref [N m] → (positions, velocities) of every mass (all equal)."""
         position, velocity = self.integrator.update(tau_hat_n_m * self.scale)
-        n = self.config.n
-        return np.full(n, position), np.full(n, velocity)
+        return column(position) * self._ones, column(velocity) * self._ones
 
     def run(self, tau_hat_n_m: NDArray[np.float64]) -> tuple[NDArray[np.float64],
                                                              NDArray[np.float64]]:

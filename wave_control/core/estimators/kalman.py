@@ -19,6 +19,7 @@ import numpy as np
 from numpy.typing import NDArray
 import scipy.linalg
 
+from wave_control.core.ensemble import common, matvec, unique_map
 from wave_control.core.estimators.config import EstimatorConfig
 from wave_control.core.estimators.mismatch import InnovationMonitor, MismatchConfig
 from wave_control.core.rig import continuous_model, discretise_zoh, RigConfig
@@ -62,11 +63,30 @@ class KalmanEstimator:
     """Per-sample steady-state Kalman filter; :meth:`run` loops the same update over a record."""
 
     def __init__(self, config: EstimatorConfig) -> None:
+        self.members: list[EstimatorConfig] | None = None
         self.state: NDArray[np.float64] | None = None
         self.monitor: InnovationMonitor | None = None
         self._mismatch_config: MismatchConfig | None = None
         self.configure(config)
         self._started = False
+
+    @classmethod
+    def ensemble(cls, configs: list[EstimatorConfig]) -> KalmanEstimator:
+        """
+        Return M filters updated together: one model and gain a member (state M × size).
+
+        The same :meth:`update`, its inputs arrays of M; innovation monitoring is one run's.
+        """
+        singles = unique_map(configs, cls)
+        for name in ('n', 'use_reflected_torque'):
+            common([getattr(c, name) for c in configs], name)
+        estimator = cls(configs[0])
+        estimator.members = list(configs)
+        estimator._step = np.array([s._step for s in singles])
+        estimator._first = np.array([s._first for s in singles])
+        estimator.state = np.zeros((len(configs), singles[0].state.size))
+        estimator._work = np.zeros((len(configs), singles[0]._work.size))
+        return estimator
 
     def monitor_innovations(self, config: MismatchConfig | None) -> None:
         """Test every innovation against the model (``None``: stop); see ``mismatch.py``."""
@@ -116,22 +136,22 @@ class KalmanEstimator:
     def update(self, effort_n_m: float, position_rad: float,
                tau_hat_n_m: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """One sample → (positions [m], velocities [m/s]) of the masses."""
-        size = self.state.size
+        size = self.state.shape[-1]
         work = self._work  # [x, u, θ, τ̂]: one preallocated vector, one product
-        work[:size] = self.state
-        work[size] = effort_n_m
-        work[size + 1] = position_rad
+        work[..., :size] = self.state
+        work[..., size] = effort_n_m
+        work[..., size + 1] = position_rad
         if self.c.shape[0] == 2:
-            work[size + 2] = tau_hat_n_m
+            work[..., size + 2] = tau_hat_n_m
         if self.monitor is not None:
             self._monitored(work, size)
         elif self._started:
-            self.state = self._step @ work
+            self.state = matvec(self._step, work)
         else:
-            self.state = self._first @ np.delete(work, size)
+            self.state = matvec(self._first, np.delete(work, size, axis=-1))
         self._started = True
         n = self.config.n
-        return self.state[1:n + 1].copy(), self.state[n + 2:2 * n + 2].copy()
+        return self.state[..., 1:n + 1].copy(), self.state[..., n + 2:2 * n + 2].copy()
 
     def _monitored(self, work: NDArray[np.float64], size: int) -> None:
         """Predict, test the innovation (NIS), correct: the same update, in two steps."""

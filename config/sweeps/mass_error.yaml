@@ -1,0 +1,15 @@
+# The shipped robustness study: the plant's masses off the model by -20..+20 %, the three
+# estimators and the encoder baseline, 8 noise seeds each (wave-control sweep; README).
+scenario: ../simulate/step_kalman_pid.yaml
+axes:
+  - name: rig.plant.chain.masses_kg      # the true masses; the model (chain.yaml) stays
+    scale: [0.8, 0.85, 0.9, 0.95, 1.0, 1.05, 1.1, 1.15, 1.2]
+  - name: variant
+    cases:
+      - {label: rigid, set: {estimator.method: rigid}}
+      - {label: modal_factoriser, set: {estimator.method: modal_factoriser}}
+      - {label: kalman, set: {estimator.method: kalman}}
+      - {label: encoder, set: {estimator.method: kalman, simulate.feedback: encoder}}
+replicas: 8
+seed: 0
+chunk_size: 256

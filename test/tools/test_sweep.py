@@ -1,0 +1,130 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""wave-control sweep: members equal simulate, chunks resume, dask gives the same metrics."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from wave_control.tools.simulate import run_closed
+from wave_control.tools.sweep import load_sweep, plan_chunks, read_rows, sweep
+
+CONFIG = Path(__file__).resolve().parents[2] / 'config'
+SWEEP = f"""
+scenario: {CONFIG / 'simulate' / 'step_kalman_pid.yaml'}
+axes:
+  - name: rig.plant.chain.masses_kg
+    scale: [0.85, 1.15]
+  - name: variant
+    cases:
+      - {{label: rigid, set: {{estimator.method: rigid}}}}
+      - {{label: modal_factoriser, set: {{estimator.method: modal_factoriser}}}}
+      - {{label: kalman, set: {{estimator.method: kalman}}}}
+      - {{label: encoder, set: {{estimator.method: kalman, simulate.feedback: encoder}}}}
+  - name: chain
+    cases:
+      - {{label: model, set: {{}}}}
+      - {{label: stiff, set: {{rig.plant.chain.stiffness_n_m: [260.0, 180.0, 230.0],
+                             controller.pid.p: 2.5}}}}
+  - name: simulate.duration_s
+    values: [0.6]
+replicas: 2
+chunk_size: 5
+"""
+
+
+SMALL = f"""
+scenario: {CONFIG / 'simulate' / 'step_kalman_pid.yaml'}
+axes:
+  - name: rig.plant.chain.masses_kg
+    scale: [0.9, 1.1]
+  - name: variant
+    cases:
+      - {{label: rigid, set: {{estimator.method: rigid}}}}
+      - {{label: encoder, set: {{estimator.method: kalman, simulate.feedback: encoder}}}}
+  - name: simulate.duration_s
+    values: [0.6]
+replicas: 2
+chunk_size: 2
+"""
+
+
+@pytest.fixture
+def sweep_file(tmp_path: Path) -> Path:
+    path = tmp_path / 'sweep.yaml'
+    path.write_text(SWEEP, encoding='utf-8')
+    return path
+
+
+@pytest.fixture
+def small_sweep(tmp_path: Path) -> Path:
+    path = tmp_path / 'small.yaml'
+    path.write_text(SMALL, encoding='utf-8')
+    return path
+
+
+def test_every_member_equals_simulate(sweep_file: Path) -> None:
+    from wave_control.tools.simulate import run_closed_ensemble
+
+    spec = load_sweep(sweep_file)
+    runs = spec.runs()
+    assert len(runs) == 2 * 4 * 2 * 2
+    assert len({spec.scenario(r).rig.seed for r in runs}) == 2
+    chunks = plan_chunks(spec)
+    assert sorted(i for c in chunks for i in c) == list(range(len(runs)))
+    # one chunk of each structure (method), members from every axis and replica
+    for chunk in chunks[::2]:
+        scenarios = [spec.scenario(runs[i]) for i in chunk]
+        ensemble = run_closed_ensemble(scenarios)
+        chains = {(s.rig.masses_kg, s.rig.stiffness_n_m) for s in scenarios}
+        assert len(chains) > 1
+        for m, scenario in enumerate(scenarios):
+            one = run_closed(scenario)
+            assert np.max(np.abs(one.run.mass_positions_m
+                                 - ensemble.mass_positions_m[m])) <= 1e-9
+            assert np.max(np.abs(one.estimate_positions_m
+                                 - ensemble.estimate_positions_m[m])) <= 1e-9
+            assert np.max(np.abs(one.run.torque_command_n_m
+                                 - ensemble.torque_command_n_m[m])) <= 1e-9
+
+
+def test_killed_sweep_resumes_without_loss_or_repeat(small_sweep: Path, tmp_path: Path) -> None:
+    out = tmp_path / 'out'
+    ran: list[int] = []
+    first = sweep(small_sweep, out, stop_after_chunks=2, report=False,
+                  on_chunk=lambda _i, rows: ran.extend(r['run'] for r in rows))
+    assert not first['complete'] and first['chunks_written'] == 2
+    assert not (out / 'runs.csv').exists()
+    second = sweep(small_sweep, out,
+                   on_chunk=lambda _i, rows: ran.extend(r['run'] for r in rows))
+    assert second['complete'] and second['chunks_written'] == second['chunks'] - 2
+    assert sorted(ran) == list(range(second['runs']))  # each run exactly once
+    rows = read_rows(out / 'runs.csv')
+    assert [r['run'] for r in rows] == list(range(second['runs']))
+    assert {r['variant'] for r in rows} == {'rigid', 'encoder'}
+    assert all(r['estimation_rms_m'] > 0 for r in rows)
+    assert 'x0.9' in (out / 'report.md').read_text(encoding='utf-8')
+    assert (out / 'axis_rig_plant_chain_masses_kg.png').is_file()
+    again = sweep(small_sweep, out, report=False)
+    assert again['chunks_written'] == 0
+
+
+def test_a_changed_sweep_file_is_not_mixed_into_old_chunks(small_sweep: Path,
+                                                           tmp_path: Path) -> None:
+    from wave_control.core.errors import ConfigFileError
+
+    sweep(small_sweep, tmp_path / 'out', stop_after_chunks=1, report=False)
+    small_sweep.write_text(SMALL.replace('replicas: 2', 'replicas: 3'), encoding='utf-8')
+    with pytest.raises(ConfigFileError, match='another sweep'):
+        sweep(small_sweep, tmp_path / 'out', report=False)
+
+
+def test_two_dask_workers_give_the_metrics_of_one(small_sweep: Path, tmp_path: Path) -> None:
+    pytest.importorskip('distributed')
+    sweep(small_sweep, tmp_path / 'one', report=False)
+    sweep(small_sweep, tmp_path / 'two', workers=2, report=False)
+    one, two = (read_rows(tmp_path / name / 'runs.csv') for name in ('one', 'two'))
+    skip = {'chunk_samples_per_s'}
+    assert [{k: v for k, v in r.items() if k not in skip} for r in one] == [
+        {k: v for k, v in r.items() if k not in skip} for r in two]

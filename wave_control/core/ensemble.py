@@ -1,0 +1,150 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The ensemble axis: the same per-sample arithmetic on a float or on an array of M members.
+
+The core's per-sample classes (rig, observer, estimators, PID, controller) are written once,
+in elementwise arithmetic and the few helpers below. Built from one configuration (the nodes'
+and ``simulate``'s path) their values are Python floats and vectors of one run; built with
+``ensemble(configs)`` every per-member value gains a leading axis of length M (one row a run),
+and every sample does the same arithmetic on the whole ensemble at once. The helpers take the
+scalar branch for floats (``min``/``max``/``math``: no numpy overhead per sample) and the numpy
+one for arrays; both give the same numbers.
+
+Members may differ in every numeric parameter; the structure (chain size ``n``, sample rate,
+the choice of method, mode, anti-windup or discretisation) is one per ensemble, checked by
+:func:`common`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+import math
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+
+def is_batch(value: Any) -> bool:
+    """Return whether ``value`` carries the ensemble axis (a numpy array)."""
+    return isinstance(value, np.ndarray)
+
+
+def where(condition: Any, a: Any, b: Any) -> Any:
+    """Pick ``a`` where ``condition`` holds, else ``b`` (a Python conditional for scalars)."""
+    if isinstance(condition, np.ndarray):
+        return np.where(condition, a, b)
+    return a if condition else b
+
+
+def clip(value: Any, low: Any, high: Any) -> Any:
+    """``min(max(value, low), high)``, elementwise for arrays."""
+    if isinstance(value, np.ndarray) or isinstance(low, np.ndarray) or isinstance(
+            high, np.ndarray):
+        return np.minimum(np.maximum(value, low), high)
+    return min(max(value, low), high)
+
+
+def isfinite(value: Any) -> Any:
+    """Elementwise finiteness."""
+    if isinstance(value, np.ndarray):
+        return np.isfinite(value)
+    return math.isfinite(value)
+
+
+def copysign(magnitude: Any, sign: Any) -> Any:
+    """``|magnitude|`` with the sign of ``sign``."""
+    if isinstance(magnitude, np.ndarray) or isinstance(sign, np.ndarray):
+        return np.copysign(magnitude, sign)
+    return math.copysign(magnitude, sign)
+
+
+def sqrt(value: Any) -> Any:
+    """Square root (NaN-free: negative values give 0; callers mask them anyway)."""
+    if isinstance(value, np.ndarray):
+        return np.sqrt(np.maximum(value, 0.0))
+    return math.sqrt(max(value, 0.0))
+
+
+def absolute(value: Any) -> Any:
+    """Absolute value."""
+    return np.abs(value) if isinstance(value, np.ndarray) else abs(value)
+
+
+def rounded(value: Any) -> Any:
+    """Round half to even (Python's ``round`` for a float; ``numpy.round`` for arrays)."""
+    if isinstance(value, np.ndarray):
+        return np.round(value)
+    return round(float(value))
+
+
+def scalar(value: Any) -> Any:
+    """``float(value)`` for one run; arrays (one value a member) pass as they are."""
+    return value if isinstance(value, np.ndarray) else float(value)
+
+
+def column(value: Any) -> Any:
+    """Return per-member values as an M × 1 array, to broadcast against M × n arrays."""
+    return value[..., None] if isinstance(value, np.ndarray) else value
+
+
+def matvec(matrix: NDArray[np.float64], vector: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``matrix @ vector``; with the ensemble axis, one matrix a member (M × r × c, M × c)."""
+    if matrix.ndim == 2:
+        return matrix @ vector
+    return np.einsum('mij,mj->mi', matrix, vector)
+
+
+def negate(value: Any) -> Any:
+    """Logical not, elementwise for arrays."""
+    return ~value if isinstance(value, np.ndarray) else not value
+
+
+def any_true(value: Any) -> bool:
+    """Return whether any member's ``value`` is true."""
+    return bool(np.any(value))
+
+
+def all_true(value: Any) -> bool:
+    """Return whether every member's ``value`` is true (a scalar: its truth)."""
+    return bool(np.all(value)) if isinstance(value, np.ndarray) else bool(value)
+
+
+def unique_map(configs: Sequence[Any], build: Callable[[Any], Any]) -> list[Any]:
+    """``[build(c) for c in configs]``, built once per distinct (hashable) configuration."""
+    built: dict[Any, Any] = {}
+    return [built[c] if c in built else built.setdefault(c, build(c)) for c in configs]
+
+
+def common(values: Sequence[Any], name: str) -> Any:
+    """Return the one value every member shares; ValueError naming ``name`` otherwise."""
+    first = values[0]
+    for value in values[1:]:
+        if value != first:
+            raise ValueError(f'{name} must be the same for every member of an ensemble '
+                             f'({first!r} and {value!r})')
+    return first
+
+
+def stacked(configs: Sequence[Any], get: Callable[[Any], Any]) -> NDArray[np.float64]:
+    """``get(config)`` of every member, stacked along a new leading axis."""
+    return np.array([get(config) for config in configs], dtype=float)
+
+
+class FieldStack:
+    """
+    Per-member values of a frozen dataclass's fields: numbers as arrays, the rest shared.
+
+    ``FieldStack(items)`` reads like one of ``items``: ``stack.p`` is the array of every
+    member's ``p``; a field that is not a number (a string, a choice) must be equal in all.
+    """
+
+    def __init__(self, items: Sequence[Any]) -> None:
+        first = items[0]
+        for name in first.__dataclass_fields__:
+            values = [getattr(item, name) for item in items]
+            if isinstance(values[0], bool) or not isinstance(values[0], int | float):
+                setattr(self, name, common(values, name))
+            else:
+                setattr(self, name, np.array(values, dtype=float))
