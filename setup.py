@@ -69,11 +69,15 @@ setup(
         'canopen': ['canopen>=2.3', 'python-can>=4.3'],
         # wave-control live: the Foxglove WebSocket server.
         'live': ['foxglove-sdk>=0.30'],
+        # wave-control sweep --workers/--scheduler: chunks on a dask.distributed cluster.
+        'sweep': ['dask>=2024.1', 'distributed>=2024.1'],
         'test': [
             'foxglove-sdk>=0.30',
             'websockets>=13',
             'canopen>=2.3',
             'python-can>=4.3',
+            'dask>=2024.1',  # the sweep's --workers test
+            'distributed>=2024.1',
             'pytest',
             'ruff',
             'setuptools<80',

@@ -219,7 +219,8 @@ def _bench(args: argparse.Namespace) -> int:
     print(table(bench(duration_s=args.duration, rates=rates, out=Path(args.out),
                       realtime_priority=args.realtime_priority, runs=args.runs,
                       recorder=args.recorder, with_live=args.with_live,
-                      graphs=tuple(args.graphs.split(',')), backend=args.backend)))
+                      graphs=tuple(args.graphs.split(',')), backend=args.backend,
+                      ensemble=args.ensemble)))
     print(f'wrote {args.out}/bench.json')
     return 0
 
@@ -348,12 +349,16 @@ def build_parser() -> argparse.ArgumentParser:
                      help='record the graph runs too: a bag_recorder process, or inside '
                      "composed (composed --record); with --experiment: the realtime run's "
                      "recorder (default: the experiment's)")
+    ben.add_argument('--ensemble', type=int, default=0, metavar='M',
+                     help='also the closed-loop throughput of an ensemble of M members '
+                     '(vectorised, as sweep runs them) beside the single run; 0 = off')
     ben.add_argument('--backend', choices=('sim', 'canopen', 'canopen-direct'), default='sim',
                      help="the driver's backend; canopen: the emulated CiA 402 drive on "
                      "python-can's virtual bus, canopen-direct: on the in-process direct bus "
                      '(both need the canopen extra)')
     ben.add_argument('--graphs', default='processes,composed',
-                     help='which graphs to run: processes, composed or both (comma-separated)')
+                     help='which graphs to run: processes, composed or both (comma-separated); '
+                     'none: only the batch figures')
     ben.add_argument('--experiment', default='', metavar='FILE',
                      help='instead: run this experiment in realtime and in lockstep and print '
                      'their loop, CPU, step and estimation figures side by side')

@@ -37,7 +37,7 @@ from wave_control.core.chain_model import (
     NominalMotor,
 )
 from wave_control.core.controller_state import ControllerTerms, terms
-from wave_control.core.ensemble import clip, common, isfinite, stacked
+from wave_control.core.ensemble import common, ops, stacked
 from wave_control.core.errors import ParameterError
 from wave_control.core.hold import HOLD_PARAMS, HoldConfig, HoldLoop
 from wave_control.core.params import (
@@ -257,6 +257,7 @@ class Controller:
 
     def __init__(self, config: ControllerConfig) -> None:
         self.members: list[ControllerConfig] | None = None
+        self._xp = ops(False)
         self.pid = Pid(config.pid_gains())
         self.start_time_s: float | None = None
         self.phase = 'hold'
@@ -282,6 +283,7 @@ class Controller:
                              'impulse or a shaper')
         controller = cls(first)
         controller.members = list(configs)
+        controller._xp = ops(True)
         controller.pid = Pid.ensemble([c.pid_gains() for c in configs])
         controller._radius_m = stacked(configs, lambda c: c.crank_radius_m)
         controller._torque_limit = stacked(configs, lambda c: c.torque_limit_n_m)
@@ -342,11 +344,12 @@ class Controller:
 
     def _limit(self, torque: float) -> float:
         limit = self._torque_limit
-        return clip(torque, -limit, limit)
+        return self._xp.clip(torque, -limit, limit)
 
     def update(self, sample: ControlInput) -> float:
         """Torque command [N m] for one sample (0 for non-finite inputs)."""
         c = self.config
+        isfinite = self._xp.isfinite
         finite = (isfinite(sample.motor_position_rad) & isfinite(sample.motor_velocity_rad_s)
                   & isfinite(sample.reflected_torque_n_m) & isfinite(sample.reference_m))
         batch = self.members is not None

@@ -27,66 +27,65 @@ from numpy.typing import NDArray
 
 
 def is_batch(value: Any) -> bool:
-    """Return whether ``value`` carries the ensemble axis (a numpy array)."""
-    return isinstance(value, np.ndarray)
+    """Return whether ``value`` carries the ensemble axis (an array of one or more axes)."""
+    return isinstance(value, np.ndarray) and value.ndim > 0
 
 
 def where(condition: Any, a: Any, b: Any) -> Any:
     """Pick ``a`` where ``condition`` holds, else ``b`` (a Python conditional for scalars)."""
-    if isinstance(condition, np.ndarray):
+    if is_batch(condition):
         return np.where(condition, a, b)
     return a if condition else b
 
 
 def clip(value: Any, low: Any, high: Any) -> Any:
-    """``min(max(value, low), high)``, elementwise for arrays."""
-    if isinstance(value, np.ndarray) or isinstance(low, np.ndarray) or isinstance(
-            high, np.ndarray):
+    """Return ``min(max(value, low), high)``, elementwise for arrays."""
+    if is_batch(value) or is_batch(low) or is_batch(high):
         return np.minimum(np.maximum(value, low), high)
     return min(max(value, low), high)
 
 
 def isfinite(value: Any) -> Any:
     """Elementwise finiteness."""
-    if isinstance(value, np.ndarray):
+    if is_batch(value):
         return np.isfinite(value)
     return math.isfinite(value)
 
 
 def copysign(magnitude: Any, sign: Any) -> Any:
     """``|magnitude|`` with the sign of ``sign``."""
-    if isinstance(magnitude, np.ndarray) or isinstance(sign, np.ndarray):
+    if is_batch(magnitude) or is_batch(sign):
         return np.copysign(magnitude, sign)
     return math.copysign(magnitude, sign)
 
 
 def sqrt(value: Any) -> Any:
     """Square root (NaN-free: negative values give 0; callers mask them anyway)."""
-    if isinstance(value, np.ndarray):
+    if is_batch(value):
         return np.sqrt(np.maximum(value, 0.0))
     return math.sqrt(max(value, 0.0))
 
 
 def absolute(value: Any) -> Any:
     """Absolute value."""
-    return np.abs(value) if isinstance(value, np.ndarray) else abs(value)
+    return np.abs(value) if is_batch(value) else abs(value)
 
 
 def rounded(value: Any) -> Any:
     """Round half to even (Python's ``round`` for a float; ``numpy.round`` for arrays)."""
-    if isinstance(value, np.ndarray):
+    if is_batch(value):
         return np.round(value)
     return round(float(value))
 
 
 def scalar(value: Any) -> Any:
-    """``float(value)`` for one run; arrays (one value a member) pass as they are."""
-    return value if isinstance(value, np.ndarray) else float(value)
+    """Return ``float(value)`` for one run; arrays (one value a member) pass as they are."""
+    return value if is_batch(value) else float(value)
 
 
 def column(value: Any) -> Any:
     """Return per-member values as an M × 1 array, to broadcast against M × n arrays."""
-    return value[..., None] if isinstance(value, np.ndarray) else value
+    return value[..., None] if is_batch(value) else value
 
 
 def matvec(matrix: NDArray[np.float64], vector: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -98,17 +97,17 @@ def matvec(matrix: NDArray[np.float64], vector: NDArray[np.float64]) -> NDArray[
 
 def negate(value: Any) -> Any:
     """Logical not, elementwise for arrays."""
-    return ~value if isinstance(value, np.ndarray) else not value
+    return ~value if is_batch(value) else not value
 
 
 def any_true(value: Any) -> bool:
-    """Return whether any member's ``value`` is true."""
-    return bool(np.any(value))
+    """Return whether any member's ``value`` is true (a scalar: its truth)."""
+    return bool(np.any(value)) if is_batch(value) else bool(value)
 
 
 def all_true(value: Any) -> bool:
     """Return whether every member's ``value`` is true (a scalar: its truth)."""
-    return bool(np.all(value)) if isinstance(value, np.ndarray) else bool(value)
+    return bool(np.all(value)) if is_batch(value) else bool(value)
 
 
 def unique_map(configs: Sequence[Any], build: Callable[[Any], Any]) -> list[Any]:
@@ -148,3 +147,105 @@ class FieldStack:
                 setattr(self, name, common(values, name))
             else:
                 setattr(self, name, np.array(values, dtype=float))
+
+
+class ScalarOps:
+    """The helpers for one run (Python floats; no type tests): ``ops(False)``."""
+
+    @staticmethod
+    def where(condition: Any, a: Any, b: Any) -> Any:
+        """Pick ``a`` if ``condition`` else ``b``."""
+        return a if condition else b
+
+    @staticmethod
+    def clip(value: Any, low: Any, high: Any) -> Any:
+        """Return ``min(max(value, low), high)``."""
+        return min(max(value, low), high)
+
+    isfinite = staticmethod(math.isfinite)
+    copysign = staticmethod(math.copysign)
+
+    @staticmethod
+    def absolute(value: Any) -> Any:
+        """Return the absolute value."""
+        return abs(value)
+
+    @staticmethod
+    def negate(value: Any) -> Any:
+        """Return the logical not."""
+        return not value
+
+    @staticmethod
+    def truth(value: Any) -> bool:
+        """Return the truth of ``value`` (all members of an ensemble)."""
+        return bool(value)
+
+    any_true = truth
+
+    @staticmethod
+    def rounded(value: Any) -> Any:
+        """Round half to even."""
+        return round(float(value))
+
+    @staticmethod
+    def scalar(value: Any) -> Any:
+        """Return ``float(value)``."""
+        return float(value)
+
+    @staticmethod
+    def column(value: Any) -> Any:
+        """Return ``value`` (one run has no member axis)."""
+        return value
+
+    @staticmethod
+    def first(array: NDArray[np.float64], index: int) -> Any:
+        """Return ``array[index]`` (the per-member element ``index``)."""
+        return array[index]
+
+
+class BatchOps:
+    """The helpers for an ensemble (numpy, elementwise over the members): ``ops(True)``."""
+
+    where = staticmethod(np.where)
+
+    @staticmethod
+    def clip(value: Any, low: Any, high: Any) -> Any:
+        """Return ``min(max(value, low), high)`` elementwise."""
+        return np.minimum(np.maximum(value, low), high)
+
+    isfinite = staticmethod(np.isfinite)
+    copysign = staticmethod(np.copysign)
+    absolute = staticmethod(np.abs)
+    negate = staticmethod(np.logical_not)
+
+    @staticmethod
+    def truth(value: Any) -> bool:
+        """Return whether every member's ``value`` is true."""
+        return bool(np.all(value))
+
+    @staticmethod
+    def any_true(value: Any) -> bool:
+        """Return whether any member's ``value`` is true."""
+        return bool(np.any(value))
+
+    rounded = staticmethod(np.round)
+
+    @staticmethod
+    def scalar(value: Any) -> Any:
+        """Return ``value`` (one element a member)."""
+        return value
+
+    @staticmethod
+    def column(value: Any) -> Any:
+        """Return per-member values as an M × 1 array."""
+        return value[:, None]
+
+    @staticmethod
+    def first(array: NDArray[np.float64], index: int) -> Any:
+        """Return ``array[:, index]`` (element ``index`` of every member)."""
+        return array[:, index]
+
+
+def ops(batch: bool) -> type[ScalarOps] | type[BatchOps]:
+    """Return the helpers of one run (``False``) or of an ensemble (``True``)."""
+    return BatchOps if batch else ScalarOps

@@ -26,17 +26,7 @@ from typing import Any
 
 import numpy as np
 
-from wave_control.core.ensemble import (
-    absolute,
-    all_true,
-    clip,
-    copysign,
-    FieldStack,
-    is_batch,
-    isfinite,
-    sqrt,
-    where,
-)
+from wave_control.core.ensemble import all_true, clip, FieldStack, ops, sqrt, where
 from wave_control.core.errors import ParameterError
 
 ANTIWINDUP = ('none', 'back_calculation', 'conditional_integration')
@@ -82,6 +72,7 @@ class Pid:
 
     def __init__(self, gains: PidGains, *, members: int | None = None) -> None:
         self.members = members
+        self._xp = ops(members is not None)
         self.set_gains(gains)
         self.reset()
 
@@ -111,11 +102,13 @@ class Pid:
                                where((g.d > 0) & (g.i > 0),
                                      sqrt(g.d / where(g.i != 0.0, g.i, 1.0)), 1.0))
         self._tracked = g.i != 0.0
+        self._any_deadband = not all_true(g.deadband == 0.0)
         self._all_tracked = all_true(self._tracked)
 
     def _deadband(self, error: float) -> float:
         band = self.gains.deadband
-        return where(absolute(error) <= band, 0.0, error - copysign(band, error))
+        xp = self._xp
+        return xp.where(xp.absolute(error) <= band, 0.0, error - xp.copysign(band, error))
 
     def compute(self, error: float, dt: float, error_dot: float | None = None) -> float:
         """
@@ -124,19 +117,22 @@ class Pid:
         For an ensemble, a member whose error (or rate) is not finite gets 0 and keeps its
         state, as one PID does.
         """
-        valid = isfinite(error) if error_dot is None else isfinite(error) & isfinite(error_dot)
-        if not dt > 0.0 or not (is_batch(valid) or valid):
+        xp = self._xp
+        valid = (xp.isfinite(error) if error_dot is None
+                 else xp.isfinite(error) & xp.isfinite(error_dot))
+        if not dt > 0.0 or not (self.members is not None or valid):
             zero = 0.0 if self.members is None else np.zeros(self.members)
             self.terms = (zero, zero, zero)
             return zero
-        batch = is_batch(valid) and not valid.all()
+        batch = self.members is not None and not valid.all()
         if batch:
             error = np.where(valid, error, 0.0)
             if error_dot is not None:
                 error_dot = np.where(valid, error_dot, 0.0)
             before = (self.integral_term, self.derivative, self._last_error)
         g = self.gains
-        error = self._deadband(error)
+        if self._any_deadband:
+            error = self._deadband(error)
         if error_dot is None:
             raw = 0.0 if self._last_error is None else (error - self._last_error) / dt
         else:
@@ -144,7 +140,8 @@ class Pid:
         self._last_error = error
         alpha = dt / (g.derivative_filter_s + dt)
         filtered = self.derivative + alpha * (raw - self.derivative)
-        self.derivative = filtered if self._all_filtered else where(self._filtered, filtered, raw)
+        self.derivative = (filtered if self._all_filtered
+                           else xp.where(self._filtered, filtered, raw))
         p_term = g.p * error
         d_term = g.d * self.derivative
         candidate = self.integral_term + g.i * error * dt
@@ -152,17 +149,18 @@ class Pid:
             unclamped = p_term + candidate + d_term
             saturating = ((unclamped > g.u_max) & (error > 0)) | (
                 (unclamped < g.u_min) & (error < 0))
-            self.integral_term = where(saturating, self.integral_term, candidate)
+            self.integral_term = xp.where(saturating, self.integral_term, candidate)
         else:
             self.integral_term = candidate
-        self.integral_term = clip(self.integral_term, g.i_min, g.i_max)
+        self.integral_term = xp.clip(self.integral_term, g.i_min, g.i_max)
         unsaturated = p_term + self.integral_term + d_term
-        command = clip(unsaturated, g.u_min, g.u_max)
+        command = xp.clip(unsaturated, g.u_min, g.u_max)
         if g.antiwindup == 'back_calculation':
-            tracked = clip(self.integral_term + dt * (command - unsaturated) / self._tracking,
-                           g.i_min, g.i_max)
+            tracked = xp.clip(
+                self.integral_term + dt * (command - unsaturated) / self._tracking,
+                g.i_min, g.i_max)
             integral = (tracked if self._all_tracked
-                        else where(self._tracked, tracked, self.integral_term))
+                        else xp.where(self._tracked, tracked, self.integral_term))
         else:
             integral = self.integral_term
         self.terms = (p_term, self.integral_term, d_term)

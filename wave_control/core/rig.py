@@ -26,24 +26,7 @@ import scipy.linalg
 
 from wave_control.core.chain import chain_matrices
 from wave_control.core.chain_model import DRIVE_TORQUE_CONSTANT_SPEC, PAPER
-from wave_control.core.ensemble import (
-    absolute,
-    all_true,
-    any_true,
-    clip,
-    column,
-    common,
-    copysign,
-    is_batch,
-    isfinite,
-    matvec,
-    negate,
-    rounded,
-    scalar,
-    stacked,
-    unique_map,
-    where,
-)
+from wave_control.core.ensemble import any_true, common, matvec, ops, stacked, unique_map
 from wave_control.core.params import build, ParamSpec, RATE_SPEC, require_length, SampledChain
 
 RIG_PARAMS: tuple[ParamSpec, ...] = (
@@ -298,6 +281,7 @@ class Rig:
             pairs = unique_map(keys, lambda key: discretise_zoh(*built[key], key[2]))
             self._a_d = np.array([a for a, _ in pairs])
             self._b_d = np.array([b for _, b in pairs])
+        self._xp = ops(self.members is not None)
         self._b_current = self._b_d[..., 0].copy()
         self._has_loop = self.config.current_loop_bandwidth_rad_s > 0.0
         v = self._values
@@ -342,26 +326,29 @@ class Rig:
 
     def current_command_a(self, torque_command_n_m: float) -> float:
         """Drive's current reference for a torque command: clipped, divided by k_tn, clipped."""
-        finite = isfinite(torque_command_n_m)
-        if all_true(finite):
+        xp = self._xp
+        finite = xp.isfinite(torque_command_n_m)
+        if xp.truth(finite):
             finite = True
-        elif not is_batch(finite):
+        elif self.members is None:
             return 0.0
         limit_torque = self._torque_limit
-        torque = clip(torque_command_n_m if finite is True else where(
+        torque = xp.clip(torque_command_n_m if finite is True else xp.where(
             finite, torque_command_n_m, 0.0), -limit_torque, limit_torque)
         if self._any_position_limit:
             limit = self._position_limit
-            angle = self.state[..., 0]
-            outside = (limit > 0.0) & (absolute(angle) > limit)
-            outward = angle * self.state[..., self.config.n + 1] > 0.0
-            brake = outside & outward  # still moving out: brake at the torque limit
-            push = outside & negate(outward) & (torque * angle > 0.0)  # pushing out again: nothing
-            self.position_limited_samples += (brake | push) & finite
-            torque = where(brake, -copysign(limit_torque, angle), where(push, 0.0, torque))
-        current = clip(torque / self._torque_constant, -self._current_limit,
-                       self._current_limit)
-        return current if finite is True else where(finite, current, 0.0)
+            angle = xp.first(self.state, 0)
+            outside = (limit > 0.0) & (xp.absolute(angle) > limit)
+            if xp.any_true(outside):
+                outward = angle * xp.first(self.state, self.config.n + 1) > 0.0
+                brake = outside & outward  # still moving out: brake at the torque limit
+                push = outside & xp.negate(outward) & (torque * angle > 0.0)  # out again: 0
+                self.position_limited_samples += (brake | push) & finite
+                torque = xp.where(brake, -xp.copysign(limit_torque, angle),
+                                  xp.where(push, 0.0, torque))
+        current = xp.clip(torque / self._torque_constant, -self._current_limit,
+                          self._current_limit)
+        return current if finite is True else xp.where(finite, current, 0.0)
 
     def _normal(self) -> Any:
         """Return the next standard-normal draw of the current noise (one per member)."""
@@ -378,39 +365,42 @@ class Rig:
         """Measure the rig at the current sample time (call exactly once per sample)."""
         c = self.config
         n = c.n
+        xp = self._xp
         z = self.state
         step = self._angle_step
-        angle = rounded(z[..., 0] / step) * step  # half to even
+        angle = xp.rounded(xp.first(z, 0) / step) * step  # half to even
         if self.sample_index == 0:
             self._previous_angle_rad = angle
         velocity = (angle - self._previous_angle_rad) * c.rate_hz
         self._previous_angle_rad = angle
-        true_current = scalar(z[..., -1]) if self._has_loop else self._applied_current_a
+        true_current = (xp.scalar(xp.first(z, -1)) if self._has_loop
+                        else self._applied_current_a)
         current = true_current + self._current_noise * self._normal()
         positions = z[..., 1:n + 1].copy()
         if self._any_resolution:
-            res = column(self._resolution)
-            safe = where(res > 0.0, res, 1.0)
-            positions = where(res > 0.0, np.round(positions / safe) * safe, positions)
+            res = xp.column(self._resolution)
+            safe = xp.where(res > 0.0, res, 1.0)
+            positions = xp.where(res > 0.0, np.round(positions / safe) * safe, positions)
         r = self._radius
-        elongation = r * z[..., 0] - z[..., 1]
-        rate = r * z[..., n + 1] - z[..., n + 2]
+        elongation = r * xp.first(z, 0) - xp.first(z, 1)
+        rate = r * xp.first(z, n + 1) - xp.first(z, n + 2)
         reflected = r * (self._k1 * elongation + self._c1 * rate)
         motor = MotorSample(angle, velocity, current, self._torque_constant * current)
-        truth = TruthSample(positions, z[..., n + 2:2 * n + 2].copy(), scalar(reflected),
-                            scalar(z[..., 0]))
+        truth = TruthSample(positions, z[..., n + 2:2 * n + 2].copy(), xp.scalar(reflected),
+                            xp.scalar(xp.first(z, 0)))
         return motor, truth
 
     def advance(self, torque_command_n_m: float) -> None:
         """Apply a torque command [N m] (drive-limited) over one sample period."""
         u = self._input
-        u[..., 0] = self.current_command_a(torque_command_n_m)
+        current = self.current_command_a(torque_command_n_m)
+        u[..., 0] = current
         n = self.config.n
         if self._any_friction:
             u[..., 1:] = -self._friction * np.sign(self.state[..., n + 2:2 * n + 2])
-        if self._any_friction:
             self.state = matvec(self._a_d, self.state) + matvec(self._b_d, u)
         else:  # the friction inputs are zero: B u is its first column times the current
-            self.state = matvec(self._a_d, self.state) + self._b_current * column(u[..., 0])
-        self._applied_current_a = scalar(u[..., 0]) if self.members is None else u[:, 0].copy()
+            self.state = (matvec(self._a_d, self.state)
+                          + self._b_current * self._xp.column(current))
+        self._applied_current_a = self._xp.scalar(u[..., 0].copy())
         self.sample_index += 1

@@ -230,6 +230,40 @@ def batch_throughput(seconds: float = 5.0) -> float:
     return scenario.samples / (time.perf_counter() - started)
 
 
+def ensemble_throughput(members: int = 256, seconds: float = 2.0, repeats: int = 3,
+                        ) -> dict[str, Any]:
+    """
+    Closed-loop samples/s of an ensemble (rig + observer + Kalman + PID, M members at once).
+
+    The members differ in their true masses (±20 %) and noise seeds. Medians and ranges over
+    ``repeats`` runs: ``loop`` the stepping alone, ``total`` with the set-up (one model,
+    discretisation and Kalman gain a distinct member).
+    """
+    from wave_control.io.scenario import scenario_from_mapping
+    from wave_control.tools.simulate import run_closed_ensemble
+
+    base = {'estimator': {'method': 'kalman'},
+            'simulate': {'duration_s': seconds, 'control': 'closed_loop',
+                         'reference': [[0.1, 0.05]]}}
+    scenarios = []
+    for m in range(members):
+        scale = 0.8 + 0.4 * m / max(members - 1, 1)
+        scenarios.append(scenario_from_mapping({**base, 'rig': {'plant': {
+            'chain': {'masses_kg': [0.5 * scale] * 3}, 'sensors': {'seed': m}}}}))
+    loop, total = [], []
+    for _ in range(repeats):
+        timings: dict[str, float] = {}
+        run_closed_ensemble(scenarios, timings)
+        samples = members * scenarios[0].samples
+        loop.append(samples / timings['loop_s'])
+        total.append(samples / (timings['loop_s'] + timings['setup_s']))
+    return {'members': members, 'duration_s': seconds, 'repeats': repeats,
+            'loop_samples_per_s': float(np.median(loop)),
+            'loop_range': [min(loop), max(loop)],
+            'total_samples_per_s': float(np.median(total)),
+            'total_range': [min(total), max(total)]}
+
+
 def per_sample_cost_us(samples: int = 5000, *, all_methods: bool = True) -> float:
     """
     Mean µs of observer + estimator + controller for one sample (online path).
@@ -293,11 +327,13 @@ def median_row(rows: list[dict[str, Any]]) -> dict[str, Any]:
 def bench(*, duration_s: float, rates: list[float], out: Path, realtime_priority: int = 0,
           runs: int = 1, recorder: str = 'none', with_live: bool = False,
           graphs: tuple[str, ...] = ('processes', 'composed'),
-          backend: str = 'sim') -> dict[str, Any]:
+          backend: str = 'sim', ensemble: int = 0) -> dict[str, Any]:
     """
     All the figures, medians over ``runs`` runs; also written to ``out/bench.json``.
 
     The JSON keeps every run under ``runs``; ``graph`` and the scalar figures are medians.
+    ``ensemble`` > 0: also the throughput of an ensemble of that many members
+    (:func:`ensemble_throughput`), measured in the same run as the single run's.
     """
     every: list[dict[str, Any]] = []
     for run in range(runs):
@@ -312,6 +348,10 @@ def bench(*, duration_s: float, rates: list[float], out: Path, realtime_priority
                                                   recorder=recorder, with_live=with_live,
                                                   backend=backend))
         results['batch_samples_per_s'] = batch_throughput()
+        if ensemble > 0:
+            results['ensemble'] = ensemble_throughput(ensemble)
+            results['ensemble']['speedup'] = (results['ensemble']['loop_samples_per_s']
+                                              / results['batch_samples_per_s'])
         results['per_sample_cost_us'] = per_sample_cost_us()
         results['per_sample_cost_chosen_method_us'] = per_sample_cost_us(all_methods=False)
         every.append(results)
@@ -323,6 +363,10 @@ def bench(*, duration_s: float, rates: list[float], out: Path, realtime_priority
     }
     for key in ('batch_samples_per_s', 'per_sample_cost_us', 'per_sample_cost_chosen_method_us'):
         summary[key] = _median([r[key] for r in every])
+    if ensemble > 0:
+        summary['ensemble'] = every[-1]['ensemble'] if runs == 1 else {
+            key: _median([r['ensemble'][key] for r in every])
+            for key in ('members', 'loop_samples_per_s', 'total_samples_per_s', 'speedup')}
     (out / 'bench.json').write_text(json.dumps(summary, indent=2) + '\n', encoding='utf-8')
     return summary
 
@@ -363,6 +407,14 @@ def table(results: dict[str, Any]) -> str:
                  f"{results['per_sample_cost_us']:.1f} µs/sample (every estimator method), "
                  f"{results['per_sample_cost_chosen_method_us']:.1f} µs/sample (the chosen one, "
                  'all_methods: false, as in the graph runs)')
+    if 'ensemble' in results:
+        e = results['ensemble']
+        spread = (f" (range {e['loop_range'][0]:.3g}-{e['loop_range'][1]:.3g} over "
+                  f"{e['repeats']})" if 'loop_range' in e else '')
+        lines.append(f"ensemble closed loop ({e['members']:.0f} members, Kalman + PID): "
+                     f"{e['loop_samples_per_s']:.3g} samples/s stepping{spread}, "
+                     f"{e['total_samples_per_s']:.3g} with the set-up; "
+                     f"{e['speedup']:.0f}x the single run above")
     if 'wakeup_cpu_us' in results:
         lines.append(f"one sleep and wake-up of a thread costs {results['wakeup_cpu_us']:.1f} µs "
                      'of CPU here')

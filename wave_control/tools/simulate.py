@@ -126,12 +126,15 @@ def check_ensemble_scenario(scenario: Scenario) -> None:
                          'a time (simulate), not in an ensemble')
 
 
-def run_closed_ensemble(scenarios: list[Scenario]) -> EnsembleRecord:
+def run_closed_ensemble(scenarios: list[Scenario], timings: dict[str, float] | None = None,
+                        ) -> EnsembleRecord:
     """
     Run closed-loop scenarios as one ensemble (members equal :func:`run_closed` of each).
 
-    They must share :func:`ensemble_key`; every other parameter may differ.
+    They must share :func:`ensemble_key`; every other parameter may differ. ``timings``
+    receives ``setup_s`` (the models, discretisations, gains) and ``loop_s`` [s].
     """
+    started = time.perf_counter()
     for scenario in scenarios:
         check_ensemble_scenario(scenario)
     keys = {ensemble_key(s) for s in scenarios}
@@ -143,13 +146,19 @@ def run_closed_ensemble(scenarios: list[Scenario]) -> EnsembleRecord:
     for i, scenario in enumerate(scenarios):
         ref = step_reference(scenario.reference_steps)
         reference[i] = [ref(k * period) for k in range(count)]
-    return run_closed_loop_ensemble(
-        Rig.ensemble([s.rig for s in scenarios]), count,
-        observer=TorqueObserver.ensemble([s.observer for s in scenarios]),
-        estimator=PositionEstimator.ensemble([s.estimator for s in scenarios]),
-        controller=Controller.ensemble([s.controller for s in scenarios]),
+    rig = Rig.ensemble([s.rig for s in scenarios])
+    observer = TorqueObserver.ensemble([s.observer for s in scenarios])
+    estimator = PositionEstimator.ensemble([s.estimator for s in scenarios])
+    controller = Controller.ensemble([s.controller for s in scenarios])
+    built = time.perf_counter()
+    record = run_closed_loop_ensemble(
+        rig, count, observer=observer, estimator=estimator, controller=controller,
         reference_m=reference,
         encoder_feedback=np.array([s.feedback == 'encoder' for s in scenarios]))
+    if timings is not None:
+        timings['setup_s'] = built - started
+        timings['loop_s'] = time.perf_counter() - built
+    return record
 
 
 def estimate_offline(scenario: Scenario, record: RunRecord) -> ClosedLoopRecord:
