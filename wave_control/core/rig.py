@@ -18,6 +18,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass, replace
+import math
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -291,8 +292,12 @@ class Rig:
         self._torque_limit = v(lambda c: c.torque_limit_n_m)
         self._position_limit = v(lambda c: c.position_limit_rad)
         self._any_position_limit = any_true(self._position_limit > 0.0)
+        self._active_position_limit = v(lambda c: c.position_limit_rad
+                                        if c.position_limit_rad > 0.0 else math.inf)
+        self._negative_torque_limit = -self._torque_limit
         self._torque_constant = v(lambda c: c.nominal_torque_constant_n_m_a)
         self._current_limit = v(lambda c: c.current_limit_a)
+        self._negative_current_limit = -self._current_limit
         self._current_noise = v(lambda c: c.current_noise_a)
         self._resolution = v(lambda c: c.linear_encoder_resolution_m)
         self._any_resolution = any_true(self._resolution > 0.0)
@@ -334,11 +339,10 @@ class Rig:
             return 0.0
         limit_torque = self._torque_limit
         torque = xp.clip(torque_command_n_m if finite is True else xp.where(
-            finite, torque_command_n_m, 0.0), -limit_torque, limit_torque)
+            finite, torque_command_n_m, 0.0), self._negative_torque_limit, limit_torque)
         if self._any_position_limit:
-            limit = self._position_limit
             angle = xp.first(self.state, 0)
-            outside = (limit > 0.0) & (xp.absolute(angle) > limit)
+            outside = xp.absolute(angle) > self._active_position_limit  # inf where off
             if xp.any_true(outside):
                 outward = angle * xp.first(self.state, self.config.n + 1) > 0.0
                 brake = outside & outward  # still moving out: brake at the torque limit
@@ -346,7 +350,7 @@ class Rig:
                 self.position_limited_samples += (brake | push) & finite
                 torque = xp.where(brake, -xp.copysign(limit_torque, angle),
                                   xp.where(push, 0.0, torque))
-        current = xp.clip(torque / self._torque_constant, -self._current_limit,
+        current = xp.clip(torque / self._torque_constant, self._negative_current_limit,
                           self._current_limit)
         return current if finite is True else xp.where(finite, current, 0.0)
 
