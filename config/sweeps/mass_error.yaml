@@ -1,9 +1,10 @@
-# The shipped robustness study: the plant's masses off the model by -20..+20 %, the three
-# estimators and the encoder baseline, 8 noise seeds each (wave-control sweep; README).
+# The shipped robustness study (wave-control sweep sweeps/mass_error.yaml --out DIR; README):
+# the plant's masses off the model by -20..+20 %, the three estimators and the encoder
+# baseline, 8 noise seeds each.
 scenario: ../simulate/step_kalman_pid.yaml
 axes:
   - name: rig.plant.chain.masses_kg      # the true masses; the model (chain.yaml) stays
-    scale: [0.8, 0.85, 0.9, 0.95, 1.0, 1.05, 1.1, 1.15, 1.2]
+    scale: {linspace: [0.8, 1.2, 9]}     # x0.8, x0.85, ... x1.2
   - name: variant
     cases:
       - {label: rigid, set: {estimator.method: rigid}}

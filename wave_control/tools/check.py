@@ -4,7 +4,8 @@
 ``wave-control check FILE…``: whether a configuration file is right, before anything runs.
 
 Tells the kind of each file — an experiment (``phases``), a scenario (``simulate``/``rig``…),
-a chain file (``chain``) or a ROS parameter file (``/**/<node>: ros__parameters``) — and
+a chain file (``chain``), a sweep (``axes``, ``scenario``) or a ROS parameter file
+(``/**/<node>: ros__parameters``) — and
 checks it exactly as the tool or node that reads it would: every value against its
 parameter's spec, lengths against the chain, chain models that must agree, the rig's size.
 A bad file raises :class:`~wave_control.core.errors.ConfigFileError` naming the file, the key
@@ -86,7 +87,7 @@ def configs_specs(node: str) -> tuple[ParamSpec, ...]:
 
 
 def file_kind(document: Mapping[str, Any]) -> str:
-    """Return the file's kind: experiment | scenario | chain | parameters."""
+    """Return the file's kind: experiment | sweep | scenario | chain | parameters."""
     from wave_control.io.experiment_config import is_experiment
     from wave_control.io.scenario import _SECTIONS
 
@@ -94,12 +95,15 @@ def file_kind(document: Mapping[str, Any]) -> str:
         return 'experiment'
     if any(isinstance(v, Mapping) and 'ros__parameters' in v for v in document.values()):
         return 'parameters'
+    if set(document) & {'axes', 'replicas', 'scenario', 'chunk_size'}:
+        return 'sweep'
     if 'chain' in document and not set(document) & _SECTIONS:
         return 'chain'
     if set(document) & _SECTIONS or not document:
         return 'scenario'
     raise ConfigFileError('not a wave_control file: an experiment has phases, a scenario '
-                          'simulate/rig/…, a chain file chain, a parameter file /**/<node>')
+                          'simulate/rig/…, a chain file chain, a parameter file /**/<node>, '
+                          'a sweep axes')
 
 
 def check(path: Path | str) -> str:
@@ -117,6 +121,12 @@ def check(path: Path | str) -> str:
     if kind == 'experiment':
         config = load_experiment(resolved)
         return f'{resolved}: experiment {config.name!r}, {len(config.events)} events: ok'
+    if kind == 'sweep':
+        from wave_control.tools.sweep import load_sweep
+
+        sweep = load_sweep(resolved)
+        return (f'{resolved}: sweep, {len(sweep.runs())} runs over '
+                f'{", ".join(a.name for a in sweep.axes) or "no axis"}: ok')
     if kind == 'scenario':
         scenario = load_scenario(resolved)
         return f'{resolved}: scenario, {scenario.rig.n} masses, {scenario.control}: ok'

@@ -166,12 +166,15 @@ def base_value(scenario: Scenario, name: str) -> Any:
     from wave_control.core.rig import RIG_PARAMS
 
     section, _, rest = name.partition('.')
+    if section not in ('rig', 'observer', 'estimator', 'controller', 'simulate'):
+        raise ConfigFileError(f'{name!r}: allowed <section>.<parameter> with a section of '
+                              f'{", ".join(_SECTIONS)}')
     if section == 'simulate':
-        values = {'duration_s': scenario.duration_s, 'reference': scenario.reference_steps,
+        values = {'duration_s': scenario.duration_s,
                   'transport_delay_periods': scenario.transport_delay_periods}
         if rest in values:
             return values[rest]
-        raise ConfigFileError(f'sweep: no base value of {name!r} to scale')
+        raise ConfigFileError(f'no base value of {name!r} to scale')
     config = {'rig': scenario.rig, 'observer': scenario.observer,
               'estimator': scenario.estimator, 'controller': scenario.controller}[section]
     specs = {'rig': RIG_PARAMS, 'observer': OBSERVER_PARAMS, 'estimator': ESTIMATOR_PARAMS,
@@ -180,8 +183,8 @@ def base_value(scenario: Scenario, name: str) -> Any:
         if (rest == spec.name or rest in spec.aliases) and spec.field and hasattr(
                 config, spec.field):
             return getattr(config, spec.field)
-    raise ConfigFileError(f'sweep: {name!r} is not a parameter of section {section!r} with a '
-                          'value to scale')
+    raise ConfigFileError(f'{name!r} is not a parameter of section {section!r} with a value '
+                          'to scale')
 
 
 def _scaled(value: Any, factor: float) -> Any:
@@ -196,81 +199,191 @@ def _label(value: Any) -> str:
     return str(value)
 
 
-def parse_axis(entry: Mapping[str, Any], base: Scenario) -> Axis:
-    """Build an :class:`Axis` from its sweep-file entry."""
-    if not isinstance(entry, Mapping) or 'name' not in entry:
-        raise ConfigFileError(f'sweep axis {entry!r}: allowed a mapping with a name')
-    name = str(entry['name'])
-    kinds = [k for k in ('values', 'scale', 'linspace', 'distribution', 'cases') if k in entry]
+def _is_number(value: Any) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool)
+
+
+def _numbers(value: Any, where: str, count: int | None = None) -> list[float]:
+    """Check a list of numbers (``count`` of them if given); ConfigFileError naming ``where``."""
+    if not isinstance(value, list | tuple) or not value or not all(
+            _is_number(v) for v in value) or (count is not None and len(value) != count):
+        wanted = f'{count} numbers' if count else 'a list of numbers'
+        raise ConfigFileError(f'{where} = {value!r}: allowed {wanted}')
+    return [float(v) for v in value]
+
+
+def _linspace(value: Any, where: str) -> list[float]:
+    low, high, count = _numbers(value, where, 3)
+    if count < 1 or count != int(count):
+        raise ConfigFileError(f'{where} = {value!r}: allowed [low, high, count >= 1]')
+    return [float(v) for v in np.linspace(low, high, int(count))]
+
+
+def _keys(entry: Mapping[str, Any], allowed: set[str], where: str) -> None:
+    unknown = sorted(set(entry) - allowed)
+    if unknown:
+        raise ConfigFileError(f'{where}: unknown key(s) {", ".join(map(str, unknown))}; '
+                              f'allowed {", ".join(sorted(allowed))}')
+
+
+_AXIS_KINDS = ('values', 'linspace', 'scale', 'distribution', 'cases')
+
+
+@dataclass(frozen=True)
+class BaseScenario:
+    """The base of a sweep: its scenario, the document it came from, its folder."""
+
+    scenario: Scenario
+    document: dict[str, Any]
+    directory: Path | None
+
+
+def parse_axis(entry: Any, base: BaseScenario, index: int) -> Axis:
+    """Build an :class:`Axis` from its sweep-file entry (errors name the key)."""
+    where = f'axes[{index}]'
+    if not isinstance(entry, Mapping):
+        raise ConfigFileError(f'{where} = {entry!r}: allowed a mapping (name and one of '
+                              f'{", ".join(_AXIS_KINDS)})')
+    _keys(entry, {'name', *_AXIS_KINDS}, where)
+    name = entry.get('name')
+    if not isinstance(name, str) or not name:
+        raise ConfigFileError(f'{where}.name = {name!r}: allowed a dotted parameter name (or '
+                              'a label, for cases)')
+    kinds = [k for k in _AXIS_KINDS if k in entry]
     if len(kinds) != 1:
-        raise ConfigFileError(f'sweep axis {name!r}: give exactly one of values, scale, '
-                              'linspace, distribution, cases')
+        raise ConfigFileError(f'{where} ({name}): give exactly one of {", ".join(_AXIS_KINDS)}')
     kind = kinds[0]
+    where = f'{where}.{kind}'
+    spec = entry[kind]
     if kind == 'cases':
-        cases = entry['cases']
+        if not isinstance(spec, list | tuple) or not spec:
+            raise ConfigFileError(f'{where} = {spec!r}: allowed a list of {{label, set}}')
         labels, settings = [], []
-        for i, case in enumerate(cases):
-            if not isinstance(case, Mapping) or not isinstance(case.get('set'), Mapping):
-                raise ConfigFileError(f'sweep axis {name!r} case {i}: allowed {{label, set}}')
-            labels.append(str(case.get('label', i)))
-            settings.append(dict(case['set']))
+        for i, case in enumerate(spec):
+            here = f'{where}[{i}]'
+            if not isinstance(case, Mapping):
+                raise ConfigFileError(f'{here} = {case!r}: allowed {{label, set}}')
+            _keys(case, {'label', 'set'}, here)
+            label, values = case.get('label', str(i)), case.get('set')
+            if not isinstance(label, str | int | float) or isinstance(label, bool):
+                raise ConfigFileError(f'{here}.label = {label!r}: allowed a string')
+            if not isinstance(values, Mapping):
+                raise ConfigFileError(f'{here}.set = {values!r}: allowed a mapping of dotted '
+                                      'parameter names to values')
+            _check_settings(base, f'{here}.set', dict(values))
+            labels.append(str(label))
+            settings.append(dict(values))
         return Axis(name, tuple(labels), tuple(settings), None)
-    if kind == 'values':
-        values = list(entry['values'])
-        numeric = tuple(float(v) for v in values) if all(
-            isinstance(v, int | float) and not isinstance(v, bool) for v in values) else None
+    if kind in ('values', 'linspace'):
+        if kind == 'linspace':
+            values = _linspace(spec, where)
+        elif not isinstance(spec, list | tuple) or not spec:
+            raise ConfigFileError(f'{where} = {spec!r}: allowed a list of values')
+        else:
+            values = list(spec)
+        for value in values:
+            _check_settings(base, where, {name: value})
+        numeric = tuple(float(v) for v in values) if all(_is_number(v) for v in values) \
+            else None
         return Axis(name, tuple(_label(v) for v in values), tuple({name: v} for v in values),
                     numeric)
-    if kind == 'linspace':
-        low, high, count = entry['linspace']
-        values = [float(v) for v in np.linspace(float(low), float(high), int(count))]
-        return Axis(name, tuple(_label(v) for v in values), tuple({name: v} for v in values),
-                    tuple(values))
     if kind == 'scale':
-        factors = [float(f) for f in entry['scale']]
-        original = base_value(base, name)
-        return Axis(name, tuple(f'x{f:.6g}' for f in factors),
-                    tuple({name: _scaled(original, f)} for f in factors), tuple(factors))
-    spec = entry['distribution']
+        if isinstance(spec, Mapping):
+            _keys(spec, {'linspace'}, where)
+            factors = _linspace(spec.get('linspace'), f'{where}.linspace')
+        else:
+            factors = _numbers(spec, where)
+        original = base_value(base.scenario, name)
+        settings = tuple({name: _scaled(original, f)} for f in factors)
+        for setting in settings:
+            _check_settings(base, where, setting)
+        return Axis(name, tuple(f'x{f:.6g}' for f in factors), settings, tuple(factors))
+    if not isinstance(spec, Mapping):
+        raise ConfigFileError(f'{where} = {spec!r}: allowed {{kind, count, seed, low/high or '
+                              'mean/std, scale}')
+    _keys(spec, {'kind', 'count', 'seed', 'low', 'high', 'mean', 'std', 'scale'}, where)
+    kind_name = spec.get('kind', 'uniform')
+    fields = {'uniform': ('low', 'high'), 'normal': ('mean', 'std')}
+    if kind_name not in fields:
+        raise ConfigFileError(f'{where}.kind = {kind_name!r}: allowed uniform or normal')
+    for key in ('count', 'seed', *fields[kind_name]):
+        if key in spec and not _is_number(spec[key]):
+            raise ConfigFileError(f'{where}.{key} = {spec[key]!r}: allowed a number')
+        if key not in spec and key not in ('count', 'seed'):
+            raise ConfigFileError(f'{where}: {key} is missing (a {kind_name} distribution)')
     rng = np.random.default_rng(int(spec.get('seed', 0)))
     count = int(spec.get('count', 8))
-    if spec.get('kind', 'uniform') == 'uniform':
-        draws = rng.uniform(float(spec['low']), float(spec['high']), count)
-    elif spec['kind'] == 'normal':
-        draws = rng.normal(float(spec['mean']), float(spec['std']), count)
+    a, b = (float(spec[k]) for k in fields[kind_name])
+    draws = [float(v) for v in (rng.uniform(a, b, count) if kind_name == 'uniform'
+                                else rng.normal(a, b, count))]
+    scale = spec.get('scale', False)
+    if not isinstance(scale, bool):
+        raise ConfigFileError(f'{where}.scale = {scale!r}: allowed true or false')
+    if scale:
+        original = base_value(base.scenario, name)
+        settings = tuple({name: _scaled(original, f)} for f in draws)
+        labels = tuple(f'x{f:.6g}' for f in draws)
     else:
-        raise ConfigFileError(f'sweep axis {name!r}: distribution kind uniform or normal')
-    draws = [float(v) for v in draws]
-    if spec.get('scale', False):
-        original = base_value(base, name)
-        return Axis(name, tuple(f'x{f:.6g}' for f in draws),
-                    tuple({name: _scaled(original, f)} for f in draws), tuple(draws))
-    return Axis(name, tuple(_label(v) for v in draws), tuple({name: v} for v in draws),
-                tuple(draws))
+        settings, labels = tuple({name: v} for v in draws), tuple(_label(v) for v in draws)
+    for setting in settings:
+        _check_settings(base, where, setting)
+    return Axis(name, labels, settings, tuple(draws))
+
+
+def _check_settings(base: BaseScenario, where: str, settings: dict[str, Any]) -> None:
+    """Raise ConfigFileError naming ``where`` and the names unless the settings are valid."""
+    document = copy.deepcopy(base.document)
+    try:
+        for name, value in settings.items():
+            set_dotted(document, str(name), value)
+        scenario_from_mapping(document, base.directory)
+    except ConfigFileError as exc:
+        named = ', '.join(f'{name} = {value!r}' for name, value in settings.items())
+        raise ConfigFileError(f'{where}: {named}: {exc}') from exc
 
 
 def load_sweep(path: Path | str) -> Sweep:
-    """Read a sweep file (a path, or a name in the package's config folder)."""
+    """Read and check a sweep file (a path, or a name in the package's config folder)."""
     resolved = config_file(path)
+    try:
+        return _load_sweep(resolved)
+    except ConfigFileError as exc:
+        raise ConfigFileError(f"sweep '{resolved}': {exc}") from exc
+
+
+def _load_sweep(resolved: Path) -> Sweep:
     spec = load_yaml(resolved)
-    if not isinstance(spec, Mapping):
-        raise ConfigFileError(f"sweep '{resolved}': allowed a mapping")
-    unknown = sorted(set(spec) - {'scenario', 'base', 'axes', 'replicas', 'seed', 'chunk_size'})
-    if unknown:
-        raise ConfigFileError(f"sweep '{resolved}': unknown key(s) {', '.join(unknown)}")
+    _keys(spec, {'scenario', 'base', 'axes', 'replicas', 'seed', 'chunk_size'}, 'the file')
     if 'scenario' in spec:
-        scenario_path = Path(str(spec['scenario']))
+        if not isinstance(spec['scenario'], str) or 'base' in spec:
+            raise ConfigFileError(f"scenario = {spec['scenario']!r}: allowed a scenario file "
+                                  '(a path, or a name in the config folder), and no base')
+        scenario_path = Path(spec['scenario'])
         if not scenario_path.is_absolute() and (resolved.parent / scenario_path).is_file():
             scenario_path = resolved.parent / scenario_path
-        scenario_path = config_file(scenario_path)
+        try:
+            scenario_path = config_file(scenario_path)
+        except ConfigFileError as exc:
+            raise ConfigFileError(f'scenario: {exc}') from exc
         base, base_dir = load_yaml(scenario_path), scenario_path.parent
     elif isinstance(spec.get('base'), Mapping):
         base, base_dir = dict(spec['base']), resolved.parent
     else:
-        raise ConfigFileError(f"sweep '{resolved}': give scenario (a file) or base (a mapping)")
+        raise ConfigFileError(f"give scenario (a file) or base (a mapping), not "
+                              f"{spec.get('base')!r}")
+    for key, default, low in (('replicas', 1, 1), ('seed', 0, 0), ('chunk_size', 256, 1)):
+        value = spec.get(key, default)
+        if not isinstance(value, int) or isinstance(value, bool) or value < low:
+            raise ConfigFileError(f'{key} = {value!r}: allowed an integer >= {low}')
+    axes_spec = spec.get('axes') or []
+    if not isinstance(axes_spec, list):
+        raise ConfigFileError(f'axes = {axes_spec!r}: allowed a list of axes')
     base = dict(base)
-    first = scenario_from_mapping(base, base_dir)
-    axes = [parse_axis(entry, first) for entry in spec.get('axes') or []]
+    try:
+        first = BaseScenario(scenario_from_mapping(base, base_dir), base, base_dir)
+    except ConfigFileError as exc:
+        raise ConfigFileError(f"{'scenario' if 'scenario' in spec else 'base'}: {exc}") from exc
+    axes = [parse_axis(entry, first, i) for i, entry in enumerate(axes_spec)]
     digest = hashlib.sha256(json.dumps(
         {'base': base, 'axes': [(a.name, a.labels, a.settings) for a in axes],
          'replicas': spec.get('replicas', 1), 'seed': spec.get('seed', 0)},
