@@ -369,7 +369,7 @@ def _load_sweep(resolved: Path) -> Sweep:
     elif isinstance(spec.get('base'), Mapping):
         base, base_dir = dict(spec['base']), resolved.parent
     else:
-        raise ConfigFileError(f"give scenario (a file) or base (a mapping), not "
+        raise ConfigFileError('give scenario (a file) or base (a mapping), not '
                               f"{spec.get('base')!r}")
     for key, default, low in (('replicas', 1, 1), ('seed', 0, 0), ('chunk_size', 256, 1)):
         value = spec.get(key, default)
