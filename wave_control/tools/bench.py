@@ -239,17 +239,19 @@ def ensemble_throughput(members: int = 256, seconds: float = 2.0, repeats: int =
     ``repeats`` runs: ``loop`` the stepping alone, ``total`` with the set-up (one model,
     discretisation and Kalman gain a distinct member).
     """
+    from dataclasses import replace
+
     from wave_control.io.scenario import scenario_from_mapping
     from wave_control.tools.simulate import run_closed_ensemble
 
-    base = {'estimator': {'method': 'kalman'},
-            'simulate': {'duration_s': seconds, 'control': 'closed_loop',
-                         'reference': [[0.1, 0.05]]}}
+    base = scenario_from_mapping({'estimator': {'method': 'kalman'},
+                                  'simulate': {'duration_s': seconds, 'control': 'closed_loop',
+                                               'reference': [[0.1, 0.05]]}})
     scenarios = []
     for m in range(members):
         scale = 0.8 + 0.4 * m / max(members - 1, 1)
-        scenarios.append(scenario_from_mapping({**base, 'rig': {'plant': {
-            'chain': {'masses_kg': [0.5 * scale] * 3}, 'sensors': {'seed': m}}}}))
+        rig = replace(base.rig, seed=m, masses_kg=tuple(v * scale for v in base.rig.masses_kg))
+        scenarios.append(replace(base, rig=rig))
     loop, total = [], []
     for _ in range(repeats):
         timings: dict[str, float] = {}

@@ -9,7 +9,8 @@ A sweep file::
     # (or `base: {...}`: the scenario document inline)
     axes:
       - name: rig.plant.chain.masses_kg       # any scenario parameter, by its dotted name
-        scale: [0.8, 0.9, 1.0, 1.1, 1.2]      # times the base value (a number or a list)
+        scale: {linspace: [0.8, 1.2, 9]}      # times the base value (a number or a list);
+                                              # or scale: [0.8, 0.9, 1.0]
       - name: controller.pid.p
         values: [1.0, 2.0, 3.0]               # or linspace: [low, high, count]
       - name: rig.plant.motor.inertia_kg_m2
