@@ -91,3 +91,15 @@ def test_experiment_repeat_counts_the_runs_that_complete(tmp_path):
     assert f"completed {summary['completed']} of 2 runs" in result.stdout
     assert result.returncode == (0 if summary['completed'] == 2 else 1)
     assert all(run['completed'] or run['reason'] for run in summary['runs'])
+
+
+def test_ensemble_throughput_is_reported_beside_the_single_run():
+    from wave_control.tools.bench import ensemble_throughput, table
+
+    figures = ensemble_throughput(members=4, seconds=0.2, repeats=2)
+    assert figures['members'] == 4 and figures['loop_samples_per_s'] > 0
+    assert figures['loop_range'][0] <= figures['loop_samples_per_s'] <= figures['loop_range'][1]
+    text = table({'graph': [], 'batch_samples_per_s': 1.0e4, 'per_sample_cost_us': 30.0,
+                  'per_sample_cost_chosen_method_us': 15.0,
+                  'ensemble': {**figures, 'speedup': figures['loop_samples_per_s'] / 1.0e4}})
+    assert 'ensemble closed loop (4 members' in text
