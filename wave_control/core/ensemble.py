@@ -202,6 +202,11 @@ class ScalarOps:
         """Return ``array[index]`` (the per-member element ``index``)."""
         return array[index]
 
+    @staticmethod
+    def rowdot(weights: NDArray[np.float64], vector: NDArray[np.float64]) -> Any:
+        """Return ``weights · vector`` as a float."""
+        return float(weights @ vector)
+
 
 class BatchOps:
     """The helpers for an ensemble (numpy, elementwise over the members): ``ops(True)``."""
@@ -244,6 +249,11 @@ class BatchOps:
     def first(array: NDArray[np.float64], index: int) -> Any:
         """Return ``array[:, index]`` (element ``index`` of every member)."""
         return array[:, index]
+
+    @staticmethod
+    def rowdot(weights: NDArray[np.float64], vector: NDArray[np.float64]) -> Any:
+        """Return every member's ``weights · vector`` (M × s each)."""
+        return np.einsum('mj,mj->m', weights, vector)
 
 
 def ops(batch: bool) -> type[ScalarOps] | type[BatchOps]:

@@ -301,12 +301,17 @@ class Rig:
         self._current_noise = v(lambda c: c.current_noise_a)
         self._resolution = v(lambda c: c.linear_encoder_resolution_m)
         self._any_resolution = any_true(self._resolution > 0.0)
-        self._radius = v(lambda c: c.crank_radius_m)
-        self._k1 = v(lambda c: c.stiffness_n_m[0])
-        self._c1 = v(lambda c: c.damping_n_s_m[0])
+        self._reflection = v(self._reflection_row)
         shape = (1 + self.config.n,) if self.members is None else (len(self.members),
                                                                    1 + self.config.n)
         self._input = np.zeros(shape)
+
+    def _reflection_row(self, c: RigConfig) -> NDArray[np.float64]:
+        """Weights ``w`` of the state with ``w · z`` the reflected torque τ_ref [N m]."""
+        n, r, k1, c1 = c.n, c.crank_radius_m, c.stiffness_n_m[0], c.damping_n_s_m[0]
+        row = np.zeros(self._a_d.shape[-1])
+        row[0], row[1], row[n + 1], row[n + 2] = r * r * k1, -r * k1, r * r * c1, -r * c1
+        return row
 
     @property
     def time_s(self) -> float:
@@ -385,10 +390,8 @@ class Rig:
             res = xp.column(self._resolution)
             safe = xp.where(res > 0.0, res, 1.0)
             positions = xp.where(res > 0.0, np.round(positions / safe) * safe, positions)
-        r = self._radius
-        elongation = r * xp.first(z, 0) - xp.first(z, 1)
-        rate = r * xp.first(z, n + 1) - xp.first(z, n + 2)
-        reflected = r * (self._k1 * elongation + self._c1 * rate)
+        # τ_ref = r (k_1 (r θ − x_1) + c_1 (r ω − ẋ_1)): one row of weights on the state
+        reflected = xp.rowdot(self._reflection, z)
         motor = MotorSample(angle, velocity, current, self._torque_constant * current)
         truth = TruthSample(positions, z[..., n + 2:2 * n + 2].copy(), xp.scalar(reflected),
                             xp.scalar(xp.first(z, 0)))
