@@ -5,7 +5,7 @@ scenario: ../simulate/step_kalman_pid.yaml
 axes:
   - name: rig.plant.chain.masses_kg      # the true masses; the model (chain.yaml) stays
     scale: {linspace: [0.8, 1.2, 9]}     # x0.8, x0.85, ... x1.2
-  - name: variant
+  - name: estimator                    # one line of the report each
     cases:
       - {label: rigid, set: {estimator.method: rigid}}
       - {label: modal_factoriser, set: {estimator.method: modal_factoriser}}

@@ -16,7 +16,7 @@ scenario: {CONFIG / 'simulate' / 'step_kalman_pid.yaml'}
 axes:
   - name: rig.plant.chain.masses_kg
     scale: [0.85, 1.15]
-  - name: variant
+  - name: estimator
     cases:
       - {{label: rigid, set: {{estimator.method: rigid}}}}
       - {{label: modal_factoriser, set: {{estimator.method: modal_factoriser}}}}
@@ -39,13 +39,15 @@ scenario: {CONFIG / 'simulate' / 'step_kalman_pid.yaml'}
 axes:
   - name: rig.plant.chain.masses_kg
     scale: [0.9, 1.1]
-  - name: variant
+  - name: estimator
     cases:
       - {{label: rigid, set: {{estimator.method: rigid}}}}
       - {{label: encoder, set: {{estimator.method: kalman, simulate.feedback: encoder}}}}
+  - name: controller.pid.p
+    values: [2.0, 2.5]
   - name: simulate.duration_s
     values: [0.6]
-replicas: 2
+replicas: 1
 chunk_size: 2
 """
 
@@ -100,12 +102,14 @@ def test_killed_sweep_resumes_without_loss_or_repeat(small_sweep: Path, tmp_path
                    on_chunk=lambda _i, rows: ran.extend(r['run'] for r in rows))
     assert second['complete'] and second['chunks_written'] == second['chunks'] - 2
     assert sorted(ran) == list(range(second['runs']))  # each run exactly once
-    rows = read_rows(out / 'runs.csv')
+    rows = read_rows(out / 'runs.csv', ['rig.plant.chain.masses_kg', 'controller.pid.p'])
     assert [r['run'] for r in rows] == list(range(second['runs']))
-    assert {r['variant'] for r in rows} == {'rigid', 'encoder'}
+    assert {r['series'] for r in rows} == {'rigid', 'encoder'}
     assert all(r['estimation_rms_m'] > 0 for r in rows)
-    assert 'x0.9' in (out / 'report.md').read_text(encoding='utf-8')
+    report = (out / 'report.md').read_text(encoding='utf-8')
+    assert '| rigid | x0.9 | 2 |' in report and '| encoder | 2.5 | 2 |' in report
     assert (out / 'axis_rig_plant_chain_masses_kg.png').is_file()
+    assert (out / 'axis_controller_pid_p.png').is_file()
     again = sweep(small_sweep, out, report=False)
     assert again['chunks_written'] == 0
 
@@ -115,7 +119,7 @@ def test_a_changed_sweep_file_is_not_mixed_into_old_chunks(small_sweep: Path,
     from wave_control.core.errors import ConfigFileError
 
     sweep(small_sweep, tmp_path / 'out', stop_after_chunks=1, report=False)
-    small_sweep.write_text(SMALL.replace('replicas: 2', 'replicas: 3'), encoding='utf-8')
+    small_sweep.write_text(SMALL.replace('replicas: 1', 'replicas: 3'), encoding='utf-8')
     with pytest.raises(ConfigFileError, match='another sweep'):
         sweep(small_sweep, tmp_path / 'out', report=False)
 

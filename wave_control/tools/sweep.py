@@ -16,7 +16,7 @@ A sweep file::
       - name: rig.plant.motor.inertia_kg_m2
         distribution: {kind: normal, mean: 6.42e-6, std: 3.0e-7, count: 16, seed: 1}
         # kind uniform (low, high) | normal (mean, std); `scale: true` multiplies the base
-      - name: variant                         # cases: several parameters set together
+      - name: estimator                       # cases: several parameters set together
         cases:
           - {label: kalman, set: {estimator.method: kalman}}
           - {label: encoder, set: {simulate.feedback: encoder}}
@@ -432,7 +432,7 @@ def run_rows(sweep: Sweep, indices: Sequence[int]) -> list[dict[str, Any]]:
             'seed': scenario.rig.seed,
             'method': scenario.estimator.method,
             'feedback': scenario.feedback,
-            'variant': 'encoder' if scenario.feedback == 'encoder'
+            'series': 'encoder' if scenario.feedback == 'encoder'
             else scenario.estimator.method,
             'overshoot_percent': step.get('overshoot_percent'),
             'settling_time_s': step.get('settling_time_s'),
@@ -467,15 +467,17 @@ def _write_rows(path: Path, rows: list[dict[str, Any]]) -> None:
     temporary.replace(path)
 
 
-def read_rows(path: Path) -> list[dict[str, Any]]:
-    """Read a CSV of runs (numbers as floats, empty cells as None)."""
+def read_rows(path: Path, text: Sequence[str] = ()) -> list[dict[str, Any]]:
+    """Read a CSV of runs (numbers as numbers, empty cells as None; ``text`` columns kept)."""
     with path.open(newline='', encoding='utf-8') as handle:
         rows = list(csv.DictReader(handle))
     out = []
     for row in rows:
         parsed: dict[str, Any] = {}
         for key, value in row.items():
-            if value == '':
+            if key in text:
+                parsed[key] = value
+            elif value == '':
                 parsed[key] = None
             elif value in ('True', 'False'):
                 parsed[key] = value == 'True'
@@ -555,7 +557,7 @@ def sweep(path: Path | str, out_dir: Path | str, *, workers: int = 1,
                                'chunks_written': written, 'complete': complete,
                                'compute_time_s': time.perf_counter() - started}
     if complete:
-        rows = [row for f in files for row in read_rows(f)]
+        rows = [row for f in files for row in read_rows(f, [a.name for a in spec.axes])]
         rows.sort(key=lambda r: r['run'])
         write_table(out, rows)
         if report:
@@ -616,10 +618,10 @@ def summarise(spec: Sweep, rows: list[dict[str, Any]], axis: Axis,
               ) -> dict[str, dict[str, dict[str, Any]]]:
     """Per variant, per point of ``axis``: median, quartiles and count of every metric."""
     table: dict[str, dict[str, dict[str, Any]]] = {}
-    for variant in sorted({r['variant'] for r in rows}):
+    for variant in sorted({r['series'] for r in rows}):
         table[variant] = {}
         for label in axis.labels:
-            chosen = [r for r in rows if r['variant'] == variant and r[axis.name] == label]
+            chosen = [r for r in rows if r['series'] == variant and str(r[axis.name]) == label]
             entry: dict[str, Any] = {'runs': len(chosen)}
             for metric in METRICS:
                 values = [float(r[metric]) for r in chosen
@@ -639,13 +641,13 @@ def write_report(out: Path, spec: Sweep, rows: list[dict[str, Any]]) -> Path:
     import matplotlib.pyplot as plt
 
     lines = ['# Sweep report', '',
-             f'{len(rows)} runs ({spec.replicas} replicas of each point); variants: '
-             + ', '.join(sorted({r['variant'] for r in rows}))
+             f'{len(rows)} runs ({spec.replicas} replicas of each point); lines: '
+             + ', '.join(sorted({r['series'] for r in rows}))
              + ' ("encoder": the encoder baseline). Medians over the replicas and the other '
              'axes, [quartiles]; settling time over the runs that settled (count).', '']
     for axis in spec.axes:
         if len(axis.labels) < 2 or (axis.numeric is None
-                                    and all(r['variant'] == r[axis.name] for r in rows)):
+                                    and all(r['series'] == r[axis.name] for r in rows)):
             continue  # one point, or the variants' own axis (every table has it as lines)
         table = summarise(spec, rows, axis)
         slug = ''.join(c if c.isalnum() else '_' for c in axis.name)
@@ -673,7 +675,7 @@ def write_report(out: Path, spec: Sweep, rows: list[dict[str, Any]]) -> Path:
         figure.savefig(out / f'axis_{slug}.png', dpi=110)
         plt.close(figure)
         lines += [f'## Against `{axis.name}`', '', f'![{axis.name}](axis_{slug}.png)', '']
-        header = '| variant | ' + axis.name + ' | runs | ' + ' | '.join(
+        header = '| line | ' + axis.name + ' | runs | ' + ' | '.join(
             _LABELS[m] for m in METRICS) + ' |'
         lines += [header, '|' + '---|' * (3 + len(METRICS))]
         for variant, points in table.items():
