@@ -88,11 +88,22 @@ def column(value: Any) -> Any:
     return value[..., None] if is_batch(value) else value
 
 
+def member_last(matrices: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Store one matrix a member (M × r × c) members last (r × c × M), as :func:`matvec` takes."""
+    return np.ascontiguousarray(np.moveaxis(matrices, 0, -1))
+
+
 def matvec(matrix: NDArray[np.float64], vector: NDArray[np.float64]) -> NDArray[np.float64]:
-    """``matrix @ vector``; with the ensemble axis, one matrix a member (M × r × c, M × c)."""
+    """
+    Return ``matrix @ vector``; for an ensemble, every member's product.
+
+    Ensemble: ``matrix`` r × c × M (:func:`member_last`), ``vector`` M × c; the result is
+    M × r, a view of an r × M array (the member axis innermost makes the sum over c
+    vectorise, twice as fast as M × r × c; a result fed back in is read without a copy).
+    """
     if matrix.ndim == 2:
         return matrix @ vector
-    return np.einsum('mij,mj->mi', matrix, vector)
+    return np.einsum('ijm,jm->im', matrix, np.ascontiguousarray(vector.T)).T
 
 
 def negate(value: Any) -> Any:

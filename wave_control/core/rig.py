@@ -27,7 +27,15 @@ import scipy.linalg
 
 from wave_control.core.chain import chain_matrices
 from wave_control.core.chain_model import DRIVE_TORQUE_CONSTANT_SPEC, PAPER
-from wave_control.core.ensemble import any_true, common, matvec, ops, stacked, unique_map
+from wave_control.core.ensemble import (
+    any_true,
+    common,
+    matvec,
+    member_last,
+    ops,
+    stacked,
+    unique_map,
+)
 from wave_control.core.params import build, ParamSpec, RATE_SPEC, require_length, SampledChain
 
 RIG_PARAMS: tuple[ParamSpec, ...] = (
@@ -252,7 +260,7 @@ class Rig:
             self._noise_at = 0
         self.sample_index = 0
         self._build()
-        size = self._a_d.shape[-1]
+        size = self._size
         shape = (size,) if members is None else (len(members), size)
         self.state = np.zeros(shape)
         self._applied_current_a = 0.0 if members is None else np.zeros(len(members))
@@ -280,10 +288,12 @@ class Rig:
                     for (a, b), m in zip(models, self.members, strict=True)]
             built = dict(zip(keys, models, strict=True))
             pairs = unique_map(keys, lambda key: discretise_zoh(*built[key], key[2]))
-            self._a_d = np.array([a for a, _ in pairs])
-            self._b_d = np.array([b for _, b in pairs])
+            self._a_d = member_last(np.array([a for a, _ in pairs]))
+            self._b_d = member_last(np.array([b for _, b in pairs]))
         self._xp = ops(self.members is not None)
-        self._b_current = self._b_d[..., 0].copy()
+        self._size = self._a_d.shape[0]
+        self._b_current = (self._b_d[:, 0].copy() if self.members is None
+                           else self._b_d[:, 0, :].T.copy())
         self._has_loop = self.config.current_loop_bandwidth_rad_s > 0.0
         v = self._values
         self._friction = v(lambda c: np.asarray(c.coulomb_friction_n, dtype=float))
@@ -309,7 +319,7 @@ class Rig:
     def _reflection_row(self, c: RigConfig) -> NDArray[np.float64]:
         """Weights ``w`` of the state with ``w · z`` the reflected torque τ_ref [N m]."""
         n, r, k1, c1 = c.n, c.crank_radius_m, c.stiffness_n_m[0], c.damping_n_s_m[0]
-        row = np.zeros(self._a_d.shape[-1])
+        row = np.zeros(self._size)
         row[0], row[1], row[n + 1], row[n + 2] = r * r * k1, -r * k1, r * r * c1, -r * c1
         return row
 

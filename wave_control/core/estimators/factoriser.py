@@ -26,7 +26,7 @@ import numpy as np
 from numpy.typing import NDArray
 import scipy.signal
 
-from wave_control.core.ensemble import column, common, matvec
+from wave_control.core.ensemble import column, common, matvec, member_last
 from wave_control.core.estimators.config import EstimatorConfig
 from wave_control.core.filters import DoubleIntegrator
 
@@ -83,7 +83,7 @@ class FactoriserEstimator:
         estimator.members = list(configs)
         estimator.integrators = [DoubleIntegrator.stack([s.integrators[i] for s in singles])
                                  for i in range(configs[0].n)]
-        estimator.weights = np.array([s.weights for s in singles])
+        estimator.weights = member_last(np.array([s.weights for s in singles]))
         return estimator
 
     def configure(self, config: EstimatorConfig, *, keep_state: bool = True) -> None:

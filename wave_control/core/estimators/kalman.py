@@ -19,7 +19,7 @@ import numpy as np
 from numpy.typing import NDArray
 import scipy.linalg
 
-from wave_control.core.ensemble import common, matvec, unique_map
+from wave_control.core.ensemble import common, matvec, member_last, unique_map
 from wave_control.core.estimators.config import EstimatorConfig
 from wave_control.core.estimators.mismatch import InnovationMonitor, MismatchConfig
 from wave_control.core.rig import continuous_model, discretise_zoh, RigConfig
@@ -82,10 +82,11 @@ class KalmanEstimator:
             common([getattr(c, name) for c in configs], name)
         estimator = cls(configs[0])
         estimator.members = list(configs)
-        estimator._step = np.array([s._step for s in singles])
-        estimator._first = np.array([s._first for s in singles])
+        estimator._step = member_last(np.array([s._step for s in singles]))
+        estimator._first = member_last(np.array([s._first for s in singles]))
         estimator.state = np.zeros((len(configs), singles[0].state.size))
-        estimator._work = np.zeros((len(configs), singles[0]._work.size))
+        # M × w, a view of a w × M array: matvec reads it without a copy
+        estimator._work = np.zeros((singles[0]._work.size, len(configs))).T
         return estimator
 
     def monitor_innovations(self, config: MismatchConfig | None) -> None:
