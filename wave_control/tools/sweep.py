@@ -68,6 +68,8 @@ _LABELS = {'overshoot_percent': 'overshoot [%]', 'settling_time_s': '2 % settlin
            'steady_state_error_m': 'steady-state error [m]',
            'estimation_rms_m': 'estimation RMS, target mass [m]'}
 _SECTIONS = ('rig', 'observer', 'estimator', 'controller', 'simulate')
+_SYMLOG = {'overshoot_percent': 0.1, 'steady_state_error_m': 1e-5, 'estimation_rms_m': 1e-5}
+"""Metrics plotted on a symmetric-log axis, linear below this value."""
 
 
 @dataclass(frozen=True)
@@ -664,6 +666,8 @@ def write_report(out: Path, spec: Sweep, rows: list[dict[str, Any]]) -> Path:
                 line, = panel.plot(list(x), med, marker='o', label=variant)
                 panel.fill_between(list(x), low, high, color=line.get_color(), alpha=0.15)
         for panel, metric in zip(panels.flat, METRICS, strict=True):
+            if metric in _SYMLOG:  # a diverging method must not flatten the others' lines
+                panel.set_yscale('symlog', linthresh=_SYMLOG[metric])
             panel.set_ylabel(_LABELS[metric])
             panel.set_xlabel(axis.name + (' (scale)' if axis.labels[0].startswith('x') else ''))
             if axis.numeric is None:
