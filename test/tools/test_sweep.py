@@ -110,8 +110,10 @@ def test_killed_sweep_resumes_without_loss_or_repeat(small_sweep: Path, tmp_path
     assert '| rigid | x0.9 | 2 |' in report and '| encoder | 2.5 | 2 |' in report
     assert (out / 'axis_rig_plant_chain_masses_kg.png').is_file()
     assert (out / 'axis_controller_pid_p.png').is_file()
-    again = sweep(small_sweep, out, report=False)
-    assert again['chunks_written'] == 0
+    from wave_control.cli import main
+
+    assert main(['sweep', str(small_sweep), '--out', str(out)]) == 0  # nothing left to run
+    assert sorted(ran) == list(range(second['runs']))
 
 
 def test_a_changed_sweep_file_is_not_mixed_into_old_chunks(small_sweep: Path,
