@@ -5,9 +5,12 @@
 from __future__ import annotations
 
 import json
+import os
+import re
+import signal
 import sys
 
-from diagnostic_msgs.msg import DiagnosticArray
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 import numpy as np
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
@@ -147,3 +150,48 @@ def test_inprocess_recording_gives_the_separate_recorders_bag(start_node, probe,
         gaps = json.loads(read_custom_data(tmp_path / name)['wave_control.gaps'])
         assert all(gaps[t] == 0 for t in SAMPLE_TOPICS), (name, gaps)
     assert topics['inprocess'] == topics['separate']
+
+
+def test_inprocess_recording_survives_its_writers_death(start_node, probe, tmp_path):
+    """
+    Kill the writer process while the lockstep driver holds: ERROR, and control goes on.
+
+    The driver then runs to its last sample, each one answered (its own counts at exit).
+    """
+    samples = 1000
+    recorder: list[tuple[bytes, str, dict[str, str]]] = []
+    driver: list[dict[str, str]] = []
+
+    def on_diagnostics(msg: DiagnosticArray) -> None:
+        for status in msg.status:
+            values = {kv.key: kv.value for kv in status.values}
+            if status.name.endswith('bag_recorder'):
+                recorder.append((status.level, status.message, values))
+            elif status.name.endswith('motor_driver'):
+                driver.append(values)
+
+    probe.node.create_subscription(DiagnosticArray, '/diagnostics', on_diagnostics, 100)
+    document = {
+        '/**/motor_driver': {'ros__parameters': {
+            'mode': 'lockstep', 'duration_s': samples / 1000.0, 'pause_at_s': 0.5,
+            'start_min_subscribers': 3}},
+        '/**/controller': {'ros__parameters': {'reference_m': REFERENCE_M}},
+        '/**/bag_recorder': {'ros__parameters': {'output': str(tmp_path / 'bag')}},
+    }
+    path = tmp_path / 'composed_record.yaml'
+    path.write_text(yaml.safe_dump(document))
+    composed = start_node('composed', None, '--params-file', str(path),
+                          executable=[*COMPOSED, '--record'])
+    assert probe.spin_until(lambda: recorder and any(
+        v.get('paused_at_ns') == '500000000' for v in driver), 60.0), composed.output()
+    os.kill(int(recorder[-1][2]['writer_pid']), signal.SIGKILL)
+    assert probe.spin_until(lambda: recorder[-1][0] == DiagnosticStatus.ERROR, 30.0), \
+        composed.output()
+    assert 'bag writer process' in recorder[-1][1]
+    assert probe.set_parameter('motor_driver', 'pause_at_s', 0.0).successful
+    probe.spin_until(lambda: composed.process.poll() is not None, 60.0)
+    assert composed.wait(10.0) == 0, composed.output()
+    output = composed.output()
+    assert f'published {samples} samples' in output, output
+    answered = re.search(r'over (\d+) commands', output)
+    assert answered and int(answered.group(1)) >= samples - 1, output

@@ -95,6 +95,7 @@ class LocalBus:
         self._deferred: list[tuple[str, Any]] = []
         self._wake: Any = None
         self._taps: dict[str, list[Callable[[Any], None]]] = defaultdict(list)
+        self._idle: list[Callable[[], None]] = []
         self.delivered = 0
 
     def carries(self, topic: str) -> bool:
@@ -135,6 +136,14 @@ class LocalBus:
         """
         self._taps[topic].append(callback)
 
+    def add_idle(self, callback: Callable[[], None]) -> None:
+        """
+        Call ``callback()`` each time a delivery round ends (the control path has answered).
+
+        For an in-process recorder: the moment to hand its batch over, after the command is in.
+        """
+        self._idle.append(callback)
+
     def published_topics(self) -> set[str]:
         """Topics (resolved names) that some in-process node publishes."""
         return set(self._names)
@@ -171,6 +180,8 @@ class LocalBus:
             self._queue.clear()
             self._delivered_topics.clear()
             self._draining = False
+        for callback in self._idle:
+            callback()
 
     def _deliver_deferred(self) -> None:
         self._wake.cancel()

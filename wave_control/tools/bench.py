@@ -33,20 +33,16 @@ from wave_control.io.topics import absolute, DIAGNOSTICS, EFFORT_COMMAND, MOTOR_
 from wave_control.io.yaml_params import ros_parameter_file
 from wave_control.nodes._realtime import make_realtime
 from wave_control.tools._ros import private_domain, ToolNode
-from wave_control.tools.experiment import executable
+from wave_control.tools.experiment import (
+    children_cpu_seconds,
+    executable,
+    process_cpu_seconds,
+)
 
 NODES = ('torque_observer', 'position_estimator', 'controller', 'motor_driver')
 DRIVER_LATENCY = re.compile(r'latency at the driver: p50 (?P<p50>[\d.]+) ms, '
                             r'p99 (?P<p99>[\d.]+) ms, max (?P<max>[\d.]+) ms')
 """The driver's own summary line at exit (motor_driver's close)."""
-
-
-def _cpu_seconds(pid: int) -> float | None:
-    try:
-        fields = Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()
-    except OSError:
-        return None
-    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
 
 
 def graph_run(*, composed: bool, rate_hz: float, duration_s: float, out: Path,
@@ -149,9 +145,12 @@ def graph_run(*, composed: bool, rate_hz: float, duration_s: float, out: Path,
         while driver.poll() is None and time.monotonic() < deadline:
             spinner.spin_once(timeout_sec=0.01)
             for name, process in processes.items():
-                value = _cpu_seconds(process.pid)
+                value = process_cpu_seconds(process.pid)
                 if value is not None:
                     cpu[name] = value
+                value = children_cpu_seconds(process.pid)  # composed --record's bag writer
+                if value is not None:
+                    cpu[f'{name} writer'] = value
         end = time.monotonic() + 0.5
         while time.monotonic() < end:
             spinner.spin_once(timeout_sec=0.01)

@@ -75,6 +75,26 @@ def executable(name: str) -> str:
     return found
 
 
+def process_cpu_seconds(pid: int) -> float | None:
+    """CPU time [s] (user + system) process ``pid`` has used so far; None if it is gone."""
+    try:
+        fields = Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()
+    except OSError:
+        return None
+    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
+
+
+def children_cpu_seconds(pid: int) -> float | None:
+    """CPU time [s] the running children of process ``pid`` have used; None if it has none."""
+    try:
+        children = Path(f'/proc/{pid}/task/{pid}/children').read_text().split()
+    except OSError:
+        return None
+    times = [process_cpu_seconds(int(child)) for child in children]
+    times = [t for t in times if t is not None]
+    return sum(times) if times else None
+
+
 class Graph:
     """The node processes of one experiment, their logs and parameter files."""
 
@@ -110,14 +130,19 @@ class Graph:
             stdout=log, stderr=subprocess.STDOUT)
 
     def cpu_seconds(self) -> dict[str, float]:
-        """CPU time [s] (user + system) each running process has used so far."""
+        """
+        CPU time [s] (user + system) each running process has used so far.
+
+        A process's children (``composed --record``'s bag writer) count under ``<node> writer``.
+        """
         out: dict[str, float] = {}
         for node, process in self.processes.items():
-            try:
-                fields = Path(f'/proc/{process.pid}/stat').read_text().rsplit(')', 1)[1].split()
-            except OSError:
-                continue
-            out[node] = (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
+            own = process_cpu_seconds(process.pid)
+            if own is not None:
+                out[node] = own
+            children = children_cpu_seconds(process.pid)
+            if children is not None:
+                out[f'{node} writer'] = children
         return out
 
     def kill(self, node: str) -> None:
