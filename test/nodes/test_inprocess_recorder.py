@@ -1,0 +1,56 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""The in-process recorder on its own, no graph: receive times from the node's clock."""
+
+from __future__ import annotations
+
+import time
+
+import pytest
+import rclpy
+from rclpy.parameter import Parameter
+from rclpy.time import Time
+from sensor_msgs.msg import JointState
+
+from wave_control.io.bag import read_bag
+from wave_control.nodes._inprocess_recorder import InProcessRecorderNode
+from wave_control.nodes._local_bus import BusNode, LocalBus
+
+MOTOR = '/motor/joint_states'
+
+
+@pytest.fixture
+def context():
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    yield context
+    context.try_shutdown()
+
+
+@pytest.mark.parametrize('use_sim_time', [True, False])
+def test_receive_times_follow_the_nodes_clock(context, tmp_path, use_sim_time):
+    bus = LocalBus(['motor/joint_states'])
+    source = BusNode('source', bus=bus, context=context)
+    publisher = source.create_publisher(JointState, 'motor/joint_states', 10)
+    recorder = InProcessRecorderNode(bus=bus, context=context, parameter_overrides=[
+        Parameter('output', value=str(tmp_path / 'bag')),
+        Parameter('topics', value='motor/joint_states'),
+        Parameter('use_sim_time', value=use_sim_time)])
+    try:
+        sim_ns = 42_000_000_000
+        recorder.get_clock().set_ros_time_override(Time(nanoseconds=sim_ns))  # as /clock would
+        before_ns = time.time_ns()
+        for k in range(5):
+            msg = JointState(name=['motor_joint'], position=[0.001 * k])
+            msg.header.stamp.nanosec = k * 1_000_000
+            publisher.publish(msg)
+        recorder.close()
+    finally:
+        recorder.destroy_node()
+        source.destroy_node()
+    log = read_bag(tmp_path / 'bag')[MOTOR].log_time_ns
+    assert len(log) == 5
+    if use_sim_time:
+        assert set(log) == {sim_ns}
+    else:
+        assert log.min() >= before_ns
