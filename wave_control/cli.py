@@ -299,8 +299,8 @@ def build_parser() -> argparse.ArgumentParser:
                      help="override the file's graph (default: composed in realtime, "
                      'processes in lockstep)')
     exp.add_argument('--recorder', choices=('inprocess', 'process'), default=None,
-                     help="override the file's recorder (inprocess: a writer thread inside "
-                     'composed; process: the bag_recorder node)')
+                     help="override the file's recorder (inprocess: composed records, its "
+                     'child process writes the bag; process: the bag_recorder node)')
     exp.add_argument('--repeat', type=int, default=1, choices=range(1, 1000), metavar='N',
                      help='run N times (OUT/run_01 ...), count the runs that complete; exit '
                      'code 0 only if all did')

@@ -47,6 +47,8 @@ MAX_PENDING_BYTES = 64 << 20
 """Batches the pipe could not take are kept up to this size, then dropped and counted."""
 POLL_S = 0.01
 """How often the writer looks at the clock for a flush when no batch comes."""
+GATHER_S = 0.01
+"""After a read the writer sleeps this long: batches gather in the pipe, one wake-up for ~10."""
 STATUS_PERIOD_S = 0.2
 
 
@@ -233,6 +235,7 @@ def main() -> int:
                 break
             for payload in frames.feed(chunk):
                 bag.write(decode_records(payload))
+            time.sleep(GATHER_S)
         bag.flush_if_due()
         now = time.monotonic()
         if now - last_status >= STATUS_PERIOD_S or bag.error != last_error:

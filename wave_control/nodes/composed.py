@@ -10,9 +10,10 @@ The control path (:data:`CONTROL_PATH`) goes from node to node in the process
 tools; messages other processes publish on those topics are not read.
 
 ``composed --record`` (before ``--ros-args``) adds the recorder in the process: a node named
-``bag_recorder`` with the recorder's parameters whose writer thread is handed every message
-the process publishes (:mod:`~wave_control.nodes._inprocess_recorder`); the bag is the one
-``bag_recorder`` would write.
+``bag_recorder`` with the recorder's parameters that is handed every message the process
+publishes and passes them in batches to a writer process of its own
+(:mod:`~wave_control.nodes._inprocess_recorder`); the bag is the one ``bag_recorder`` would
+write.
 """
 
 from __future__ import annotations
