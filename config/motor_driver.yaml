@@ -4,6 +4,8 @@
   ros__parameters:
     backend: sim                 # sim (this package's simulated rig)
     mode: realtime               # realtime (wall-clock loop) | lockstep (/clock, repeatable)
+    autostart: true              # configure + activate at start (false: wait for the lifecycle services)
+    command_source: ""           # node whose commands are accepted ("" = the first after activation)
     command_timeout_periods: 3   # no new command for more periods -> zero torque (assumed)
     lockstep_timeout_s: 1.0      # lockstep: wait this long for a command, then count a miss
     start_min_subscribers: 0     # first sample once this many nodes subscribe motor/joint_states (lockstep: >= 1)

@@ -10,7 +10,8 @@ import pytest
 
 from wave_control.tools.faults import format_table, run_faults, TIMEOUT_PERIODS
 
-CATEGORIES = {'node death': 5, 'rogue input': 44, 'bad configuration': 17, 'recorder': 2}
+CATEGORIES = {'node death': 5, 'rogue input': 45, 'lifecycle': 2, 'bad configuration': 17,
+              'recorder': 2}
 
 
 @pytest.fixture(scope='module')

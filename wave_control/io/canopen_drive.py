@@ -122,6 +122,14 @@ class CanopenDrive:
     # ----------------------------------------------------------------- start
     def start(self, timeout_s: float = 5.0) -> None:
         """Configure the drive and bring it to Operation Enabled (raises :class:`DriveError`)."""
+        self.configure()
+        try:
+            self.enable(timeout_s)
+        except (canopen.SdoCommunicationError, canopen.SdoAbortedError, can.CanError) as exc:
+            raise DriveError(f'enabling drive node {self.node.id} failed: {exc}') from exc
+
+    def configure(self) -> None:
+        """Set the drive up (heartbeat, SYNC, torque mode, PDOs), OPERATIONAL, not enabled."""
         try:
             self.node.nmt.state = 'PRE-OPERATIONAL'
             sdo = self.node.sdo
@@ -138,7 +146,6 @@ class CanopenDrive:
                 self._map(self.encoder, 0x1801, 0x1A01, self._cob['enc2'], channels[2:4])
                 self.encoder.nmt.state = 'OPERATIONAL'
             self.node.nmt.state = 'OPERATIONAL'
-            self.enable(timeout_s)
         except (canopen.SdoCommunicationError, canopen.SdoAbortedError, can.CanError) as exc:
             raise DriveError(f'configuring drive node {self.node.id} failed: {exc} (is it '
                              'powered, on this bus, with this node id and bitrate?)') from exc
@@ -274,6 +281,17 @@ class CanopenDrive:
             return False, f'not reset: {exc} ({previous})'
         self.fault_text = ''
         return True, f'reset and re-enabled after: {previous}'
+
+    def disable(self) -> None:
+        """Zero target torque, then Shutdown by SDO: ready to switch on, power stage off."""
+        try:
+            self.commanded_torque_n_m = 0.0
+            self.node.sdo[0x6071].raw = 0
+            self.node.sdo[0x6040].raw = Control.SHUTDOWN
+            self.read_state()
+        except (canopen.SdoCommunicationError, canopen.SdoAbortedError, can.CanError,
+                RuntimeError) as exc:
+            self.latch(f'disabling failed: {exc}')
 
     def close(self) -> None:
         """Zero torque, disable the power stage, leave the bus (best effort)."""

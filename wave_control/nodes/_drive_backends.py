@@ -6,7 +6,11 @@ The motor behind ``motor_driver``: the simulated rig, or a CiA 402 drive over CA
 Both backends offer the same few calls the node makes: :meth:`sample` (the measurement at the
 current sample, or None when a real drive did not answer), :meth:`advance` (a torque command
 [N m] over the next period), :attr:`applied_torque_n_m`, :meth:`latch` / :meth:`reset`
-(safety), :meth:`diagnostics` and :meth:`close`.
+(safety), :meth:`diagnostics` and :meth:`close`; and the driver's lifecycle: a backend is
+created when the node is configured (bus, PDO mapping: not enabled), :meth:`enable` on
+activation, :meth:`disable` on deactivation (zero torque, power stage off), :meth:`make_safe` in
+error processing (latched: zero torque, quick stop, until :meth:`reset`), :meth:`close` on
+cleanup and shutdown.
 """
 
 from __future__ import annotations
@@ -83,6 +87,9 @@ class DriveBackend(Protocol):
     def sample(self) -> tuple[MotorSample, TruthSample | None] | None: ...
     def advance(self, torque_n_m: float) -> None: ...
     def reconfigure(self, **changes: Any) -> None: ...
+    def enable(self) -> None: ...
+    def disable(self) -> None: ...
+    def make_safe(self, reason: str) -> None: ...
     def inject(self, fault: str) -> None: ...
     def latch(self, reason: str) -> None: ...
     def reset(self) -> tuple[bool, str]: ...
@@ -131,6 +138,15 @@ class SimBackend:
         """Run-time rig changes."""
         self.rig.reconfigure(**changes)
         self.config = self.rig.config
+
+    def enable(self) -> None:
+        """Nothing to enable: the node applies torque only while active."""
+
+    def disable(self) -> None:
+        """Nothing to disable: the node's last period at deactivation was at zero torque."""
+
+    def make_safe(self, reason: str) -> None:
+        """Nothing to latch: the rig is advanced only by an active node."""
 
     def inject(self, fault: str) -> None:
         """Return the simulated drive has no faults to inject."""
@@ -203,7 +219,7 @@ class CanopenBackend:
         self.sync_timeout_s = values['canopen.sync_timeout_s'] or 0.8 / config.rate_hz
         self._sample: tuple[MotorSample, TruthSample | None] | None = None
         self._taken = True
-        self.drive.start()
+        self.drive.configure()  # enabled on activation
 
     @property
     def applied_torque_n_m(self) -> float:
@@ -251,6 +267,19 @@ class CanopenBackend:
         from dataclasses import replace
 
         self.config = replace(self.config, **changes)
+
+    def enable(self) -> None:
+        """Walk the drive to Operation Enabled (raises DriveError)."""
+        self.drive.enable()
+
+    def disable(self) -> None:
+        """Zero torque, then Shutdown (ready to switch on: the power stage off)."""
+        self.drive.disable()
+
+    def make_safe(self, reason: str) -> None:
+        """Latch ``reason``; send the quick stop at zero torque at once (one cycle)."""
+        self.drive.latch(reason)
+        self._exchange(0.0)
 
     def inject(self, fault: str) -> None:
         """Emulated drive only: inject a fault."""

@@ -13,6 +13,11 @@ tools; messages other processes publish on those topics are not read.
 ``bag_recorder`` with the recorder's parameters whose writer thread is handed every message
 the process publishes (:mod:`~wave_control.nodes._inprocess_recorder`); the bag is the one
 ``bag_recorder`` would write.
+
+The driver is a lifecycle node: ``composed`` configures and activates it itself once every
+node of the process exists (``autostart`` true, the default); with ``autostart: false`` it
+waits for ``ros2 lifecycle set /motor_driver configure`` / ``activate``. Its commands come
+from the in-process controller only.
 """
 
 from __future__ import annotations
@@ -48,14 +53,17 @@ def main(args: list[str] | None = None) -> int:
         # Consumers first, so the driver finds its subscribers at its first sample (nothing
         # is published before the executor spins); the recorder last: it taps what the
         # others publish.
-        for factory in (TorqueObserverNode, PositionEstimatorNode, ControllerNode,
-                        MotorDriverNode):
+        for factory in (TorqueObserverNode, PositionEstimatorNode, ControllerNode):
             nodes.append(factory(bus=bus))
+        driver = MotorDriverNode(bus=bus, start=False)  # a lifecycle node: started below
+        nodes.append(driver)
         if record:
             from wave_control.nodes._inprocess_recorder import InProcessRecorderNode
 
             nodes.append(InProcessRecorderNode(bus=bus))
         bus.bind(nodes[0])
+        if driver.autostart_enabled:  # composed activates its driver itself, the others ready
+            driver.autostart()
 
     return run_nodes(create, argv, finish=bus.flush)
 

@@ -20,6 +20,25 @@ non-zero torque held without a new command (in periods).
 
 A command may name the sample it answers in ``layout.dim[0].label`` as ``stamp=<ns>``; the
 driver then measures the sample-to-command latency and, in lockstep, ignores late answers.
+
+Lifecycle (a managed node, ``rclpy.lifecycle``): *configure* creates the backend (the CANopen
+bus, PDO mapping; the drive not enabled), *activate* enables the drive and starts the loop
+(first sample), *deactivate* applies one last period at zero torque (realtime), stops the loop
+and switches the drive's power stage off (CiA 402 Shutdown), *cleanup* and *shutdown* release
+the backend. Torque is applied only while active: a command that arrives in any other state is
+rejected and counted (``rejected_inactive``). A latched drive fault while active (EMCY,
+heartbeat lost, a stale command on a real drive) goes to *error processing*: zero torque, quick
+stop, the drive kept latched and reported (ERROR on ``/diagnostics``); ``~/reset`` then clears
+the fault and configures and activates again (or the lifecycle's own ``configure`` /
+``activate``). ``autostart`` (default true) makes the node configure and activate itself at
+start, as a plain node would; false leaves it unconfigured for a lifecycle manager (``ros2
+lifecycle set /motor_driver configure``).
+
+One commander (:mod:`~wave_control.core.command_claim`): commands are accepted from one
+publisher, the first one heard after activation or the node named by ``command_source``;
+others are rejected (``rejected_intruder``) and named on ``/diagnostics`` (ERROR). The
+publisher of each command is told by its GID (:mod:`~wave_control.nodes._publisher_gid`).
+In ``composed`` the commands come from the in-process controller only.
 """
 
 from __future__ import annotations
@@ -30,14 +49,17 @@ import itertools
 import time
 from typing import Any
 
+from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
+from rclpy.serialization import deserialize_message
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import Trigger
 
+from wave_control.core.command_claim import CommandClaim
 from wave_control.core.command_gate import CommandGate
 from wave_control.core.command_gate import COUNTERS as GATE_COUNTERS
-from wave_control.core.errors import ParameterError
+from wave_control.core.errors import ParameterError, WaveControlError
 from wave_control.core.metrics import LatencyHistogram
 from wave_control.core.params import require_length, subset
 from wave_control.core.rig import RIG_PARAMS, RigConfig
@@ -52,7 +74,12 @@ from wave_control.io.topics import (
 )
 from wave_control.nodes import _qos as qos
 from wave_control.nodes._diagnostics import Diagnostics, ERROR, OK, WARN
-from wave_control.nodes._drive_backends import DriveBackend, make_backend
+from wave_control.nodes._drive_backends import (
+    CanopenBackend,
+    DriveBackend,
+    make_backend,
+    SimBackend,
+)
 from wave_control.nodes._local_bus import BusNode
 from wave_control.nodes._params import declare, guard_changes
 from wave_control.nodes._runner import run_node
@@ -72,15 +99,29 @@ LATENCY_MEMORY = 1000
 """Samples whose publication time is kept, to measure the latency of late commands too."""
 
 
-class MotorDriverNode(BusNode):
-    """The simulated motor driver."""
+SUCCESS = TransitionCallbackReturn.SUCCESS
+ERROR_RETURN = TransitionCallbackReturn.ERROR
+PRESENCE_CHECK_S = 0.5
+"""At most this often the graph is asked whether the claimed commander is still there."""
 
-    def __init__(self, **kwargs: Any) -> None:
+
+class MotorDriverNode(BusNode, LifecycleNode):
+    """The motor driver (a lifecycle node; see the module text)."""
+
+    def __init__(self, *, start: bool = True, **kwargs: Any) -> None:
+        """Declare and check the parameters; with ``start`` apply ``autostart`` at once."""
         super().__init__('motor_driver', **kwargs)
         specs = NODE_SPECS['motor_driver']
         values = declare(self, specs)
+        self._values = values
         rig_config = RigConfig.from_params(subset(values, RIG_PARAMS))
-        self.backend: DriveBackend = make_backend(rig_config, values)
+        self.rig_config = rig_config
+        self.autostart_enabled = values['autostart']
+        self.backend: DriveBackend | None = None
+        self.lifecycle_state = 'unconfigured'
+        self._active = False
+        self._error_text = ''
+        self._failure: Exception | None = None
         self._sample_index = 0
         self.mode = values['mode']
         if self.mode == 'lockstep':
@@ -98,13 +139,14 @@ class MotorDriverNode(BusNode):
         # A real drive has verification encoders only when an encoder node is configured.
         self.publish_encoders = values['publish_encoders'] and (
             values['backend'] == 'sim' or values['canopen.encoder_node_id'] > 0)
-        config = self.backend.config
+        config = rig_config
         self.period_ns = config.period_ns
         self.max_samples = (round(values['duration_s'] * config.rate_hz)
                             if values['duration_s'] > 0 else None)
         self.done = False
         self.counters = dict.fromkeys(
-            ('samples', *GATE_COUNTERS, 'missed_commands', 'late_ticks', 'overrun_cycles'), 0)
+            ('samples', *GATE_COUNTERS, 'rejected_inactive', 'rejected_intruder',
+             'missed_commands', 'late_ticks', 'overrun_cycles'), 0)
         # The command rules (core): rejects, NaN/Inf, the hold and its timeout; shares counters.
         self.gate = CommandGate(timeout_periods=values['command_timeout_periods'],
                                 lockstep=self.mode == 'lockstep', counters=self.counters)
@@ -128,11 +170,23 @@ class MotorDriverNode(BusNode):
                              if self.publish_encoders else None)
         self._clock_pub = (qos.publisher(self, Clock, CLOCK, 1000)
                            if self.mode == 'lockstep' else None)
+        self.claim = CommandClaim(values['command_source'])
+        self._recent_intruders: dict[str, int] = {}
+        self._publisher_names: dict[bytes, str] = {}
+        self._present_checked = (-1.0, True)
+        local = self._bus is not None and self._bus.carries(EFFORT_COMMAND)
+        # DDS: raw bytes, matched to the GID reader's copy (composed: the in-process bus)
         self._command_sub = qos.subscription(self, Float64MultiArray, EFFORT_COMMAND,
-                                             self._on_command, 1000)
+                                             self._on_command, 1000, raw=not local)
+        self._gids = None
+        if not local:
+            from wave_control.nodes._publisher_gid import PublisherGids
+
+            self._gids = PublisherGids(self, Float64MultiArray, self._command_sub.topic_name,
+                                       self._command_sub.qos_profile)
         self._motor_msg = JointState(name=[MOTOR_JOINT])
         self._encoder_msg = JointState(name=mass_names(config.n))
-        self._diagnostics = Diagnostics(self, hardware_id=self.backend.name)
+        self._diagnostics = Diagnostics(self, hardware_id=values['backend'])
         self.create_service(Trigger, '~/reset', self._on_reset)
         guard_changes(self, specs, self._prepare)
         self.create_timer(values['diagnostics_period_s'], self._publish_diagnostics)
@@ -140,28 +194,144 @@ class MotorDriverNode(BusNode):
             self._timer = self.create_timer(config.period_s, self._on_tick)
         else:
             self._timer = self.create_timer(0.01, self._lockstep_poll)
+        self._timer.cancel()  # runs while active
         self.get_logger().info(
-            f'{self.backend.name} backend, {config.n} masses, {config.rate_hz:g} Hz, mode '
-            f'{self.mode}, torque limit {config.torque_limit_n_m:g} N m'
+            f"{values['backend']} backend, {config.n} masses, {config.rate_hz:g} Hz, mode "
+            f'{self.mode}, torque limit {config.torque_limit_n_m:g} N m, autostart '
+            f'{str(self.autostart_enabled).lower()}'
         )
+        if start and self.autostart_enabled:
+            self.autostart()
+
+    # ----------------------------------------------------------------- lifecycle
+    def autostart(self) -> None:
+        """Configure and activate (``autostart``); raise what stopped it (exit code 2)."""
+        if self.trigger_configure() == SUCCESS and self.trigger_activate() == SUCCESS:
+            return
+        failure, self._failure = self._failure, None
+        if isinstance(failure, WaveControlError):
+            raise failure
+        raise WaveControlError(f'motor_driver did not start: {failure or self._error_text}')
+
+    def _transition(self, name: str, step: Callable[[], None], goal: str,
+                    ) -> TransitionCallbackReturn:
+        """Run one transition's work; an exception goes to error processing (logged)."""
+        try:
+            step()
+        except Exception as exc:
+            self._failure = exc
+            self._error_text = f'{name} failed: {exc}'
+            self.get_logger().error(self._error_text)
+            return ERROR_RETURN
+        self.lifecycle_state = goal
+        self.get_logger().info(f'lifecycle: {name} -> {goal}')
+        return SUCCESS
+
+    def on_configure(self, state: LifecycleState) -> TransitionCallbackReturn:
+        """Create the backend (bus, PDO mapping; not enabled)."""
+        def configure() -> None:
+            if self.backend is None:
+                self.backend = make_backend(self.rig_config, self._values)
+            elif self.backend.faulted:  # kept latched by error processing: reset, reused
+                done, message = self.backend.reset()
+                if not done:
+                    raise WaveControlError(message)
+                self.backend.disable()  # enabled on activation, not before
+            self._started = False
+        return self._transition('configure', configure, 'inactive')
+
+    def on_activate(self, state: LifecycleState) -> TransitionCallbackReturn:
+        """Enable the drive, take commands, start the loop (the first sample)."""
+        def activate() -> None:
+            self.backend.enable()
+            self._error_text = ''
+            self.claim.release()
+            self._last_tick = None
+            self._last_sample_wall = self._now()  # lockstep: the pending sample waits anew
+            self._active = True
+            self._timer.reset()
+        return self._transition('activate', activate, 'active')
+
+    def _stop_loop(self) -> None:
+        """Leave active: no more commands; in realtime one last period at zero torque."""
+        self._active = False
+        self._timer.cancel()
+        self.claim.release()
+        if self.mode == 'realtime' and self._started and self.backend is not None:
+            self._apply(0.0)
+            self._publish_sample(self.get_clock().now().nanoseconds)
+
+    def on_deactivate(self, state: LifecycleState) -> TransitionCallbackReturn:
+        """Zero torque, stop the loop, drive off (error processing after a drive fault)."""
+        self._stop_loop()
+        if self._error_text:  # a latched fault: to error processing
+            return ERROR_RETURN
+        return self._transition('deactivate', self.backend.disable, 'inactive')
+
+    def on_error(self, state: LifecycleState) -> TransitionCallbackReturn:
+        """Error processing: zero torque, the drive latched (kept, for diagnostics, ~/reset)."""
+        self._active = False
+        self._timer.cancel()
+        text = self._error_text or 'error'
+        if self.backend is not None:
+            try:
+                self.backend.make_safe(text)
+            except Exception as exc:
+                self.get_logger().error(f'error processing: {exc}')
+                self.backend.close()
+                self.backend = None
+        self.lifecycle_state = 'unconfigured'
+        self.get_logger().error(f'error processing ({text}): zero torque; call ~/reset or '
+                                'configure and activate')
+        self._diagnostics_now()
+        return SUCCESS
+
+    def on_cleanup(self, state: LifecycleState) -> TransitionCallbackReturn:
+        """Release the backend (leave the bus)."""
+        def cleanup() -> None:
+            backend, self.backend = self.backend, None
+            if backend is not None:
+                backend.close()
+        return self._transition('cleanup', cleanup, 'unconfigured')
+
+    def on_shutdown(self, state: LifecycleState) -> TransitionCallbackReturn:
+        """Zero torque (if active) and release the backend."""
+        try:
+            if self._active:
+                self._stop_loop()  # may fail to publish once the context is shut down
+        finally:
+            self._active = False
+            backend, self.backend = self.backend, None
+            if backend is not None:
+                backend.close()
+            self.lifecycle_state = 'finalized'
+        return SUCCESS
+
+    def _fail(self, reason: str) -> None:
+        """A latched drive fault while active: to error processing (via deactivate)."""
+        self._error_text = reason
+        self.get_logger().error(f'drive fault: {reason}')
+        self.trigger_deactivate()
 
     # ----------------------------------------------------------------- parameters
     def _prepare(self, changes: Mapping[str, Any]) -> Callable[[], None]:
         """Check run-time changes; return their effect (applied after the set)."""
         fault = changes.get('canopen.emulator_fault', 'none')
-        if fault != 'none' and not self.backend.can_inject:
+        backend = self.backend
+        if fault != 'none' and (backend is None or not backend.can_inject):
             raise ParameterError("parameter 'canopen.emulator_fault' needs backend canopen "
                                  'with canopen.emulate')
         rig_changes = {_RUNTIME_RIG[k]: (tuple(v) if isinstance(v, list) else v)
                        for k, v in changes.items() if k in _RUNTIME_RIG}
-        refused = sorted(set(rig_changes) - self.backend.runtime_fields)
+        kind = CanopenBackend if self._values['backend'] == 'canopen' else SimBackend
+        refused = sorted(set(rig_changes) - kind.runtime_fields)
         if refused:
-            raise ParameterError(f'the {self.backend.name} backend cannot change '
+            raise ParameterError(f"the {self._values['backend']} backend cannot change "
                                  f'{", ".join(refused)} at run time')
         if 'load_masses_kg' in rig_changes and len(rig_changes['load_masses_kg']) != \
-                self.backend.config.n:
+                self.rig_config.n:
             require_length('plant.chain.load_masses_kg', rig_changes['load_masses_kg'],
-                           self.backend.config.n, 'plant.chain.masses_kg')
+                           self.rig_config.n, 'plant.chain.masses_kg')
 
         def apply() -> None:
             if 'pause_at_s' in changes:
@@ -176,7 +346,11 @@ class MotorDriverNode(BusNode):
             if 'command_timeout_periods' in changes:
                 self.gate.timeout_periods = changes['command_timeout_periods']
             if rig_changes:
-                self.backend.reconfigure(**rig_changes)
+                from dataclasses import replace
+
+                self.rig_config = replace(self.rig_config, **rig_changes)  # a new backend's
+                if self.backend is not None:
+                    self.backend.reconfigure(**rig_changes)
                 self.get_logger().info(f'rig changed at run time: {rig_changes}')
             if fault != 'none':
                 self.backend.inject(fault)
@@ -186,8 +360,24 @@ class MotorDriverNode(BusNode):
 
     def _on_reset(self, _request: Trigger.Request, response: Trigger.Response
                   ) -> Trigger.Response:
-        """``~/reset``: clear a latched drive fault and re-enable (never automatic)."""
-        response.success, response.message = self.backend.reset()
+        """
+        ``~/reset``: clear a latched drive fault and re-enable (never automatic).
+
+        After error processing (unconfigured, the drive latched), a successful reset
+        configures and activates the node again.
+        """
+        if self.backend is None and self.lifecycle_state != 'unconfigured':
+            response.success, response.message = False, f'{self.lifecycle_state}: no drive'
+        elif self.backend is None:
+            response.success, response.message = True, 'no drive kept: configured anew'
+        else:
+            response.success, response.message = self.backend.reset()
+        if response.success and self.lifecycle_state == 'unconfigured':
+            if self.trigger_configure() != SUCCESS or self.trigger_activate() != SUCCESS:
+                response.success = False
+                response.message += f'; not active again: {self._error_text}'
+            else:
+                response.message += '; configured and active again'
         log = self.get_logger().info if response.success else self.get_logger().error
         log(f'reset: {response.message}')
         return response
@@ -196,7 +386,54 @@ class MotorDriverNode(BusNode):
     def _now(self) -> float:
         return time.monotonic()
 
-    def _on_command(self, message: Float64MultiArray) -> None:
+    def _publisher_name(self, gid: bytes) -> str | None:
+        """The fully qualified node name of a command publisher (from the graph, cached)."""
+        name = self._publisher_names.get(gid)
+        if name is None:
+            self._refresh_publishers()
+            name = self._publisher_names.get(gid)
+        return name
+
+    def _refresh_publishers(self) -> set[bytes]:
+        topic = self._command_sub.topic_name
+        present = set()
+        for info in self.get_publishers_info_by_topic(topic):
+            gid = bytes(info.endpoint_gid)
+            present.add(gid)
+            namespace = info.node_namespace.rstrip('/')
+            self._publisher_names[gid] = f'{namespace}/{info.node_name}'
+        return present
+
+    def _publisher_present(self, gid: bytes) -> bool:
+        """Whether the claimed publisher is still on the graph (asked at most every 0.5 s)."""
+        now = self._now()
+        checked_at, present = self._present_checked
+        if now - checked_at >= PRESENCE_CHECK_S:
+            present = gid in self._refresh_publishers()
+            self._present_checked = (now, present)
+        return present
+
+    def _on_command(self, message: Float64MultiArray | bytes) -> None:
+        if isinstance(message, bytes):  # from DDS: who sent it
+            gid = self._gids.gid_of(message)
+            message = deserialize_message(message, Float64MultiArray)
+            if not self._active:
+                self.counters['rejected_inactive'] += 1
+                return
+            if not self.claim.accept(gid, self._publisher_name, self._publisher_present):
+                self.counters['rejected_intruder'] += 1
+                name = self._publisher_name(gid) if gid is not None else None
+                name = name or 'an unknown publisher'
+                self._recent_intruders[name] = self._recent_intruders.get(name, 0) + 1
+                self.get_logger().error(
+                    f'{EFFORT_COMMAND}: rejected a command from {name}: claimed by '
+                    f'{self.claim.claimed_name or self.claim.source}',
+                    throttle_duration_sec=1.0)
+                return
+            self._present_checked = (-1.0, True)
+        elif not self._active:
+            self.counters['rejected_inactive'] += 1
+            return
         verdict = self.gate.accept(message.data, command_stamp(message),
                                    sample_stamp_ns=self._sample_stamp_ns, started=self._started)
         if verdict.value is None and verdict.reason:
@@ -297,7 +534,7 @@ class MotorDriverNode(BusNode):
         now = self._now()
         self._tick_times.append(now)
         if self._last_tick is not None:
-            periods = (now - self._last_tick) / self.backend.config.period_s
+            periods = (now - self._last_tick) / self.period_ns * 1e9
             if periods > 1.5:  # this cycle started late: round(periods) - 1 were skipped
                 self.counters['late_ticks'] += 1
                 self.counters['overrun_cycles'] += round(periods) - 1
@@ -306,9 +543,13 @@ class MotorDriverNode(BusNode):
             self._apply(self._held_command())
         self._started = True
         self._publish_sample(self.get_clock().now().nanoseconds)
+        if self.backend.faulted:
+            self._fail(str(self.backend.diagnostics().get('fault', 'drive fault')))
 
     # ----------------------------------------------------------------- lockstep
     def _lockstep_poll(self) -> None:
+        if not self._active:
+            return
         if not self._started:
             if not self._ready_to_start(max(1, self.start_min_subscribers), commands=True):
                 return
@@ -329,7 +570,7 @@ class MotorDriverNode(BusNode):
             self._resume_timer.cancel()
             self.destroy_timer(self._resume_timer)
             self._resume_timer = None
-        if self.paused:
+        if self.paused and self._active:
             self._lockstep_publish()
 
     def _lockstep_publish(self) -> None:
@@ -351,10 +592,22 @@ class MotorDriverNode(BusNode):
             return
         self._apply(command)
         self._lockstep_publish()
+        if self.backend.faulted:
+            self._fail(str(self.backend.diagnostics().get('fault', 'drive fault')))
 
     def close(self) -> None:
-        """Release the motor; say how many samples were published (for the recorder's loss)."""
-        self.backend.close()
+        """Release the motor (shutdown); say how many samples were published."""
+        if self.lifecycle_state != 'finalized' and self.context.ok():
+            try:
+                self.trigger_shutdown()
+            except Exception as exc:  # released below anyway
+                self.get_logger().warn(f'shutdown transition: {exc}')
+        self._active = False  # Ctrl-C: the context is gone, the backend zeroes torque itself
+        if self.backend is not None:
+            self.backend.close()
+            self.backend = None
+        if self._gids is not None:
+            self._gids.close()
         self.get_logger().info(f"published {self.counters['samples']} samples")
         run = self._run_latencies
         if run.count:
@@ -364,8 +617,12 @@ class MotorDriverNode(BusNode):
                 f'{run.count} commands')
 
     # ----------------------------------------------------------------- diagnostics
-    def _publish_diagnostics(self) -> None:
+    def _diagnostics_now(self) -> None:
+        self._publish_diagnostics(window=False)
+
+    def _publish_diagnostics(self, window: bool = True) -> None:
         values: dict[str, object] = dict(self.counters)
+        values['lifecycle_state'] = self.lifecycle_state
         values['mode'] = self.mode
         values['paused'] = self.paused
         if self.paused:
@@ -382,8 +639,16 @@ class MotorDriverNode(BusNode):
         values['subscribers'] = self._motor_pub.get_subscription_count()
         values['started'] = self._started
         values['torque_command_n_m'] = self.gate.command_n_m
-        values['torque_limit_n_m'] = self.backend.config.torque_limit_n_m
-        backend = self.backend.diagnostics()
+        values['torque_applied_n_m'] = (self.backend.applied_torque_n_m
+                                        if self.backend is not None else 0.0)
+        values['torque_limit_n_m'] = self.rig_config.torque_limit_n_m
+        values['command_source'] = self.claim.source or '(first after activation)'
+        values['command_claimed_by'] = self.claim.claimed_name or 'none'
+        intruders, self._recent_intruders = self._recent_intruders, \
+            (self._recent_intruders if not window else {})
+        if intruders:
+            values['intruders'] = ', '.join(f'{n} ({c})' for n, c in sorted(intruders.items()))
+        backend = self.backend.diagnostics() if self.backend is not None else {}
         values.update(backend)
         values['torque_command_max_n_m'] = self.gate.command_max_n_m
         values['torque_applied_max_n_m'] = self.applied_torque_max_n_m
@@ -396,7 +661,7 @@ class MotorDriverNode(BusNode):
             intervals = [b - a for a, b in itertools.pairwise(ticks)]
             mean = sum(intervals) / len(intervals)
             values['rate_hz'] = 1.0 / mean if mean > 0 else 0.0
-            values['jitter_max_s'] = max(abs(i - self.backend.config.period_s)
+            values['jitter_max_s'] = max(abs(i - self.rig_config.period_s)
                                          for i in intervals)
             self._tick_times = ticks[-1:]
         if self._latencies:
@@ -405,9 +670,20 @@ class MotorDriverNode(BusNode):
             values['latency_max_s'] = ordered[-1]
             self._latencies.clear()
         rejected = sum(v for k, v in self.counters.items() if k.startswith('rejected'))
-        if self.backend.faulted:
+        if self.backend is not None and self.backend.faulted:
             level, text = ERROR, f'drive fault latched ({values["fault"]}): zero torque, quick ' \
                 'stop; call ~/reset to re-enable'
+        elif self._error_text and self.lifecycle_state != 'active':
+            level, text = ERROR, f'error processing ({self._error_text}): zero torque; call ' \
+                '~/reset or configure and activate'
+        elif intruders:
+            level, text = ERROR, (
+                f"commands from another publisher rejected: {values['intruders']}; "
+                f'{EFFORT_COMMAND} is claimed by {self.claim.claimed_name or self.claim.source}')
+        elif self.lifecycle_state != 'active':
+            level, text = (WARN if self.counters['rejected_inactive'] else OK), \
+                f'{self.lifecycle_state}: no torque ({self.counters["rejected_inactive"]} ' \
+                'commands rejected while not active)'
         elif self.counters['missed_commands'] or self.counters['stale_command_samples']:
             level, text = WARN, 'commands missing or stale (zero torque applied)'
         elif rejected:

@@ -38,6 +38,13 @@ DRIVER_PARAMS: tuple[ParamSpec, ...] = (
                           'in cyclic synchronous torque mode, see the canopen.* parameters)'),
     ParamSpec(name='mode', default='realtime', choices=('realtime', 'lockstep'),
               description='realtime wall-clock loop, or lockstep with /clock'),
+    ParamSpec(name='autostart', default=True,
+              description='configure and activate the (lifecycle) node at start; false: wait '
+                          'unconfigured for the lifecycle services (configure, activate)'),
+    ParamSpec(name='command_source', default='',
+              description='the node whose motor/effort_command is accepted (a name, or '
+                          '/ns/name); empty: the first publisher heard after activation '
+                          'claims the motor; others are rejected'),
     ParamSpec(name='command_timeout_periods', default=3, low=1, high=1_000_000, runtime=True,
               description='realtime: with no new command for more than this many sample '
                           'periods the command is stale: zero torque and a WARN'),

@@ -84,6 +84,32 @@ class ToolNode:
             return None
         return [(result.successful, result.reason) for result in future.result().results]
 
+    def change_state(self, node: str, *transitions: str, timeout: float = 20.0) -> str:
+        """
+        Drive a lifecycle node through ``transitions`` (``configure``, ``activate``, ...).
+
+        Uses ``<node>/change_state`` (lifecycle_msgs); returns '' when every transition
+        succeeded, else what went wrong.
+        """
+        from lifecycle_msgs.msg import Transition
+        from lifecycle_msgs.srv import ChangeState
+
+        name = f'/{node.lstrip("/")}/change_state'
+        client = self._parameter_clients.get(name)
+        if client is None:
+            client = self.node.create_client(ChangeState, name)
+            self._parameter_clients[name] = client
+        if not self.spin_until(client.service_is_ready, timeout):
+            return f'{name}: no service within {timeout:g} s'
+        for label in transitions:
+            future = client.call_async(ChangeState.Request(transition=Transition(label=label)))
+            if not self.spin_until(future.done, timeout):
+                client.remove_pending_request(future)
+                return f'{name} {label}: no answer within {timeout:g} s'
+            if not future.result().success:
+                return f'{name} {label}: refused (see the node\'s log)'
+        return ''
+
     def close(self) -> None:
         """Destroy the node and shut its context down."""
         self.executor.shutdown()

@@ -11,7 +11,8 @@ answers, so it includes one more DDS hop into the bench) and at the driver, wher
 is used (from publishing a sample to the command naming it; the driver logs the run's
 figures at exit) — and CPU per process; then the batch closed-loop throughput and the
 per-sample cost of observer + estimator + controller. Prints a table and writes JSON. Figures,
-not assertions.
+not assertions. The separate driver is started with ``autostart: false`` and configured and
+activated over its lifecycle services (``composed`` activates its own).
 """
 
 from __future__ import annotations
@@ -128,9 +129,15 @@ def graph_run(*, composed: bool, rate_hz: float, duration_s: float, out: Path,
         for name in names:
             log = open(out / f'{name}.log', 'wb')  # noqa: SIM115 - closed with the process
             extra = ['--record'] if name == 'composed' and recorder == 'inprocess' else []
+            # the lifecycle driver waits unconfigured; configured and activated below
+            managed = ['-p', 'autostart:=false'] if name == 'motor_driver' else []
             processes[name] = subprocess.Popen(
-                [executable(name), *extra, '--ros-args', '--params-file', str(params_file)],
-                env=env, stdout=log, stderr=subprocess.STDOUT)
+                [executable(name), *extra, '--ros-args', '--params-file', str(params_file),
+                 *managed], env=env, stdout=log, stderr=subprocess.STDOUT)
+            if managed:
+                failed = tool.change_state('motor_driver', 'configure', 'activate')
+                if failed:
+                    print(f'the driver did not become active: {failed}', flush=True)
             if name == 'bag_recorder':  # up before the graph, as experiment starts it
                 wait_until = time.monotonic() + 30.0
                 while time.monotonic() < wait_until and \

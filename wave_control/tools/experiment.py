@@ -420,7 +420,8 @@ def run_experiment(config_path: Path | str, out_dir: Path | str, *, mode: str | 
             if not conductor.spin_until(lambda: nodes <= conductor.ready, 60.0, alive):
                 raise ExperimentError('the nodes did not come up within 60 s (see logs/): '
                                       f'missing {sorted(nodes - conductor.ready)}')
-            processes.start('motor_driver', driver)
+            # The lifecycle driver waits unconfigured; configured and activated below.
+            processes.start('motor_driver', {**driver, 'autostart': False})
         else:
             if 'bag_recorder' in nodes and not conductor.spin_until(
                     lambda: 'bag_recorder' in conductor.ready, 60.0, alive):
@@ -436,6 +437,10 @@ def run_experiment(config_path: Path | str, out_dir: Path | str, *, mode: str | 
                                     and _graph_matched(conductor, graph_kind), 60.0, alive):
             raise ExperimentError('the graph did not come up and match within 60 s (see '
                                   f'logs/): missing {sorted(nodes - conductor.ready)}')
+        if graph_kind == 'processes':  # composed activates its own driver
+            failed = conductor.change_state('motor_driver', 'configure', 'activate')
+            if failed:
+                raise ExperimentError(f'the driver did not become active: {failed}')
         for node in ('motor_driver', 'controller', 'position_estimator'):
             conductor.connect(node)
         cpu_start, run_start = processes.cpu_seconds(), time.monotonic()

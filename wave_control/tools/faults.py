@@ -15,7 +15,13 @@ process a node, on a private domain. Then, in turn:
   flood): rejected and counted on ``/diagnostics``, no node dies, no torque beyond the limit;
 * **bad configuration**: each node started with a bad file refuses to start (exit 2) naming
   the parameter and its range; bad run-time values are refused with a reason;
-* **recorder targets that fail**: an unwritable output, a file-size limit reached mid-run.
+* **recorder targets that fail**: an unwritable output, a file-size limit reached mid-run;
+* **lifecycle**: the driver deactivated mid-run (zero torque at once), commands while it is
+  inactive (rejected, zero torque), activated again (commands flow). The driver is started
+  with ``autostart: false`` and configured and activated over its lifecycle services;
+* **a second commander**: a rogue that answers every motor sample with a command copying its
+  stamp is rejected (100 %), named on ``/diagnostics`` (ERROR); the controller's commands
+  and the torque are unaffected.
 
 The figures come from the driver (the one place torque is applied: the largest torque asked
 for and applied, the longest non-zero torque held without a new command) and from the bags
@@ -93,6 +99,9 @@ class _Probe(ToolNode):
         self.window = [0.0, 0]  # driver: torque applied, periods held, since window_reset
         self.motor_stamps: set[int] = set()
         self.recent: dict[str, list[Any]] = {}
+        self.copycat: float | None = None  # answer every motor sample with this [N m]
+        self.copied = 0
+        self.driver_errors: list[str] = []
         self._types = {MOTOR_STATES: JointState, OBSERVER_STATES: JointState,
                        ESTIMATOR_STATES: JointState,
                        EFFORT_COMMAND: Float64MultiArray,
@@ -111,6 +120,8 @@ class _Probe(ToolNode):
             self.levels[name] = status.level[0] if isinstance(status.level, bytes) \
                 else int(status.level)
             self.seen[name] = self.seen.get(name, 0) + 1
+            if name == 'motor_driver' and self.levels[name] == 2:
+                self.driver_errors.append(status.message)
             if name == 'motor_driver':
                 values = self.diagnostics[name]
                 self.window[0] = max(self.window[0],
@@ -131,6 +142,10 @@ class _Probe(ToolNode):
                 len(a) == 1 and math.isfinite(a[0])
                 for a in (msg.position, msg.velocity, msg.effort)):
             self.motor_stamps.add(stamp_ns(msg))
+            if self.copycat is not None:  # a rogue commander copying the sample's stamp
+                self._publishers[EFFORT_COMMAND].publish(
+                    _command([self.copycat], f'stamp={stamp_ns(msg)}'))
+                self.copied += 1
 
     def fresh(self, nodes: tuple[str, ...], count: int = 2, timeout: float = 15.0) -> bool:
         """Wait for ``count`` new /diagnostics from each node (counters after the fault)."""
@@ -239,7 +254,14 @@ class FaultCampaign:
         self._start_driver()
 
     def _start_driver(self) -> None:
-        self.graph.start('motor_driver', self.params['motor_driver'])
+        self.probe.diagnostics.pop('motor_driver', None)
+        self.graph.start('motor_driver', {**self.params['motor_driver'], 'autostart': False})
+        # a lifecycle node: up (its /diagnostics, unconfigured), then configured and activated
+        self.probe.spin_until(lambda: 'lifecycle_state' in self.probe.diagnostics.get(
+            'motor_driver', {}), 30.0)
+        failed = self.probe.change_state('motor_driver', 'configure', 'activate')
+        if failed:
+            raise FaultCampaignError(f'the driver did not become active: {failed}')
         self._wait_commands(30.0)
 
     def _wait_commands(self, timeout: float) -> bool:
@@ -350,14 +372,18 @@ class FaultCampaign:
                 self._inject(topic, fault, messages, readers)
         for fault, messages in self._command_faults():
             self._inject(EFFORT_COMMAND, fault, messages, (('motor_driver', ''),))
+        self._second_commander()
         start = self.probe.window_reset()
-        for _ in range(20):  # finite but huge: accepted, and clipped by the drive
+        before = self.probe.value('motor_driver', 'rejected_intruder')
+        for _ in range(20):  # finite but huge, from a second publisher: rejected
             self.probe.publish(EFFORT_COMMAND, _command([1.0e6]))
             self.probe.spin(0.001)
         self.probe.fresh(('motor_driver',), 2)
         asked = self.probe.value('motor_driver', 'torque_command_max_n_m')
-        self._row('rogue input', 'motor/effort_command: 1e6 N m', asked >= 1.0e6,
-                  f'asked for {asked:g} N m, the drive clips to the limit', start)
+        rejected = self.probe.value('motor_driver', 'rejected_intruder') - before
+        self._row('rogue input', 'motor/effort_command: 1e6 N m', asked < 1.0e6 and
+                  rejected >= 20, f'{rejected:.0f} of 20 rejected (not the claimed commander); '
+                  f'largest torque asked by the commander {asked:g} N m', start)
         for fault, messages in (
                 ('NaN', [_command([math.nan])]), ('+Inf', [_command([math.inf])]),
                 ('wrong length', [_command([0.01, 0.02]), _command([])]),
@@ -365,6 +391,65 @@ class FaultCampaign:
                 ('10x flood', [_command([math.nan])] * round(self.rate_hz * 10 * 0.5))):
             self._inject(REFERENCE, fault, messages,
                          (('controller', 'rejected_reference'),), counter_is_key=True)
+
+    def _second_commander(self, seconds: float = 1.0, torque_n_m: float = 0.25) -> None:
+        """A rogue answering every motor sample, its stamp copied: rejected, named, no effect."""
+        start = self.probe.window_reset()
+        driver = 'motor_driver'
+        self.probe.fresh((driver,), 1)
+        before = {k: self.probe.value(driver, k) for k in (
+            'rejected_intruder', 'commands', 'samples', 'stale_command_samples')}
+        self.probe.driver_errors.clear()
+        self.probe.copied = 0
+        self.probe.copycat = torque_n_m
+        self.probe.spin(seconds)
+        self.probe.copycat = None
+        sent = self.probe.copied
+        self.probe.spin_until(lambda: self.probe.fresh((driver,), 1, 2.0) and self.probe.value(
+            driver, 'rejected_intruder') - before['rejected_intruder'] >= sent, 10.0)
+        delta = {k: self.probe.value(driver, k) - v for k, v in before.items()}
+        named = [m for m in self.probe.driver_errors if 'wave_control_faults' in m]
+        applied = self.probe.window[0]
+        ok = (sent > 0 and delta['rejected_intruder'] == sent and bool(named)
+              and delta['commands'] >= 0.9 * delta['samples'] and applied < torque_n_m
+              and delta['stale_command_samples'] == 0)
+        self._row('rogue input', 'motor/effort_command: a second commander copying stamps',
+                  ok, f"{delta['rejected_intruder']:.0f} of {sent} rejected; ERROR: "
+                  f"{(named or ['none'])[0][:90]}; the controller's commands "
+                  f"{delta['commands']:.0f} for {delta['samples']:.0f} samples, torque applied "
+                  f'at most {applied:.4f} N m (the rogue asked {torque_n_m:g})', start)
+
+    # ----------------------------------------------------------------- lifecycle
+    def lifecycle(self) -> None:
+        """Deactivate the driver mid-run, command it while inactive, activate it again."""
+        driver = 'motor_driver'
+        start = self.probe.window_reset()
+        failed = self.probe.change_state(driver, 'deactivate')
+        self.probe.fresh((driver,), 2)
+        values = self.probe.diagnostics.get(driver, {})
+        applied = self.probe.value(driver, 'torque_applied_n_m')
+        state = values.get('lifecycle_state')
+        self._row('lifecycle', 'deactivate mid-run', not failed and state == 'inactive'
+                  and applied == 0.0, f'{state}, torque applied {applied:g} N m after the '
+                  f'deactivation{"; " + failed if failed else ""}', start)
+
+        start = self.probe.window_reset()
+        before = {k: self.probe.value(driver, k) for k in ('rejected_inactive', 'samples')}
+        for _ in range(20):
+            self.probe.publish(EFFORT_COMMAND, _command([0.2]))
+            self.probe.spin(0.001)
+        self.probe.fresh((driver,), 2)
+        rejected = self.probe.value(driver, 'rejected_inactive') - before['rejected_inactive']
+        samples = self.probe.value(driver, 'samples') - before['samples']
+        applied = max(self.probe.value(driver, 'torque_applied_n_m'), self.probe.window[0])
+        failed = self.probe.change_state(driver, 'activate')
+        flowing = not failed and self._wait_commands(30.0)
+        after = 'commands flow again after activate' if flowing else \
+            f'NOT active again: {failed}'
+        self._row('lifecycle', 'commands while inactive', rejected >= 20 and samples == 0
+                  and applied == 0.0 and flowing,
+                  f'{rejected:.0f} of 20 rejected, torque applied {applied:g} N m, '
+                  f'{samples:.0f} samples while inactive; {after}', start)
 
     def _joint_faults(self, topic: str) -> list[tuple[str, list[Any]]]:
         recent = list(self.probe.recent[topic])
@@ -628,7 +713,8 @@ def format_table(result: dict[str, Any]) -> str:
 
 
 def run_faults(out: Path | str, *, rate_hz: float = 1000.0,
-               categories: tuple[str, ...] = ('deaths', 'rogue', 'config', 'recorder')
+               categories: tuple[str, ...] = ('deaths', 'rogue', 'lifecycle', 'config',
+                                              'recorder')
                ) -> dict[str, Any]:
     """Run the whole campaign on a live graph; writes ``faults.json`` and ``faults.md``."""
     out = Path(out)
@@ -637,7 +723,8 @@ def run_faults(out: Path | str, *, rate_hz: float = 1000.0,
     try:
         campaign.start()
         steps = {'deaths': campaign.node_deaths, 'rogue': campaign.rogue_inputs,
-                 'config': campaign.bad_configuration, 'recorder': campaign.recorder_targets}
+                 'config': campaign.bad_configuration, 'recorder': campaign.recorder_targets,
+                 'lifecycle': campaign.lifecycle}
         for name in categories:
             try:
                 steps[name]()
