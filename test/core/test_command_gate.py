@@ -42,3 +42,12 @@ def test_a_late_answer_counts_and_in_lockstep_changes_nothing():
     realtime = CommandGate(timeout_periods=3)
     assert realtime.accept([0.5], 1000, sample_stamp_ns=2000, started=True).value == 0.5
     assert gate.counters['late_commands'] == realtime.counters['late_commands'] == 1
+
+
+def test_clear_forgets_the_command_in_force():
+    """The driver leaving active: zero torque, and no stale timeout before a new command."""
+    gate = CommandGate(timeout_periods=3)
+    gate.accept([0.1], 1000, sample_stamp_ns=1000, started=True)
+    gate.clear()
+    assert [gate.held() for _ in range(5)] == [(0.0, False)] * 5
+    assert gate.counters['stale_command_samples'] == 0

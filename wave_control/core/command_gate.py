@@ -85,6 +85,11 @@ class CommandGate:
         self.periods_since_command = 0
         return Verdict(value, reason, answered, late)
 
+    def clear(self) -> None:
+        """Forget the command in force (the driver left active): zero, and no timeout yet."""
+        self.command_n_m = 0.0
+        self.periods_since_command = None
+
     def held(self) -> tuple[float, bool]:
         """Return the command [N m] for the coming period, and whether it just went stale."""
         if self.periods_since_command is None:

@@ -173,7 +173,7 @@ class MotorDriverNode(BusNode, LifecycleNode):
         self.claim = CommandClaim(values['command_source'])
         self._recent_intruders: dict[str, int] = {}
         self._publisher_names: dict[bytes, str] = {}
-        self._present_checked = (-1.0, True)
+        self._present_checked: tuple[float, bytes | None, bool] = (-1.0, None, True)
         local = self._bus is not None and self._bus.carries(EFFORT_COMMAND)
         # DDS: raw bytes, matched to the GID reader's copy (composed: the in-process bus)
         self._command_sub = qos.subscription(self, Float64MultiArray, EFFORT_COMMAND,
@@ -257,6 +257,7 @@ class MotorDriverNode(BusNode, LifecycleNode):
         self._active = False
         self._timer.cancel()
         self.claim.release()
+        self.gate.clear()  # no command survives into the next activation
         if self.mode == 'realtime' and self._started and self.backend is not None:
             self._apply(0.0)
             self._publish_sample(self.get_clock().now().nanoseconds)
@@ -407,10 +408,10 @@ class MotorDriverNode(BusNode, LifecycleNode):
     def _publisher_present(self, gid: bytes) -> bool:
         """Whether the claimed publisher is still on the graph (asked at most every 0.5 s)."""
         now = self._now()
-        checked_at, present = self._present_checked
-        if now - checked_at >= PRESENCE_CHECK_S:
+        checked_at, checked, present = self._present_checked
+        if checked != gid or now - checked_at >= PRESENCE_CHECK_S:
             present = gid in self._refresh_publishers()
-            self._present_checked = (now, present)
+            self._present_checked = (now, gid, present)
         return present
 
     def _on_command(self, message: Float64MultiArray | bytes) -> None:
@@ -430,7 +431,6 @@ class MotorDriverNode(BusNode, LifecycleNode):
                     f'{self.claim.claimed_name or self.claim.source}',
                     throttle_duration_sec=1.0)
                 return
-            self._present_checked = (-1.0, True)
         elif not self._active:
             self.counters['rejected_inactive'] += 1
             return
