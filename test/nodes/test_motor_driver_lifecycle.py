@@ -36,7 +36,7 @@ def _command(value: float, stamp_ns: int) -> Float64MultiArray:
 
 @pytest.fixture
 def driver_in_process(monkeypatch):
-    """A sim driver in this process (its own context), ``autostart`` off; never spun."""
+    """Return a sim driver in this process (its own context), ``autostart`` off, never spun."""
     from rclpy.parameter import Parameter
 
     from wave_control.nodes import _params

@@ -122,6 +122,9 @@ class MotorDriverNode(BusNode, LifecycleNode):
         self._active = False
         self._error_text = ''
         self._failure: Exception | None = None
+        self._started = False
+        if start and self.autostart_enabled and self.trigger_configure() != SUCCESS:
+            self._raise_failure()  # the backend first, as a plain node did: bus, PDO mapping
         self._sample_index = 0
         self.mode = values['mode']
         if self.mode == 'lockstep':
@@ -201,13 +204,17 @@ class MotorDriverNode(BusNode, LifecycleNode):
             f'{str(self.autostart_enabled).lower()}'
         )
         if start and self.autostart_enabled:
-            self.autostart()
+            self.autostart()  # configured above: activated now, every entity there
 
     # ----------------------------------------------------------------- lifecycle
     def autostart(self) -> None:
-        """Configure and activate (``autostart``); raise what stopped it (exit code 2)."""
-        if self.trigger_configure() == SUCCESS and self.trigger_activate() == SUCCESS:
+        """Configure (unless done) and activate; raise what stopped it (exit code 2)."""
+        if (self.lifecycle_state != 'unconfigured' or self.trigger_configure() == SUCCESS) \
+                and self.trigger_activate() == SUCCESS:
             return
+        self._raise_failure()
+
+    def _raise_failure(self) -> None:
         failure, self._failure = self._failure, None
         if isinstance(failure, WaveControlError):
             raise failure
@@ -270,9 +277,10 @@ class MotorDriverNode(BusNode, LifecycleNode):
         return self._transition('deactivate', self.backend.disable, 'inactive')
 
     def on_error(self, state: LifecycleState) -> TransitionCallbackReturn:
-        """Error processing: zero torque, the drive latched (kept, for diagnostics, ~/reset)."""
+        """Process an error: zero torque, the drive latched (kept for diagnostics and ~/reset)."""
         self._active = False
-        self._timer.cancel()
+        if hasattr(self, '_timer'):  # not when configuring at construction failed
+            self._timer.cancel()
         text = self._error_text or 'error'
         if self.backend is not None:
             try:
@@ -284,7 +292,8 @@ class MotorDriverNode(BusNode, LifecycleNode):
         self.lifecycle_state = 'unconfigured'
         self.get_logger().error(f'error processing ({text}): zero torque; call ~/reset or '
                                 'configure and activate')
-        self._diagnostics_now()
+        if hasattr(self, '_diagnostics'):
+            self._diagnostics_now()
         return SUCCESS
 
     def on_cleanup(self, state: LifecycleState) -> TransitionCallbackReturn:
@@ -309,7 +318,7 @@ class MotorDriverNode(BusNode, LifecycleNode):
         return SUCCESS
 
     def _fail(self, reason: str) -> None:
-        """A latched drive fault while active: to error processing (via deactivate)."""
+        """Go to error processing on a latched drive fault while active (via deactivate)."""
         self._error_text = reason
         self.get_logger().error(f'drive fault: {reason}')
         self.trigger_deactivate()
@@ -388,7 +397,7 @@ class MotorDriverNode(BusNode, LifecycleNode):
         return time.monotonic()
 
     def _publisher_name(self, gid: bytes) -> str | None:
-        """The fully qualified node name of a command publisher (from the graph, cached)."""
+        """Return the fully qualified node name of a command publisher (the graph's, cached)."""
         name = self._publisher_names.get(gid)
         if name is None:
             self._refresh_publishers()
@@ -406,7 +415,7 @@ class MotorDriverNode(BusNode, LifecycleNode):
         return present
 
     def _publisher_present(self, gid: bytes) -> bool:
-        """Whether the claimed publisher is still on the graph (asked at most every 0.5 s)."""
+        """Tell whether the claimed publisher is still on the graph (asked every 0.5 s at most)."""
         now = self._now()
         checked_at, checked, present = self._present_checked
         if checked != gid or now - checked_at >= PRESENCE_CHECK_S:

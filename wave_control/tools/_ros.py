@@ -107,7 +107,7 @@ class ToolNode:
                 client.remove_pending_request(future)
                 return f'{name} {label}: no answer within {timeout:g} s'
             if not future.result().success:
-                return f'{name} {label}: refused (see the node\'s log)'
+                return f"{name} {label}: refused (see the node's log)"
         return ''
 
     def close(self) -> None:

@@ -393,7 +393,7 @@ class FaultCampaign:
                          (('controller', 'rejected_reference'),), counter_is_key=True)
 
     def _second_commander(self, seconds: float = 1.0, torque_n_m: float = 0.25) -> None:
-        """A rogue answering every motor sample, its stamp copied: rejected, named, no effect."""
+        """Run a rogue answering every motor sample, stamp copied: rejected, named, no effect."""
         start = self.probe.window_reset()
         driver = 'motor_driver'
         self.probe.fresh((driver,), 1)
