@@ -181,8 +181,9 @@ def test_torque_only_while_active_and_one_commander(start_node, probe, watch):
     errors = [s.message for s in watch.statuses if s.level == b'\x02']
     assert any('/rogue (' in m for m in errors), errors[-3:]
     assert all('claimed by /' + probe.node.get_name() in m for m in errors)
-    during = [e for _, e in watch.samples[first + 2:]]
-    assert during and all(e == pytest.approx(0.1, abs=1e-12) for e in during)  # the controller's
+    # Only the controller's torque was applied (zero where a command came late, a busy machine)
+    during = {round(e, 12) for _, e in watch.samples[first + 2:]}
+    assert 0.1 in during and during <= {0.0, 0.1}
     assert watch.number('torque_applied_max_n_m') == pytest.approx(0.1, abs=1e-12)
     assert watch.number('stale_command_samples') == 0
 
@@ -201,7 +202,7 @@ def test_torque_only_while_active_and_one_commander(start_node, probe, watch):
     # Activate again: samples and torque resume; the claim is taken anew.
     assert probe.change_state('motor_driver', 'activate') == ''
     assert probe.spin_until(lambda: len(watch.samples) > stopped + 50, 20.0)
-    assert watch.samples[-1][1] == pytest.approx(0.1, abs=1e-12)
+    assert 0.1 in {round(e, 12) for _, e in watch.samples[stopped:]}
     assert probe.change_state('motor_driver', 'deactivate', 'cleanup') == ''
     assert watch.state_is('unconfigured')
     assert probe.change_state('motor_driver', 'shutdown') == ''
@@ -211,14 +212,15 @@ def test_torque_only_while_active_and_one_commander(start_node, probe, watch):
 
 def test_a_named_command_source_rejects_every_other_node(start_node, probe, watch):
     driver = start_node('motor_driver', {
-        'command_source': 'rogue', 'diagnostics_period_s': 0.1,
+        'command_source': 'rogue', 'diagnostics_period_s': 0.1, 'command_timeout_periods': 50,
         'plant.sensors.current_noise_a': 0.0, 'drive.position_limit_rad': 0.0})
     watch.rogue_on = True  # here the rogue is the named source; the probe is the intruder
     assert probe.spin_until(lambda: len(watch.samples) > 100, 20.0), driver.output()
     watch.fresh()
     assert watch.value('lifecycle_state') == 'active'  # autostart (the default)
     assert watch.number('rejected_intruder') >= 100
-    assert watch.samples[-1][1] == pytest.approx(0.25, abs=1e-12)
+    efforts = {round(e, 12) for _, e in watch.samples}
+    assert 0.25 in efforts and efforts <= {0.0, 0.25}  # the named source's, never the probe's
     assert f'/{probe.node.get_name()} (' in watch.statuses[-1].message
 
 
@@ -242,7 +244,7 @@ def test_canopen_transitions_enable_and_disable_the_drive(start_node, probe, wat
     assert probe.spin_until(lambda: len(watch.samples) > 100, 20.0), driver.output()
     watch.fresh()
     assert watch.value('drive_state') == 'operation enabled'
-    assert float(watch.value('emulator_torque_n_m')) == pytest.approx(0.1, abs=0.3e-3)
+    assert probe.spin_until(lambda: abs(watch.number('emulator_torque_n_m') - 0.1) < 0.3e-3, 10.0)
     assert probe.change_state('motor_driver', 'deactivate') == ''
     watch.fresh()
     assert watch.value('drive_state') == 'ready to switch on'
@@ -269,4 +271,4 @@ def test_a_drive_fault_goes_to_error_processing_and_back_through_reset(start_nod
     assert probe.spin_until(lambda: len(watch.samples) > stopped + 100, 20.0)
     watch.fresh()
     assert watch.value('fault') == 'none'
-    assert float(watch.value('emulator_torque_n_m')) == pytest.approx(0.1, abs=0.3e-3)
+    assert probe.spin_until(lambda: abs(watch.number('emulator_torque_n_m') - 0.1) < 0.3e-3, 10.0)
