@@ -36,7 +36,9 @@ def test_every_fault_is_tried_and_survived(campaign):
 
 def test_torque_stays_within_the_limit_and_lost_commands_zero_it(campaign):
     _, result = campaign
-    assert 0.0 < result['torque_applied_max_n_m'] <= result['torque_limit_n_m'] + 1e-12
+    # The only commander is the controller (a soft hold): rogue commands, the 1e6 N m one
+    # included, come from a second publisher and are rejected by the claim.
+    assert 0.0 <= result['torque_applied_max_n_m'] <= result['torque_limit_n_m'] + 1e-12
     assert result['held_without_command_max_periods'] <= TIMEOUT_PERIODS
     # Killing any node upstream of the driver stops its commands: the driver zeroes torque.
     for row in result['rows']:
@@ -57,3 +59,16 @@ def test_the_recorder_loses_at_most_its_flush_period(campaign):
     assert 0 <= result['samples_lost_outside_recorder_kill'] <= 200
     full = next(r for r in result['rows'] if r['fault'].startswith('disk full'))
     assert 'File too large' in full['detail']
+
+
+def test_a_second_commander_is_rejected_and_the_lifecycle_keeps_torque_off(campaign):
+    _, result = campaign
+    rows = {r['fault']: r for r in result['rows']}
+    rogue = rows['motor/effort_command: a second commander copying stamps']
+    rejected, sent = rogue['detail'].split(' rejected')[0].split(' of ')
+    assert rogue['survived'] and int(rejected) == int(sent) > 0  # 100 %
+    assert 'ERROR: commands from another publisher rejected: /wave_control_faults' in \
+        rogue['detail']
+    assert rogue['torque_applied_max_n_m'] < 0.25  # the rogue's torque never applied
+    for fault in ('deactivate mid-run', 'commands while inactive'):
+        assert rows[fault]['survived'] and 'torque applied 0 N m' in rows[fault]['detail']

@@ -414,7 +414,7 @@ class FaultCampaign:
               and delta['commands'] >= 0.9 * delta['samples'] and applied < torque_n_m)
         self._row('rogue input', 'motor/effort_command: a second commander copying stamps',
                   ok, f"{delta['rejected_intruder']:.0f} of {sent} rejected; ERROR: "
-                  f"{(named or ['none'])[0][:90]}; the controller's commands "
+                  f"{(named or ['none'])[0][:150]}; the controller's commands "
                   f"{delta['commands']:.0f} for {delta['samples']:.0f} samples "
                   f"({delta['stale_command_samples']:.0f} stale), torque applied at most "
                   f'{applied:.4f} N m (the rogue asked {torque_n_m:g})', start)
