@@ -265,7 +265,8 @@ class MotorDriverNode(BusNode, LifecycleNode):
         self._timer.cancel()
         self.claim.release()
         self.gate.clear()  # no command survives into the next activation
-        if self.mode == 'realtime' and self._started and self.backend is not None:
+        if self.mode == 'realtime' and self._started and self.backend is not None \
+                and not self.done:  # a finished run (duration_s) publishes no more samples
             self._apply(0.0)
             self._publish_sample(self.get_clock().now().nanoseconds)
 
