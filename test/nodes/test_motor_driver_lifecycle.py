@@ -220,7 +220,9 @@ def test_a_named_command_source_rejects_every_other_node(start_node, probe, watc
     assert watch.value('lifecycle_state') == 'active'  # autostart (the default)
     assert watch.number('rejected_intruder') >= 100
     efforts = {round(e, 12) for _, e in watch.samples}
-    assert 0.25 in efforts and efforts <= {0.0, 0.25}  # the named source's, never the probe's
+    # the named source's torque, never the probe's
+    assert 0.25 in efforts and efforts <= {0.0, 0.25}, (efforts, watch.statuses[-1].message,
+                                                         driver.output()[-2000:])
     assert f'/{probe.node.get_name()} (' in watch.statuses[-1].message
 
 

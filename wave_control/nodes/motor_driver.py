@@ -411,6 +411,8 @@ class MotorDriverNode(BusNode, LifecycleNode):
         for info in self.get_publishers_info_by_topic(topic):
             gid = bytes(info.endpoint_gid)
             present.add(gid)
+            if info.node_name.startswith('_NODE_NAME_UNKNOWN_'):
+                continue  # its node's discovery info has not arrived yet: asked again later
             namespace = info.node_namespace.rstrip('/')
             self._publisher_names[gid] = f'{namespace}/{info.node_name}'
         return present
