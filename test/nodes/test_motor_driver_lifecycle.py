@@ -4,7 +4,8 @@
 motor_driver as a lifecycle node, and its one claimed commander, on a live driver.
 
 Every figure is the driver's own count (``/diagnostics``) or a sample's value; nothing is
-timed.
+timed. The driver always runs as its own process: an rclpy ``LifecycleNode`` created in the
+pytest process makes the processes that flake8 forks later (``test_flake8``) crash.
 """
 
 from __future__ import annotations
@@ -32,63 +33,6 @@ def _command(value: float, stamp_ns: int) -> Float64MultiArray:
     msg = Float64MultiArray(data=[value])
     msg.layout.dim = [MultiArrayDimension(label=stamp_label(stamp_ns), size=1, stride=1)]
     return msg
-
-
-@pytest.fixture
-def driver_in_process(monkeypatch):
-    """Return a sim driver in this process (its own context), ``autostart`` off, never spun."""
-    from rclpy.parameter import Parameter
-
-    from wave_control.nodes import _params
-    from wave_control.nodes.motor_driver import MotorDriverNode
-
-    monkeypatch.setattr(_params, 'COMMAND_LINE', [])  # not pytest's own arguments
-
-    context = rclpy.Context()
-    rclpy.init(context=context)
-    node = MotorDriverNode(context=context, parameter_overrides=[
-        Parameter('autostart', value=False), Parameter('start_settle_s', value=0.0),
-        Parameter('plant.sensors.current_noise_a', value=0.0)])
-    yield node
-    node.close()
-    node.destroy_node()
-    context.try_shutdown()
-
-
-def test_the_state_machine_and_torque_only_while_active(driver_in_process):
-    from lifecycle_msgs.msg import State
-    from rclpy.lifecycle import TransitionCallbackReturn
-
-    node = driver_in_process
-    success = TransitionCallbackReturn.SUCCESS
-    command = Float64MultiArray(data=[0.2])
-
-    def state() -> tuple[str, bool, bool]:
-        return node.lifecycle_state, node.backend is not None, not node._timer.is_canceled()
-
-    assert state() == ('unconfigured', False, False)
-    node._on_command(command)
-    assert node.counters['rejected_inactive'] == 1
-    assert node.trigger_configure() == success
-    assert state() == ('inactive', True, False)
-    node._on_command(command)
-    assert node.counters['rejected_inactive'] == 2 and node.gate.command_n_m == 0.0
-    assert node.trigger_activate() == success
-    assert state() == ('active', True, True)
-    node._on_tick()  # the first sample: the loop has started
-    node._on_command(command)
-    assert node.counters['commands'] == 1 and node.gate.command_n_m == pytest.approx(0.2)
-    node._on_tick()
-    assert node.backend.applied_torque_n_m == pytest.approx(0.2)
-    assert node.trigger_deactivate() == success  # one last period at zero torque
-    assert state() == ('inactive', True, False)
-    assert node.backend.applied_torque_n_m == 0.0 and node.counters['samples'] == 3
-    assert node.trigger_cleanup() == success
-    assert state() == ('unconfigured', False, False)
-    assert node.trigger_configure() == success and node.trigger_activate() == success
-    assert node.trigger_shutdown() == success
-    assert state() == ('finalized', False, False)
-    assert node._state_machine.current_state[0] == State.PRIMARY_STATE_FINALIZED
 
 
 class _Watch:
@@ -221,8 +165,8 @@ def test_a_named_command_source_rejects_every_other_node(start_node, probe, watc
     assert watch.number('rejected_intruder') >= 100
     efforts = {round(e, 12) for _, e in watch.samples}
     # the named source's torque, never the probe's
-    assert 0.25 in efforts and efforts <= {0.0, 0.25}, (efforts, watch.statuses[-1].message,
-                                                         driver.output()[-2000:])
+    seen = (efforts, watch.statuses[-1].message, driver.output()[-2000:])
+    assert 0.25 in efforts and efforts <= {0.0, 0.25}, seen
     assert f'/{probe.node.get_name()} (' in watch.statuses[-1].message
 
 
