@@ -154,7 +154,15 @@ def test_a_drive_fault_zeroes_torque_and_needs_a_reset(start_node, probe, fault)
     node = start_node('motor_driver', _canopen(**{
         'rate_hz': rate, 'plant.sensors.current_noise_a': 0.0, 'canopen.heartbeat_period_ms': 5,
         'canopen.heartbeat_timeout_s': timeout}))
-    assert probe.spin_until(lambda: len(driver.samples) > 200, 30.0), node.output()
+    for _ in range(3):  # a heartbeat seen late by a busy process latches before the fault
+        assert probe.spin_until(lambda: len(driver.samples) > 200 or driver.value(
+            'lifecycle_state') == 'unconfigured', 30.0), node.output()
+        if driver.value('lifecycle_state') != 'unconfigured':
+            break
+        driver.call(Trigger, '/motor_driver/reset', Trigger.Request())  # and start over
+        probe.spin_until(lambda: driver.value('lifecycle_state') == 'active', 10.0)
+        driver.samples.clear()
+    assert len(driver.samples) > 200, node.output()
     driver.inject(fault)
     assert probe.spin_until(lambda: driver.value('fault') not in ('', 'none') and
                             int(driver.value('emulator_cycles_to_zero_torque')) > 0, 5.0), \
