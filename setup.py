@@ -26,6 +26,7 @@ EXECUTABLES = {
     'controller': 'wave_control.nodes.controller:main',
     'bag_recorder': 'wave_control.nodes.bag_recorder:main',
     'composed': 'wave_control.nodes.composed:main',
+    'identifier': 'wave_control.nodes.identifier:main',
 }
 
 

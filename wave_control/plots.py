@@ -209,3 +209,43 @@ def controller_state_plot(time_s, names, values, path: Path) -> str:
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize='small', loc='upper right', ncol=2)
     return save(fig, path)
+
+
+def chain_comparison(true_chain, identified, path: Path) -> str:
+    """
+    Identified against true masses and stiffnesses, one bar group per element.
+
+    ``true_chain``: the plant's ``masses_kg`` and ``stiffness_n_m`` (per identified chain, the
+    plant when it was identified); ``identified``: (label, summary with ``masses_kg``,
+    ``stiffness_n_m`` and their ``*_sigma_*``, the plant then) per chain.
+    """
+    import numpy as np
+
+    fig, axes = plt.subplots(1, 2, figsize=(9, 3.6))
+    count = len(identified) + 1
+    width = 0.8 / count
+    for ax, key, sigma, unit in ((axes[0], 'masses_kg', 'masses_sigma_kg', 'mass [kg]'),
+                                 (axes[1], 'stiffness_n_m', 'stiffness_sigma_n_m',
+                                  'stiffness [N/m]')):
+        n = len(true_chain[key])
+        x = np.arange(n)
+        ax.bar(x - 0.4 + width / 2, true_chain[key], width, color='0.6',
+               label='true (at the start)')
+        for j, (label, found, plant) in enumerate(identified, start=1):
+            values = np.asarray(found[key])
+            bars = ax.bar(x - 0.4 + width * (j + 0.5), values, width,
+                          yerr=found.get(sigma), capsize=2, label=label)
+            for xi, v, t in zip(x, values, plant[key], strict=False):
+                ax.annotate(f'{100 * (v / t - 1):+.2f} %', (xi - 0.4 + width * (j + 0.5), v),
+                            ha='center', va='bottom', fontsize=7,
+                            color=bars.patches[0].get_facecolor())
+            ax.scatter(x - 0.4 + width * (j + 0.5), plant[key], marker='_', s=200,
+                       color='k', zorder=3, label='true (then)' if j == 1 else None)
+        ax.set_xticks(x, [f'{i + 1}' for i in range(n)])
+        ax.set_ylabel(unit)
+        ax.set_xlabel('element')
+        ax.grid(True, axis='y', alpha=0.3)
+    axes[0].legend(fontsize='small')
+    fig.suptitle('identified vs true chain (percent: identified against the true value then)',
+                 fontsize=9)
+    return save(fig, path)

@@ -19,6 +19,7 @@ import pytest
 import yaml
 
 from wave_control.io.bag import read_bag, TYPESTORE
+from wave_control.io.topics import absolute
 
 pytest.importorskip('foxglove')
 websockets = pytest.importorskip('websockets.sync.client')
@@ -54,12 +55,13 @@ def _stop(process: subprocess.Popen) -> None:
 class Client:
     """A foxglove.sdk.v1 WebSocket client: subscribes to topics, decodes CDR messages."""
 
-    def __init__(self, port: int) -> None:
+    def __init__(self, port: int, *, auto_subscribe: bool = True) -> None:
         self.ws = websockets.connect(f'ws://127.0.0.1:{port}', subprotocols=['foxglove.sdk.v1'],
                                      open_timeout=20)
         self.channels: dict[int, dict] = {}
         self.subscriptions: dict[int, dict] = {}
         self.messages: dict[str, dict[int, object]] = {topic: {} for topic in WANTED}
+        self.auto_subscribe = auto_subscribe
 
     def poll(self, until, timeout: float) -> bool:
         """Read until ``until()`` or ``timeout`` s; subscribe once both topics are advertised."""
@@ -77,7 +79,8 @@ class Client:
                 message = json.loads(frame)
                 if message['op'] == 'advertise':
                     self.channels.update({c['id']: c for c in message['channels']})
-                    self._subscribe()
+                    if self.auto_subscribe:
+                        self._subscribe()
             elif frame[0] == 0x01:  # message data: subscription id, log time, payload
                 sid, log_time = struct.unpack_from('<IQ', frame, 1)
                 channel = self.subscriptions[sid]
@@ -138,12 +141,17 @@ def test_live_graph_values_equal_the_batch_run(start_node, probe, tmp_path: Path
     """
     Serve a lockstep graph with ``live``: the client decodes what the graph computed.
 
+    ``live`` subscribes to a graph topic only once a client subscribes to its channel.
+
     The lockstep graph equals ``simulate``; decimated to 100 Hz; ``live`` subscribes
     best-effort.
     """
     from rclpy.qos import ReliabilityPolicy
 
     from wave_control.core.controller_state import STATE_NAMES
+    from wave_control.tools.live import TOPICS as LIVE_TOPICS
+
+    served = [absolute(t) for t in LIVE_TOPICS]
     from wave_control.io.scenario import scenario_from_mapping
     from wave_control.tools.simulate import run_closed
 
@@ -155,9 +163,21 @@ def test_live_graph_values_equal_the_batch_run(start_node, probe, tmp_path: Path
     start_node('controller', {'reference_m': 0.05})
     assert probe.wait_ready('torque_observer', 'position_estimator', 'controller')
     process, port = _start_live(tmp_path)
-    client = Client(port)
+    client = Client(port, auto_subscribe=False)
+
+    def live_topics() -> set[str]:
+        return {topic for topic in served if any(
+            i.node_name == 'live' for i in probe.node.get_subscriptions_info_by_topic(topic))}
+
     try:
+        # connected, every channel advertised, nothing subscribed: live is on no graph topic
+        assert client.poll(lambda: len(client.channels) >= len(served), 30.0), client.channels
+        probe.spin_for(1.0)
+        assert live_topics() == set()
+        client._subscribe()
         assert client.poll(lambda: bool(client.subscriptions), 30.0)
+        # a client's subscription creates live's, on those topics only
+        assert probe.spin_until(lambda: live_topics() == set(WANTED), 30.0), live_topics()
         assert probe.spin_until(lambda: probe.node.count_subscribers('/controller/state') >= 1
                                 and probe.node.count_subscribers('/motor/joint_states') >= 3,
                                 30.0)

@@ -274,6 +274,8 @@ class Controller:
         self._derivative_on = config.pid_derivative_on
         self.pid.set_gains(config.pid_gains())
         reference = getattr(getattr(self, 'hold', None), 'reference_rad', None)
+        if previous is not None and previous.mode != 'hold' and config.mode == 'hold':
+            reference = None  # back to hold (a run-time impulse test): hold where the motor is
         self.hold = HoldLoop(config.hold, reference)
         wave = WaveConfig(impedance_n_s_m=config.wave_impedance_n_s_m,
                           leak_time_s=config.wave_leak_time_s,

@@ -23,6 +23,9 @@ An experiment YAML looks like::
           mode: pid                           # the controller's mode in this phase
           reference: [[0.5, 0.05]]            # (time from the phase start [s], x_ref [m])
           load_change: {at_s: 4.0, rig_loads_kg: [0, 1, 1], estimator_masses_kg: [0.5, 1.5, 1.5]}
+      - reidentify: {duration_s: 8.0, pulse_at_s: 1.0}  # hold where it is, pulse, ring; the
+                                            # chain fitted from the motor alone (identifier's
+                                            # ~/identify), estimator and controller reloaded
 
 Every time is turned into an absolute schedule of :class:`Event` on the simulated clock, which
 the ROS graph (``experiment``) and the batch tool (``simulate``) both follow.
@@ -43,12 +46,17 @@ from wave_control.io.yaml_params import load_yaml, node_parameters
 NODES = ('motor_driver', 'torque_observer', 'position_estimator', 'controller', 'bag_recorder')
 MODEL_NODES = ('torque_observer', 'position_estimator', 'controller')
 """The nodes that hold a chain model (``chain_file``)."""
-PHASES = ('impulse_test', 'identify', 'closed_loop')
+PHASES = ('impulse_test', 'identify', 'closed_loop', 'reidentify')
 
 
 @dataclass(frozen=True)
 class Event:
-    """At ``time_s`` (simulated): ``kind`` in identify | mode | reference | load | end."""
+    """
+    At ``time_s`` (simulated): ``kind`` in identify | mode | reference | load | end.
+
+    A ``reidentify`` phase gives two: ``reidentify_start`` (the controller to hold, its pulse
+    at ``pulse_start_s``) and ``reidentify`` at its end (the chain fitted, handed on).
+    """
 
     time_s: float
     kind: str
@@ -158,7 +166,7 @@ def experiment_from_mapping(document: Mapping[str, Any], source: Path | None = N
     phases = document.get('phases') or []
     if not phases:
         raise ConfigFileError("missing key 'phases': an experiment needs at least one phase "
-                              '(impulse_test, identify, closed_loop)')
+                              '(impulse_test, identify, closed_loop, reidentify)')
     if not isinstance(phases, list):
         raise ConfigFileError(f"'phases' must be a list of one-key mappings, got {phases!r}")
     first_mode = None
@@ -178,6 +186,19 @@ def experiment_from_mapping(document: Mapping[str, Any], source: Path | None = N
         elif kind == 'identify':
             events.append(Event(clock, 'identify', {'window_s': p['window_s'],
                                                     'settle_s': p['settle_s']}))
+        elif kind == 'reidentify':
+            if p['pulse_at_s'] >= p['duration_s']:
+                raise ConfigFileError(f'phases[{index}].reidentify: pulse_at_s '
+                                      f"{p['pulse_at_s']:g} must be before its duration_s "
+                                      f"{p['duration_s']:g}")
+            first_mode = first_mode or 'hold'
+            if clock == 0.0:  # the graph starts with it (events at 0 are the start values)
+                params['controller']['pulse.start_s'] = p['pulse_at_s']
+            events.append(Event(clock, 'reidentify_start', {
+                'phase_start_s': clock, 'pulse_start_s': clock + p['pulse_at_s']}))
+            clock += p['duration_s']
+            events.append(Event(clock, 'reidentify', {
+                'phase_start_s': clock - p['duration_s'], 'window_s': p['window_s']}))
         else:
             start = clock
             mode_name = p.get('mode') or params['controller'].get('mode', 'pid')
@@ -193,8 +214,9 @@ def experiment_from_mapping(document: Mapping[str, Any], source: Path | None = N
             clock += p['duration_s']
     events.append(Event(clock, 'end'))
     params['controller']['mode'] = first_mode or params['controller'].get('mode', 'pid')
-    ordered = sorted(events, key=lambda e: (e.time_s, ('end', 'identify', 'mode', 'load',
-                                                       'reference').index(e.kind)))
+    ordered = sorted(events, key=lambda e: (e.time_s, (
+        'end', 'identify', 'reidentify', 'mode', 'reidentify_start', 'load',
+        'reference').index(e.kind)))
     return ExperimentConfig(name=str(document.get('name', 'experiment')), mode=mode,
                             storage=str(document.get('storage', 'mcap')), params=params,
                             events=tuple(ordered), duration_s=clock, source=source,
@@ -209,6 +231,15 @@ PHASE_SPECS: dict[str, tuple[ParamSpec, ...]] = {
                            description='ring used after the pulse', **_TIME),
                  ParamSpec(name='settle_s', default=0.02, description='skipped after the pulse',
                            **_TIME)),
+    'reidentify': (ParamSpec(name='duration_s', default=8.0, low_exclusive=True,
+                             description='hold, pulse and ring (the fit uses six periods of '
+                                         'the slowest mode after the pulse)', **_TIME),
+                   ParamSpec(name='pulse_at_s', default=1.0,
+                             description='the pulse, from the phase start (the chain settles '
+                                         'under the hold loop before it)', **_TIME),
+                   ParamSpec(name='window_s', default=0.0,
+                             description='data after the pulse fitted (0 = six periods of '
+                                         'the slowest mode)', **_TIME)),
     'closed_loop': (ParamSpec(name='duration_s', default=6.0, low_exclusive=True,
                               description='phase length', **_TIME),
                     ParamSpec(name='mode', default='', choices=('', 'hold', 'pid', 'wave',

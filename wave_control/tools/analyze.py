@@ -103,9 +103,14 @@ def reference_time_s(log_time_ns: int, clock: JointSeries) -> float:
 def analyze(bag: Path | str, out_dir: Path | str, *, rig_params: str = 'motor_driver.yaml',
             mass: str | None = None, namespace: str = '/',
             identification: str | None = None, observer_params: str = 'torque_observer.yaml',
-            bode: bool | None = None) -> dict[str, Any]:
+            bode: bool | None = None, chain_files: tuple[str, ...] = ()) -> dict[str, Any]:
     """
     Compute the metrics, write figures and the report; returns the metrics.
+
+    ``chain_files``: identified chains (``identify --fit chain`` output) to set against the
+    true chain when the bag knows it (``simulate``'s metadata, or a ``plant_truth.json``
+    beside the bag); the run-time re-identifications beside the bag (``reidentified/``) are
+    compared too.
 
     ``bode``: draw the frequency response (``bode.png``); ``None`` = when the run is open
     loop or a hold test (a chirp or an impulse: no ``controller/reference`` away from 0).
@@ -185,6 +190,12 @@ def analyze(bag: Path | str, out_dir: Path | str, *, rig_params: str = 'motor_dr
         spectrum = Path(identification).with_suffix('.png')
         if spectrum.is_file():
             figures['spectrum'] = str(spectrum)
+    chains = chain_truth_comparison(bag, custom, chain_files)
+    if chains:
+        metrics['chain_vs_truth'] = chains
+        figures['chains'] = plots.chain_comparison(
+            chains[0]['truth_at_start'],
+            [(c['label'], c['identified'], c['truth']) for c in chains], out / 'chains.png')
     if bode is None:
         bode = custom.get('wave_control.control') in ('open_loop', 'hold') or (
             reference is None or not any(len(d) and d[0] != 0.0 for d in reference.data))
@@ -201,6 +212,79 @@ def analyze(bag: Path | str, out_dir: Path | str, *, rig_params: str = 'motor_dr
     (out / 'metrics.json').write_text(json.dumps(metrics, indent=2) + '\n', encoding='utf-8')
     write_report(out / 'report.md', bag, metrics, figures)
     return metrics
+
+
+def plant_truth(bag: Path | str, custom: dict[str, str]) -> dict[str, Any] | None:
+    """
+    Return the simulated plant: ``masses_kg`` (loads included), ``stiffness_n_m``, ``loads``.
+
+    ``loads``: ``[[time_s, [kg per mass]], ...]``, the load changes from the start (the
+    masses at a time are ``base_masses_kg`` plus the last loads before it). From the bag's
+    ``wave_control.plant_chain`` metadata (no load changes) or ``plant_truth.json`` beside it.
+    """
+    beside = Path(bag).parent / 'plant_truth.json'
+    if beside.is_file():
+        return json.loads(beside.read_text(encoding='utf-8'))
+    text = custom.get('wave_control.plant_chain')
+    if not text:
+        return None
+    chain = json.loads(text)
+    return {**chain, 'base_masses_kg': chain['masses_kg'],
+            'loads': [[0.0, [0.0] * len(chain['masses_kg'])]]}
+
+
+def truth_at(truth: dict[str, Any], time_s: float) -> dict[str, list[float]]:
+    """Return the plant's masses and stiffnesses at ``time_s`` (the loads then)."""
+    loads = [entry[1] for entry in truth['loads'] if entry[0] <= time_s + 1e-9]
+    base = np.asarray(truth['base_masses_kg'], dtype=float)
+    masses = base + np.asarray(loads[-1] if loads else np.zeros(len(base)), dtype=float)
+    return {'masses_kg': [float(m) for m in masses],
+            'stiffness_n_m': [float(k) for k in truth['stiffness_n_m']]}
+
+
+def _chain_summary(path: Path) -> dict[str, Any]:
+    """Return an identified chain's values and 1-sigmas (its chain file, or its .json)."""
+    from wave_control.io.chain_file import load_chain
+
+    model = load_chain(path)
+    sigma = dict(model.identification.get('uncertainty', {}))
+    return {'masses_kg': list(model.masses_kg), 'stiffness_n_m': list(model.stiffness_n_m),
+            'masses_sigma_kg': sigma.get('masses_kg'),
+            'stiffness_sigma_n_m': sigma.get('stiffness_n_m')}
+
+
+def chain_truth_comparison(bag: Path | str, custom: dict[str, str],
+                           chain_files: tuple[str, ...] = ()) -> list[dict[str, Any]]:
+    """
+    Set identified chains against the true one (when the bag knows it); one entry a chain.
+
+    Each: ``label``, ``identified`` (values, 1-sigmas), ``truth`` (the plant when it was
+    identified: at its pulse for a re-identification, at the start otherwise) and the errors
+    [%]. ``truth_at_start`` is the plant at time 0.
+    """
+    truth = plant_truth(bag, custom)
+    if truth is None:
+        return []
+    found: list[tuple[str, Path, float]] = [(Path(f).name, Path(f), 0.0) for f in chain_files]
+    folder = Path(bag).parent / 'reidentified'
+    for path in sorted(folder.glob('chain_*.yaml'), key=lambda p: int(p.stem.split('_')[1])):
+        about = json.loads(path.with_suffix('.json').read_text(encoding='utf-8'))
+        origin_ns = int(truth.get('first_stamp_ns', 0))
+        found.append((f're-identified {path.stem.split("_")[1]}', path,
+                      (about['pulse_start_ns'] - origin_ns) * 1e-9))
+    out = []
+    for label, path, when in found:
+        identified = _chain_summary(path)
+        then = truth_at(truth, when)
+        if len(identified['masses_kg']) != len(then['masses_kg']):
+            continue
+        errors = {key: [float(100.0 * (v / t - 1.0)) for v, t in zip(
+            identified[key], then[key], strict=True)] for key in ('masses_kg', 'stiffness_n_m')}
+        out.append({'label': label, 'file': str(path), 'time_s': when,
+                    'identified': identified, 'truth': then, 'truth_at_start': truth_at(truth, 0),
+                    'masses_error_percent': errors['masses_kg'],
+                    'stiffness_error_percent': errors['stiffness_n_m']})
+    return out
 
 
 def controller_state_metrics(state: JointSeries) -> dict[str, Any]:
@@ -253,6 +337,22 @@ def write_report(path: Path, bag: Path | str, metrics: dict[str, Any],
              + ' N/m'),
             ('fixed-base a_i', ', '.join(f'{a:.5f}' for a in i.get('coefficients_a', [])))]),
             '']
+    if 'chain_vs_truth' in metrics:
+        lines += ['## Identified vs true chain', '',
+                  '| chain | element | mass true / identified (1σ) | error | stiffness true / '
+                  'identified (1σ) | error |', '|---|---|---|---|---|---|']
+        for c in metrics['chain_vs_truth']:
+            ident, true = c['identified'], c['truth']
+            ms = ident.get('masses_sigma_kg') or [float('nan')] * len(true['masses_kg'])
+            ks = ident.get('stiffness_sigma_n_m') or [float('nan')] * len(true['masses_kg'])
+            for i in range(len(true['masses_kg'])):
+                lines.append(
+                    f"| {c['label']} (t = {c['time_s']:.2f} s) | {i + 1} | "
+                    f"{true['masses_kg'][i]:.4g} / {ident['masses_kg'][i]:.4g} "
+                    f"(±{ms[i]:.2g}) kg | {c['masses_error_percent'][i]:+.2f} % | "
+                    f"{true['stiffness_n_m'][i]:.4g} / {ident['stiffness_n_m'][i]:.4g} "
+                    f"(±{ks[i]:.2g}) N/m | {c['stiffness_error_percent'][i]:+.2f} % |")
+        lines.append('')
     if 'frequency_response' in metrics:
         f = metrics['frequency_response']
         where = 'under the hold loop' if f['input'].startswith('pulse') else 'motor free'
@@ -290,6 +390,7 @@ def write_report(path: Path, bag: Path | str, metrics: dict[str, Any],
                         'nominal and identified models, modes marked)',
                 'controller': 'Controller terms (controller/state): reference, estimate, error, '
                               'P, I, D, feed-forward, command before and after limits',
+                'chains': 'Identified against true chain (masses, stiffnesses; 1-sigma bars)',
                 'latency': 'Sample-to-command latency'}
     for key, caption in captions.items():
         if key in figures:

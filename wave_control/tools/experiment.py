@@ -60,6 +60,29 @@ ERROR_LEVEL = 2
 """diagnostic_msgs/DiagnosticStatus.ERROR."""
 CONTROL_NODES = ('torque_observer', 'position_estimator', 'controller', 'motor_driver')
 """The nodes ``composed`` runs in one process."""
+IDENTIFY_SERVICE = '/identifier/identify'
+"""The identifier node's ``~/identify`` (std_srvs/Trigger), which a ``reidentify`` phase calls."""
+
+
+def identifier_params(config: ExperimentConfig, out: Path, rate_hz: float) -> dict[str, Any]:
+    """
+    Return the identifier's parameters: the model's chain (the masses' count, the nominal motor).
+
+    The chain the graph starts with is written to ``params/identifier_chain.yaml``.
+    """
+    from dataclasses import replace
+
+    from wave_control.core.estimators import EstimatorConfig
+    from wave_control.core.observer import ObserverConfig
+    from wave_control.io.chain_file import write_chain
+    from wave_control.tools.experiment_batch import nominal_motor
+
+    model = config.model_values()
+    chain = EstimatorConfig.from_values(model['position_estimator']).chain()
+    nominal = nominal_motor(ObserverConfig.from_values(model['torque_observer']))
+    path = write_chain(out / 'params' / 'identifier_chain.yaml', replace(chain, nominal=nominal))
+    return {'chain_file': str(path), 'output_dir': str(out / 'reidentified'),
+            'rate_hz': rate_hz}
 
 
 class ExperimentError(WaveControlError):
@@ -175,6 +198,7 @@ class Conductor(ToolNode):
         self.driver_level = 0
         self.driver_message = ''
         self.node.create_subscription(DiagnosticArray, DIAGNOSTICS, self._on_diagnostics, 100)
+        self._triggers: dict[str, Any] = {}
         qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
         self._reference = self.node.create_publisher(Float64MultiArray, REFERENCE,
                                                      qos)
@@ -249,6 +273,23 @@ class Conductor(ToolNode):
                                   'impulse-test samples (see logs/bag_recorder.log)')
         return np.array([value for _, value in rows])
 
+    def trigger(self, service: str, timeout_s: float = 120.0) -> str:
+        """Call a std_srvs/Trigger service; return its message, raise if it failed."""
+        from std_srvs.srv import Trigger
+
+        client = self._triggers.get(service)
+        if client is None:
+            client = self._triggers[service] = self.node.create_client(Trigger, service)
+        if not self.spin_until(client.service_is_ready, 30.0):
+            raise ExperimentError(f'{service} is not offered (see logs/identifier.log)')
+        future = client.call_async(Trigger.Request())
+        if not self.spin_until(future.done, timeout_s) or future.result() is None:
+            raise ExperimentError(f'{service} did not answer within {timeout_s:g} s')
+        answer = future.result()
+        if not answer.success:
+            raise ExperimentError(f'{service} failed: {answer.message}')
+        return answer.message
+
     def connect(self, node: str) -> Any:
         """Return the parameter client of ``node``, its service found (call before the run)."""
         client = self.parameter_client(node)
@@ -317,6 +358,17 @@ def apply_event(event: Event, conductor: Conductor, config: ExperimentConfig, ou
             conductor.set_parameters('position_estimator', {'chain.masses_kg': masses})
             conductor.set_parameters('controller', {'chain.masses_kg': masses})
         return 'load change'
+    if event.kind == 'reidentify_start':
+        conductor.set_parameters('controller', {'pulse.start_s': event.data['pulse_start_s'],
+                                                'mode': 'hold'})
+        return 'reidentify: hold, pulse'
+    if event.kind == 'reidentify':
+        if event.data['window_s']:
+            conductor.set_parameters('identifier', {'window_s': event.data['window_s']})
+        path = conductor.trigger(IDENTIFY_SERVICE)
+        conductor.set_parameters('position_estimator', {'chain_file': path})
+        conductor.set_parameters('controller', {'chain_file': path})
+        return 're-identified, estimator and controller reloaded'
     if event.kind == 'identify':
         tau = conductor.impulse_record(out / 'bag', event.time_s,
                                        exact=config.mode == 'lockstep')
@@ -403,13 +455,19 @@ def run_experiment(config_path: Path | str, out_dir: Path | str, *, mode: str | 
               # realtime: a margin, the experiment stops the graph itself at the end
               'duration_s': config.duration_s + 5.0 if not lockstep else 0.0}
     realtime: dict[str, Any] | None = None
+    first_stamp = 0
 
     def alive() -> None:
         processes.check_alive()
         conductor.check_driver()
 
+    reidentifies = any(e.kind == 'reidentify' for e in config.events)
+    if reidentifies:
+        shutil.rmtree(out / 'reidentified', ignore_errors=True)
     try:
         nodes = {'torque_observer', 'position_estimator', 'controller'}
+        if reidentifies:  # its own process: a fit never holds up the control nodes
+            processes.start('identifier', identifier_params(config, out, rate))
         if recorder_kind == 'process':
             processes.start('bag_recorder', recorder_params)
             nodes.add('bag_recorder')
@@ -436,7 +494,8 @@ def run_experiment(config_path: Path | str, out_dir: Path | str, *, mode: str | 
                                     and _graph_matched(conductor, graph_kind), 60.0, alive):
             raise ExperimentError('the graph did not come up and match within 60 s (see '
                                   f'logs/): missing {sorted(nodes - conductor.ready)}')
-        for node in ('motor_driver', 'controller', 'position_estimator'):
+        for node in ('motor_driver', 'controller', 'position_estimator',
+                     *(('identifier',) if reidentifies else ())):
             conductor.connect(node)
         cpu_start, run_start = processes.cpu_seconds(), time.monotonic()
         pending = [e for e in config.events if e.time_s > 0.0]
@@ -474,6 +533,7 @@ def run_experiment(config_path: Path | str, out_dir: Path | str, *, mode: str | 
             realtime['cpu_fraction'] = {name: (cpu_end[name] - cpu_start.get(name, 0.0)) / span
                                         for name in cpu_end} if span > 0 else {}
         conductor.spin_until(lambda: False, 0.5, alive)
+        first_stamp = int(conductor.driver.get('first_stamp_ns', 0))
     finally:
         codes = processes.stop()
         conductor.close()
@@ -483,6 +543,10 @@ def run_experiment(config_path: Path | str, out_dir: Path | str, *, mode: str | 
     from wave_control.tools.analyze import analyze
 
     identified = out / 'identified.json'
+    if driver_params.get('backend', 'sim') == 'sim':  # the simulated rig: analyze knows the truth
+        from wave_control.tools.experiment_batch import write_plant_truth
+
+        write_plant_truth(config, out / 'plant_truth.json', first_stamp)
     metrics = analyze(out / 'bag', out, identification=str(identified)
                       if identified.is_file() else None)
     metrics['experiment'] = {'name': config.name, 'mode': config.mode, 'graph': graph_kind,

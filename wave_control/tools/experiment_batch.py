@@ -96,6 +96,57 @@ def reload_chain(values: dict[str, Any], path: Path, derive: Any,
     return rederive(values, chain, derive, explicit), chain
 
 
+def batch_reidentify(rows: np.ndarray, k: int, event: Event, observer: ObserverConfig, n: int,
+                     out_dir: Path, index: int) -> Path:
+    """
+    What the identifier's ``~/identify`` does, on the batch record: fit, write; the file.
+
+    ``rows[:k]`` are the samples so far (time, θ, ω, i, effort, ...); the phase's own samples
+    are the record searched (the identifier's holds more; the last pulse is the same).
+    """
+    from wave_control.core.reidentify import reidentify
+    from wave_control.io.reidentified import write_reidentification
+
+    since = int(np.searchsorted(rows[:k, 0], event.data['phase_start_s'] - 1e-12))
+    stamps = np.round(rows[since:k, 0] * 1e9).astype(np.int64)
+    window = event.data['window_s'] or None
+    result = reidentify(stamps, rows[since:k, 1], rows[since:k, 4], n=n,
+                        nominal=nominal_motor(observer), window_s=window)
+    return write_reidentification(result, nominal_motor(observer), out_dir, index)
+
+
+def nominal_motor(observer: ObserverConfig) -> Any:
+    """Return the nominal motor and crank an observer configuration holds."""
+    from wave_control.core.chain_model import NominalMotor
+
+    return NominalMotor(crank_radius_m=observer.crank_radius_m,
+                        inertia_kg_m2=observer.inertia_kg_m2,
+                        damping_n_m_s_rad=observer.damping_n_m_s_rad,
+                        torque_constant_n_m_a=observer.torque_constant_n_m_a)
+
+
+def write_plant_truth(config: ExperimentConfig, path: Path, first_stamp_ns: int = 0) -> Path:
+    """
+    Write the simulated plant of an experiment and its load changes (``analyze`` reads it).
+
+    ``first_stamp_ns``: the driver's first stamp (event times count from it).
+    """
+    import json
+
+    rig = RigConfig.from_params(subset(config.node_params('motor_driver'), RIG_PARAMS))
+    loads = [[0.0, [float(m) for m in rig.load_masses_kg]]]
+    loads += [[e.time_s, [float(m) for m in e.data['rig_loads_kg']]]
+              for e in config.events if e.kind == 'load']
+    path.write_text(json.dumps({
+        'base_masses_kg': [float(m) for m in rig.masses_kg],
+        'masses_kg': [float(m) for m in rig.total_masses_kg],
+        'stiffness_n_m': [float(k) for k in rig.stiffness_n_m],
+        'damping_n_s_m': [float(c) for c in rig.damping_n_s_m],
+        'loads': loads, 'first_stamp_ns': int(first_stamp_ns)}, indent=2) + '\n',
+        encoding='utf-8')
+    return path
+
+
 @dataclass
 class BatchExperiment:
     """The record of a batch experiment and what it identified."""
@@ -132,6 +183,7 @@ def run_experiment_batch(config: ExperimentConfig, out_dir: Path) -> BatchExperi
     states = np.full((count, len(STATE_NAMES)), np.nan)
     pending = list(config.events)
     identified: Path | None = None
+    reidentified = 0
     for k in range(count):
         stamp = k * period_ns
         while pending and stamp >= round(pending[0].time_s * 1e9):
@@ -148,6 +200,20 @@ def run_experiment_batch(config: ExperimentConfig, out_dir: Path) -> BatchExperi
                     estimator.reconfigure(EstimatorConfig.from_values(estimator_values))
                     controller_values['chain.masses_kg'] = list(event.data['estimator_masses_kg'])
                     controller.configure(ControllerConfig.from_values(controller_values))
+            elif event.kind == 'reidentify_start':
+                controller_values['pulse.start_s'] = event.data['pulse_start_s']
+                controller_values['mode'] = 'hold'
+                controller.configure(ControllerConfig.from_values(controller_values))
+            elif event.kind == 'reidentify':
+                reidentified += 1
+                path = batch_reidentify(rows, k, event, observer_config, n,
+                                        out_dir / 'reidentified', reidentified)
+                estimator_values, _ = reload_chain(estimator_values, path, estimator_derived,
+                                                   kept['estimator'])
+                estimator.reconfigure(EstimatorConfig.from_values(estimator_values))
+                controller_values, _ = reload_chain(controller_values, path,
+                                                    controller_derived, kept['controller'])
+                controller.configure(ControllerConfig.from_values(controller_values))
             elif event.kind == 'identify':
                 result = impulse_identification(config, rows[:k, 6], event, estimator_values)
                 identified = write_identification(result, out_dir, estimator.config,

@@ -154,57 +154,145 @@ def _absolute(topic: str, namespace: str) -> str:
     return absolute(topic, namespace)
 
 
+class Demand:
+    """
+    Which topics some Foxglove client is subscribed to (a ``foxglove.websocket.ServerListener``).
+
+    The server calls it from its own thread; ``serve_graph`` reads :meth:`topics` in its loop
+    and subscribes to the graph only for those.
+    """
+
+    def __init__(self) -> None:
+        self._lock = threading.Lock()
+        self._clients: dict[str, set[int]] = {}
+
+    def on_subscribe(self, client: Any, channel: Any) -> None:
+        with self._lock:
+            self._clients.setdefault(channel.topic, set()).add(client.id)
+
+    def on_unsubscribe(self, client: Any, channel: Any) -> None:
+        with self._lock:
+            clients = self._clients.get(channel.topic)
+            if clients is not None:
+                clients.discard(client.id)
+                if not clients:
+                    del self._clients[channel.topic]
+
+    def topics(self) -> set[str]:
+        """Return the topics at least one client is subscribed to."""
+        with self._lock:
+            return set(self._clients)
+
+
+class _Feed:
+    """One graph topic that a client watches: its subscription and how to forward it."""
+
+    def __init__(self, node: Any, topic: str, msgtype: str, server: Server,
+                 decimator: Decimator, counts: dict[str, int], polled: bool) -> None:
+        from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+        self.topic, self.msgtype, self.server = topic, msgtype, server
+        self.decimator, self.counts = decimator, counts
+        self.stamped = msgtype in STAMPED
+        # polled: KEEP_LAST 1, the newest sample taken at the poll rate (DDS overwrites the
+        # rest without Python seeing them); /diagnostics (a few a second, from several nodes)
+        # keeps a queue and is drained
+        depth = QUEUE_DEPTH if topic.endswith(DIAGNOSTICS) or not polled else 1
+        qos = QoSProfile(depth=depth, history=HistoryPolicy.KEEP_LAST,
+                         reliability=ReliabilityPolicy.BEST_EFFORT)
+        self.depth = depth
+        self.subscription = node.create_subscription(_message_class(msgtype), topic,
+                                                     self.forward, qos, raw=True)
+
+    def forward(self, cdr: bytes) -> None:
+        """Log one CDR message if the decimation keeps it."""
+        server = self.server
+        if self.stamped:
+            stamp = header_stamp_ns(cdr)
+            if not self.topic.endswith(DIAGNOSTICS):
+                server.clock_ns = max(server.clock_ns, stamp)
+            kept = self.decimator.keep(self.topic, stamp)
+        else:
+            stamp = server.clock_ns
+            kept = self.decimator.keep(self.topic, time.monotonic_ns())
+        if kept:
+            server.log(self.topic, self.msgtype, cdr, stamp)
+            self.counts[self.topic] = self.counts.get(self.topic, 0) + 1
+
+    def poll(self) -> None:
+        """Take what DDS holds for this topic (the newest sample, or the queue) and forward it."""
+        handle = self.subscription.handle
+        for _ in range(self.depth):
+            with handle:
+                taken = handle.take_message(self.subscription.msg_type, True)
+            if taken is None:
+                return
+            self.forward(taken[0])
+
+
 def serve_graph(options: LiveOptions, *, ready: Any = None) -> int:
-    """Subscribe to the graph's topics and serve them until SIGINT (or ``duration_s``)."""
+    """
+    Serve the graph's topics until SIGINT (or ``duration_s``).
+
+    A topic is subscribed to only while a client is subscribed to its channel. With a rate
+    (``rate_hz`` > 0), each subscription keeps only its newest sample and is read at twice
+    the rate (then decimated by the stamps), so Python handles a few hundred messages a second
+    a topic whatever the graph's rate; ``rate_hz`` 0 takes every message (a callback each).
+    """
     import rclpy
-    from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-    from wave_control.tools._ros import ToolNode
-
-    server = Server(options)
+    demand = Demand()
+    server = Server(options, listener=demand)
     decimator = Decimator(options.rate_hz)
-    tool = ToolNode('live')
-    qos = QoSProfile(depth=QUEUE_DEPTH, history=HistoryPolicy.KEEP_LAST,
-                     reliability=ReliabilityPolicy.BEST_EFFORT)
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    node = rclpy.create_node('live', context=context, start_parameter_services=False)
+    polled = options.rate_hz > 0
+    executor = None
+    if not polled:
+        from wave_control.nodes._runner import make_executor
+
+        executor = make_executor(context)
+        executor.add_node(node)
     counts: dict[str, int] = {}
-
-    def handler(topic: str, msgtype: str):
-        message_class = _message_class(msgtype)
-        stamped = msgtype in STAMPED
-
-        def on_message(cdr: bytes) -> None:
-            if stamped:
-                stamp = header_stamp_ns(cdr)
-                if topic != DIAGNOSTICS:
-                    server.clock_ns = max(server.clock_ns, stamp)
-            else:
-                stamp = server.clock_ns
-            if decimator.keep(topic, stamp if stamped else time.monotonic_ns()):
-                server.log(topic, msgtype, cdr, stamp)
-                counts[topic] = counts.get(topic, 0) + 1
-
-        return message_class, on_message
-
     chosen = {name: TOPICS[name] for name in options.topics} if options.topics else TOPICS
+    types: dict[str, str] = {}
     for name, msgtype in chosen.items():
         topic = _absolute(name, options.namespace)
         server.channel(topic, msgtype)  # advertised before any message arrives
-        message_class, callback = handler(topic, msgtype)
-        tool.node.create_subscription(message_class, topic, callback, qos, raw=True)
+        types[topic] = msgtype
+    feeds: dict[str, _Feed] = {}
     print(f'live: serving {len(chosen)} topics on ws://{options.host}:{server.port} '
           f'(foxglove.sdk.v1), at most {options.rate_hz:g} Hz a topic', flush=True)
     if ready is not None:
         ready(server)
+    tick_s = 0.5 / options.rate_hz if polled else 0.05
     deadline = (time.monotonic() + options.duration_s) if options.duration_s else None
+    next_tick = time.monotonic()
     try:
-        while rclpy.ok(context=tool.context) and (deadline is None
-                                                  or time.monotonic() < deadline):
-            tool.executor.spin_once(timeout_sec=0.05)
+        while rclpy.ok(context=context) and (deadline is None or time.monotonic() < deadline):
+            wanted = demand.topics() & set(types)
+            for topic in set(feeds) - wanted:
+                node.destroy_subscription(feeds.pop(topic).subscription)
+            for topic in wanted - set(feeds):
+                feeds[topic] = _Feed(node, topic, types[topic], server, decimator, counts,
+                                     polled)
+            if executor is not None:
+                executor.spin_once(timeout_sec=tick_s)
+                continue
+            for feed in list(feeds.values()):
+                feed.poll()
+            next_tick = max(next_tick + tick_s, time.monotonic())
+            time.sleep(max(0.0, next_tick - time.monotonic()))
     except KeyboardInterrupt:
         pass
     finally:
         server.stop()
-        tool.close()
+        if executor is not None:
+            executor.shutdown()
+        node.destroy_node()
+        if context.ok():
+            rclpy.shutdown(context=context)
     print('live: forwarded ' + ', '.join(f'{t} {n}' for t, n in sorted(counts.items())),
           flush=True)
     return 0

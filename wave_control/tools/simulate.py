@@ -192,7 +192,7 @@ def simulate_experiment(config: ExperimentConfig, out: Path, *, plot: bool = Fal
                         ) -> dict[str, Any]:
     """Run an experiment file in one process; bag and report as ``experiment`` leaves them."""
     from wave_control.tools.analyze import analyze
-    from wave_control.tools.experiment_batch import run_experiment_batch
+    from wave_control.tools.experiment_batch import run_experiment_batch, write_plant_truth
 
     started = time.perf_counter()
     batch = run_experiment_batch(config, out)
@@ -206,6 +206,7 @@ def simulate_experiment(config: ExperimentConfig, out: Path, *, plot: bool = Fal
                           f"mass_{config.node_params('controller').get('target_mass', 3)}"},
               closed=batch.closed, band_labels=band_labels(rig.n))
     identification = str(batch.identified.with_suffix('.json')) if batch.identified else None
+    write_plant_truth(config, out / 'plant_truth.json')  # the batch plant is the simulated rig
     metrics = analyze(out / 'bag', out, identification=identification)
     samples = len(batch.closed.run.time_s)
     metrics['simulation'] = {'samples': samples, 'duration_s': config.duration_s,

@@ -1,0 +1,69 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""Run-time re-identification (core/reidentify.py): the last impulse test of a motor record."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from wave_control.core.chain_model import NominalMotor
+from wave_control.core.identification import IdentificationError
+from wave_control.core.reidentify import fitted_chain, MotorRecord, reidentify
+from wave_control.io.scenario import scenario_from_mapping
+from wave_control.tools.simulate import run
+
+PAYLOAD_KG = [0.0, 1.0, 1.0]  # +1 kg on masses 2 and 3, told to nobody
+
+
+def _loaded_hold_test(seed: int):
+    scenario = scenario_from_mapping({
+        'rig': {'plant': {'chain': {'load_masses_kg': PAYLOAD_KG}, 'sensors': {'seed': seed}}},
+        'simulate': {'duration_s': 10.0, 'control': 'hold',
+                     'hold': {'stiffness_n_m_rad': 0.2, 'damping_n_m_s_rad': 1.6e-3},
+                     'pulse': {'amplitude_n_m': 0.25, 'width_s': 0.08, 'start_s': 1.5}}})
+    return scenario, run(scenario)
+
+
+def test_record_keeps_the_last_samples_in_order_and_restarts_with_the_clock():
+    record = MotorRecord(4)
+    for k in range(1, 7):
+        record.append(k * 1000, 0.1 * k, -0.1 * k)
+    stamps, theta, effort = record.arrays()
+    assert list(stamps) == [3000, 4000, 5000, 6000]
+    np.testing.assert_allclose(theta, [0.3, 0.4, 0.5, 0.6])
+    np.testing.assert_allclose(effort, [-0.3, -0.4, -0.5, -0.6])
+    record.append(10, 1.0, 2.0)  # the clock went back: a new run
+    assert [list(a) for a in record.arrays()] == [[10], [1.0], [2.0]]
+
+
+@pytest.mark.parametrize('seed', [3])
+def test_unannounced_payload_is_reidentified_from_the_rolling_record(seed: int):
+    """
+    +1 kg on masses 2 and 3: the chain identified from what a node kept of the motor.
+
+    The record holds the last 9 s of a 10 s hold test (pulse at 1.5 s): older samples are
+    gone, the pulse is found in what is left, every mass and spring within 1 %.
+    """
+    _, result = _loaded_hold_test(seed)
+    record = MotorRecord(9000)
+    stamps = np.arange(len(result.motor_position_rad), dtype=np.int64) * 1_000_000 + 7
+    for stamp, theta, effort in zip(stamps, result.motor_position_rad, result.motor_effort_n_m,
+                                    strict=True):
+        record.append(int(stamp), float(theta), float(effort))
+    nominal = NominalMotor()
+    found = reidentify(*record.arrays(), n=3, nominal=nominal)
+    # the effort a sample reports is the command of the sample before
+    assert found.pulse_start_ns == stamps[1501] and found.pulse_end_ns == stamps[1581]
+    true_masses = np.array([0.5, 1.5, 1.5])
+    np.testing.assert_allclose(found.fit.masses_kg, true_masses, rtol=0.01)
+    np.testing.assert_allclose(found.fit.stiffness_n_m, [200.0, 200.0, 200.0], rtol=0.01)
+    model = fitted_chain(found.fit, nominal)
+    assert model.nominal == nominal and len(model.masses_kg) == 3
+    assert model.identification['uncertainty']['masses_kg'][1] > 0.0
+
+
+def test_no_pulse_in_the_record_is_an_identification_error():
+    stamps = np.arange(2000, dtype=np.int64) * 1_000_000
+    with pytest.raises(IdentificationError):
+        reidentify(stamps, np.zeros(2000), np.zeros(2000), n=3, nominal=NominalMotor())

@@ -1,0 +1,67 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+The ``reidentify`` phase on a lockstep graph: the identifier node's ``~/identify``.
+
+An unannounced +1 kg on masses 2 and 3 (the rig has it, the model does not); the phase holds,
+pulses, lets the chain ring, calls ``/identifier/identify`` and hands the fitted chain to the
+estimator and the controller. The same file in the batch twin (``simulate``) gives the same
+chain and the same estimates afterwards: the node fitted what the batch fitted.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+import subprocess
+import sys
+
+import numpy as np
+import yaml
+
+from wave_control.io.bag import read_bag
+
+PAYLOAD = {
+    'name': 'reidentify',
+    'mode': 'lockstep',
+    'params': {'motor_driver': {'plant': {'chain': {'load_masses_kg': [0.0, 1.0, 1.0]}}},
+               'position_estimator': {'method': 'kalman'},
+               'controller': {'target_mass': 3, 'pid': {'derivative_on': 'actuator_velocity'}}},
+    'phases': [
+        {'reidentify': {'duration_s': 5.0, 'pulse_at_s': 0.3}},
+        {'closed_loop': {'duration_s': 0.5, 'mode': 'pid', 'reference': [[0.0, 0.01]]}},
+    ],
+}
+
+
+def _cli(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, '-m', 'wave_control', *args], capture_output=True,
+                          text=True, timeout=300, check=False)
+
+
+def test_reidentify_phase_fits_the_payload_and_reloads_the_model(tmp_path: Path):
+    config = tmp_path / 'reidentify.yaml'
+    config.write_text(yaml.safe_dump(PAYLOAD, sort_keys=False))
+    live = _cli('experiment', str(config), '--out', str(tmp_path / 'live'), '--no-progress')
+    assert live.returncode == 0, live.stdout + live.stderr
+    batch = _cli('simulate', str(config), '--out', str(tmp_path / 'batch'))
+    assert batch.returncode == 0, batch.stderr
+    found = {name: json.loads((tmp_path / name / 'reidentified' / 'chain_1.json').read_text())
+             for name in ('live', 'batch')}
+    assert found['live']['pulse_start_ns'] == found['batch']['pulse_start_ns'] == 301_000_000
+    for key in ('masses_kg', 'stiffness_n_m', 'damping_n_s_m'):
+        np.testing.assert_allclose(found['live'][key], found['batch'][key], rtol=1e-9)
+    np.testing.assert_allclose(found['live']['masses_kg'], [0.5, 1.5, 1.5], rtol=0.02)
+    np.testing.assert_allclose(found['live']['stiffness_n_m'], [200.0] * 3, rtol=0.02)
+    # the estimator runs on the new chain after the phase: the same estimates as the batch's
+    a, b = (read_bag(tmp_path / name / 'bag')['/estimator/joint_states']
+            for name in ('live', 'batch'))
+    np.testing.assert_array_equal(a.stamp_ns, b.stamp_ns)
+    after = a.stamp_ns >= 5_000_000_000
+    assert np.max(np.abs(a.position[after] - b.position[after])) <= 1e-9
+    # analyze sets the re-identified chain against the plant's (loads included)
+    metrics = json.loads((tmp_path / 'live' / 'metrics.json').read_text())
+    (compared,) = metrics['chain_vs_truth']
+    assert compared['truth']['masses_kg'] == [0.5, 1.5, 1.5]
+    assert max(map(abs, compared['masses_error_percent'])) < 2.0
+    assert (tmp_path / 'live' / 'chains.png').is_file()
