@@ -125,7 +125,8 @@ def _analyze(args: argparse.Namespace) -> int:
 
     metrics = analyze(args.bag, args.out, rig_params=args.rig_params, mass=args.mass,
                       namespace=args.namespace, identification=args.identification,
-                      observer_params=args.observer_params, bode=args.bode)
+                      observer_params=args.observer_params, bode=args.bode,
+                      chain_files=tuple(args.chain))
     print(summary_table(metrics))
     print(f'report: {args.out}/report.md')
     return 0
@@ -143,6 +144,11 @@ def summary_table(metrics: dict) -> str:
     for name, e in (metrics.get('estimation') or {}).items():
         rows.append(f"estimate {name}: rms {e['rms_error_m'] * 1e3:.4f} mm, max "
                     f"{e['max_error_m'] * 1e3:.4f} mm, drift {e['final_drift_m'] * 1e3:.4f} mm")
+    for c in metrics.get('chain_vs_truth') or []:
+        rows.append(f"chain {c['label']} vs true: masses "
+                    + ', '.join(f'{e:+.2f}' for e in c['masses_error_percent'])
+                    + ' %, stiffnesses '
+                    + ', '.join(f'{e:+.2f}' for e in c['stiffness_error_percent']) + ' %')
     loop = metrics.get('loop') or {}
     if loop.get('rate_hz'):
         rows.append(f"loop {loop['rate_hz']:.1f} Hz, missed {loop['missed_cycles']}"
@@ -289,6 +295,9 @@ def build_parser() -> argparse.ArgumentParser:
                      help="the observer's parameters (for the modelled τ̂ response)")
     ana.add_argument('--bode', action=argparse.BooleanOptionalAction, default=None,
                      help='draw the frequency response (default: for open-loop and hold runs)')
+    ana.add_argument('--chain', action='append', default=[], metavar='CHAIN_YAML',
+                     help='an identified chain (identify --fit chain) to set against the true '
+                     'one, when the bag knows it (simulate); repeatable')
     ana.set_defaults(run=_analyze)
     exp = commands.add_parser('experiment', help='the whole graph, one process per node')
     exp.add_argument('config', help='experiment YAML (a path or a name in config/)')

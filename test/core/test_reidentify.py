@@ -9,7 +9,7 @@ import pytest
 
 from wave_control.core.chain_model import NominalMotor
 from wave_control.core.identification import IdentificationError
-from wave_control.core.reidentify import fitted_chain, MotorRecord, reidentify
+from wave_control.core.reidentify import fitted_chain, last_pulse, MotorRecord, reidentify
 from wave_control.io.scenario import scenario_from_mapping
 from wave_control.tools.simulate import run
 
@@ -61,6 +61,15 @@ def test_unannounced_payload_is_reidentified_from_the_rolling_record(seed: int):
     model = fitted_chain(found.fit, nominal)
     assert model.nominal == nominal and len(model.masses_kg) == 3
     assert model.identification['uncertainty']['masses_kg'][1] > 0.0
+
+
+def test_the_last_of_two_pulses_is_the_one_fitted():
+    effort = np.zeros(3000)
+    effort[500:580] = 0.25   # the first impulse test
+    effort[2000:2080] = 0.25  # the run-time one
+    effort[1200:] += 0.01 * np.sin(np.arange(1800) * 0.01)  # the hold loop's own torque
+    assert last_pulse(effort) == (2000, 2080)
+    assert last_pulse(effort[:1500]) == (500, 580)
 
 
 def test_no_pulse_in_the_record_is_an_identification_error():

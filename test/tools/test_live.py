@@ -186,7 +186,7 @@ def test_live_graph_values_equal_the_batch_run(start_node, probe, tmp_path: Path
         assert [i.qos_profile.reliability for i in infos] == [ReliabilityPolicy.BEST_EFFORT]
         probe.spin_for(0.5)
         driver = start_node('motor_driver', {'mode': 'lockstep', 'duration_s': 1.5,
-                                             'start_min_subscribers': 2})
+                                             'start_min_subscribers': 3})
         assert driver.wait(60.0) == 0, driver.output()
         client.poll(lambda: False, 2.0)
     finally:

@@ -65,3 +65,12 @@ def test_reidentify_phase_fits_the_payload_and_reloads_the_model(tmp_path: Path)
     assert compared['truth']['masses_kg'] == [0.5, 1.5, 1.5]
     assert max(map(abs, compared['masses_error_percent'])) < 2.0
     assert (tmp_path / 'live' / 'chains.png').is_file()
+
+
+def test_the_truth_a_chain_is_set_against_is_the_plant_at_its_pulse():
+    from wave_control.tools.analyze import truth_at
+
+    truth = {'base_masses_kg': [0.5, 0.5, 0.5], 'stiffness_n_m': [200.0] * 3,
+             'loads': [[0.0, [0.0, 0.0, 0.0]], [6.0, [0.0, 1.0, 1.0]]]}
+    assert truth_at(truth, 5.9)['masses_kg'] == [0.5, 0.5, 0.5]
+    assert truth_at(truth, 11.0)['masses_kg'] == [0.5, 1.5, 1.5]

@@ -5,8 +5,9 @@ Re-identification at run time: the last impulse test in a rolling motor record, 
 
 A node keeps the motor's own samples (stamp, angle θ [rad], effort k_tn i [N m]) of the last
 ``record_s`` seconds in a :class:`MotorRecord`. When asked, :func:`reidentify` finds the last
-test pulse in them (the largest step of the effort and the opposite one, as ``identify`` finds
-it in a bag), and fits the whole chain with :func:`~wave_control.core.chain_fit.fit_chain`
+test pulse in them (:func:`last_pulse`: the last pair of opposite steps of the effort as large
+as the largest, so an earlier impulse test in the record is passed over), and fits the whole
+chain with :func:`~wave_control.core.chain_fit.fit_chain`
 from the ring after it: masses, stiffnesses and dampers from the motor alone, with the nominal
 motor (``J_mn``, ``B_mn``, ``r``) as the only constants. The chain must be at rest before the
 pulse (the impulse test in ``hold`` gives that) and the record must hold the ring the fit uses
@@ -92,6 +93,26 @@ class Reidentification:
     samples: int
 
 
+def last_pulse(effort_n_m: Array) -> tuple[int, int]:
+    """
+    ``(start, end)`` sample indices of the last test pulse in an effort record.
+
+    The record may hold several (the first impulse test, a run-time one): the pulse edges are
+    the steps of at least half the largest one; the last two of opposite signs are the last
+    pulse (``end`` is the first sample after it). With fewer edges, as
+    :func:`~wave_control.core.identification.pulse_interval`.
+    """
+    steps = np.diff(np.asarray(effort_n_m, dtype=float))
+    if steps.size < 2 or not np.any(steps):
+        return pulse_interval(effort_n_m)
+    edges = np.flatnonzero(np.abs(steps) >= 0.5 * np.max(np.abs(steps)))
+    for i in range(len(edges) - 1, 0, -1):
+        first, second = edges[i - 1], edges[i]
+        if np.sign(steps[first]) != np.sign(steps[second]):
+            return int(first) + 1, int(second) + 1
+    return pulse_interval(effort_n_m)
+
+
 def reidentify(stamps_ns: NDArray[np.int64], position_rad: Array, effort_n_m: Array, *, n: int,
                nominal: NominalMotor, window_s: float | None = None,
                since_ns: int | None = None) -> Reidentification:
@@ -116,7 +137,7 @@ def reidentify(stamps_ns: NDArray[np.int64], position_rad: Array, effort_n_m: Ar
         last_gap = int(np.flatnonzero(steps > 1.5 * period_ns)[-1]) + 1
         stamps, theta, effort = stamps[last_gap:], theta[last_gap:], effort[last_gap:]
     rate_hz = 1e9 / period_ns
-    start, end = pulse_interval(effort)
+    start, end = last_pulse(effort)
     fit = fit_chain(effort, theta, rate_hz, n=n, pulse_start=start, pulse_end=end,
                     inertia_kg_m2=nominal.inertia_kg_m2,
                     damping_n_m_s_rad=nominal.damping_n_m_s_rad,

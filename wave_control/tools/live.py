@@ -3,12 +3,16 @@
 """
 ``wave-control live``: the graph's topics (or a bag) over the Foxglove WebSocket protocol.
 
-Live: a separate process with its own node subscribes to the contract topics **best-effort
-with a queue of** ``QUEUE_DEPTH`` (a reliable publisher never waits for it, so the control
-path is not throttled) as raw CDR, keeps at most ``rate_hz`` messages a second per topic
-(decimated by the message's own stamp; 0 = every message) and logs them, still CDR with the
-``ros2msg`` schema, to a ``foxglove-sdk`` WebSocket server (``foxglove.sdk.v1``), which
-Foxglove opens as ``ws://HOST:PORT``.
+Live: a separate process with its own node subscribes to a contract topic only while a
+Foxglove client is subscribed to its channel (the server's ``on_subscribe`` /
+``on_unsubscribe``), **best-effort** (a reliable publisher never waits for it, so the control
+path is not throttled), as raw CDR. With a rate (``rate_hz`` > 0, default 100) a subscription
+keeps only the newest sample (KEEP_LAST 1; ``/diagnostics`` a queue of ``QUEUE_DEPTH``) and is
+read (``take``) at twice the rate, so Python sees a few hundred messages a second a topic
+instead of every 1 kHz sample; what is read is decimated by the message's own stamp and
+logged, still CDR with the ``ros2msg`` schema, to a ``foxglove-sdk`` WebSocket server
+(``foxglove.sdk.v1``), which Foxglove opens as ``ws://HOST:PORT``. ``rate_hz`` 0: every
+message, through an executor callback.
 
 Replay (``--bag BAG``): the bag's messages on the same channels at ``speed`` × their recorded
 pace (``--paused`` waits for Play in Foxglove's player, which can also change the speed and
