@@ -213,7 +213,7 @@ def controller_state_plot(time_s, names, values, path: Path) -> str:
 
 def chain_comparison(true_chain, identified, path: Path) -> str:
     """
-    Identified against true masses and stiffnesses, one bar group per element.
+    Plot identified against true masses and stiffnesses, one bar group per element.
 
     ``true_chain``: the plant's ``masses_kg`` and ``stiffness_n_m`` (per identified chain, the
     plant when it was identified); ``identified``: (label, summary with ``masses_kg``,

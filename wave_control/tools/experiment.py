@@ -54,8 +54,8 @@ from wave_control.io.topics import (
 from wave_control.io.yaml_params import ros_parameter_file
 from wave_control.tools._ros import private_domain, ToolNode
 
-STOP_ORDER = ('motor_driver', 'composed', 'controller', 'position_estimator', 'torque_observer',
-              'bag_recorder')
+STOP_ORDER = ('motor_driver', 'composed', 'identifier', 'controller', 'position_estimator',
+              'torque_observer', 'bag_recorder')
 ERROR_LEVEL = 2
 """diagnostic_msgs/DiagnosticStatus.ERROR."""
 CONTROL_NODES = ('torque_observer', 'position_estimator', 'controller', 'motor_driver')

@@ -99,7 +99,7 @@ def reload_chain(values: dict[str, Any], path: Path, derive: Any,
 def batch_reidentify(rows: np.ndarray, k: int, event: Event, observer: ObserverConfig, n: int,
                      out_dir: Path, index: int) -> Path:
     """
-    What the identifier's ``~/identify`` does, on the batch record: fit, write; the file.
+    Do what the identifier's ``~/identify`` does, on the batch record; return the file.
 
     ``rows[:k]`` are the samples so far (time, θ, ω, i, effort, ...); the phase's own samples
     are the record searched (the identifier's holds more; the last pulse is the same).
