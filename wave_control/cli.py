@@ -212,7 +212,9 @@ def _bench(args: argparse.Namespace) -> int:
     print(table(bench(duration_s=args.duration, rates=rates, out=Path(args.out),
                       realtime_priority=args.realtime_priority, runs=args.runs,
                       recorder=args.recorder, with_live=args.with_live,
-                      graphs=tuple(args.graphs.split(',')), backend=args.backend)))
+                      graphs=tuple(args.graphs.split(',')), backend=args.backend,
+                      live_topics=tuple(t if t.startswith('/') else f'/{t}' for t in
+                                        args.live_topics.split(',') if t))))
     print(f'wrote {args.out}/bench.json')
     return 0
 
@@ -346,6 +348,9 @@ def build_parser() -> argparse.ArgumentParser:
                      'their loop, CPU, step and estimation figures side by side')
     ben.add_argument('--with-live', action='store_true',
                      help='run `live` and a WebSocket client beside the graph')
+    ben.add_argument('--live-topics', default='', metavar='T1,T2',
+                     help='with --with-live: the client subscribes to these topics only '
+                     '(default: every one live serves)')
     ben.set_defaults(run=_bench)
     dly = commands.add_parser('delay-table', help='transport delay vs overshoot, settling '
                               'and the hold loop, with and without compensation (batch)')

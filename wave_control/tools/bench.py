@@ -51,12 +51,13 @@ def _cpu_seconds(pid: int) -> float | None:
 
 def graph_run(*, composed: bool, rate_hz: float, duration_s: float, out: Path,
               realtime_priority: int = 0, recorder: str = 'none',
-              with_live: bool = False, backend: str = 'sim') -> dict[str, Any]:
+              with_live: bool = False, backend: str = 'sim',
+              live_topics: tuple[str, ...] = ()) -> dict[str, Any]:
     """
     One run of the live graph; returns its loop figures.
 
     ``with_live``: ``wave-control live`` runs beside the graph, with a WebSocket client (a
-    thread of the bench) subscribed to every topic it serves.
+    thread of the bench) subscribed to every topic it serves (``live_topics``: to those only).
 
     ``realtime_priority`` > 0: every node (and the bench's own listener) on SCHED_FIFO at
     that priority, the driver one above it so its clock preempts the pipeline.
@@ -124,7 +125,7 @@ def graph_run(*, composed: bool, rate_hz: float, duration_s: float, out: Path,
     stop_watch = threading.Event()
     try:
         if with_live:
-            processes['live'] = _start_live(out, env, stop_watch, watched)
+            processes['live'] = _start_live(out, env, stop_watch, watched, live_topics)
         for name in names:
             log = open(out / f'{name}.log', 'wb')  # noqa: SIM115 - closed with the process
             extra = ['--record'] if name == 'composed' and recorder == 'inprocess' else []
@@ -199,7 +200,7 @@ def graph_run(*, composed: bool, rate_hz: float, duration_s: float, out: Path,
 
 
 def _start_live(out: Path, env: dict[str, str], stop: threading.Event,
-                counts: dict[str, int]) -> subprocess.Popen:
+                counts: dict[str, int], topics: tuple[str, ...] = ()) -> subprocess.Popen:
     """``wave-control live`` on a free port, and a client thread counting what it serves."""
     from wave_control.tools.live import watch
 
@@ -212,7 +213,7 @@ def _start_live(out: Path, env: dict[str, str], stop: threading.Event,
         found = re.search(r'ws://[\d.]+:(\d+)', log_path.read_text(errors='replace'))
         if found:
             threading.Thread(target=watch, args=(int(found.group(1)), stop, counts),
-                             daemon=True).start()
+                             kwargs={'topics': topics}, daemon=True).start()
             return process
         time.sleep(0.1)
     raise RuntimeError(f'live did not start: {log_path.read_text(errors="replace")}')
@@ -293,7 +294,7 @@ def median_row(rows: list[dict[str, Any]]) -> dict[str, Any]:
 def bench(*, duration_s: float, rates: list[float], out: Path, realtime_priority: int = 0,
           runs: int = 1, recorder: str = 'none', with_live: bool = False,
           graphs: tuple[str, ...] = ('processes', 'composed'),
-          backend: str = 'sim') -> dict[str, Any]:
+          backend: str = 'sim', live_topics: tuple[str, ...] = ()) -> dict[str, Any]:
     """
     All the figures, medians over ``runs`` runs; also written to ``out/bench.json``.
 
@@ -310,7 +311,7 @@ def bench(*, duration_s: float, rates: list[float], out: Path, realtime_priority
                                                   duration_s=duration_s, out=folder,
                                                   realtime_priority=realtime_priority,
                                                   recorder=recorder, with_live=with_live,
-                                                  backend=backend))
+                                                  backend=backend, live_topics=live_topics))
         results['batch_samples_per_s'] = batch_throughput()
         results['per_sample_cost_us'] = per_sample_cost_us()
         results['per_sample_cost_chosen_method_us'] = per_sample_cost_us(all_methods=False)

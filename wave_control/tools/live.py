@@ -448,12 +448,12 @@ def live(options: LiveOptions) -> int:
 
 
 def watch(port: int, stop: threading.Event, counts: dict[str, int],
-          host: str = '127.0.0.1') -> None:
+          host: str = '127.0.0.1', topics: tuple[str, ...] = ()) -> None:
     """
     Run a Foxglove-like client (``foxglove.sdk.v1``) until ``stop`` is set.
 
-    It subscribes to every channel and counts the messages per topic (``bench --with-live``
-    runs it in a thread).
+    It subscribes to every channel (``topics``: to those, absolute names) and counts the
+    messages per topic (``bench --with-live`` runs it in a thread).
     """
     import json
 
@@ -473,7 +473,8 @@ def watch(port: int, stop: threading.Event, counts: dict[str, int],
             if isinstance(frame, str):
                 message = json.loads(frame)
                 if message['op'] == 'advertise':
-                    new = {c['id']: c['topic'] for c in message['channels']}
+                    new = {c['id']: c['topic'] for c in message['channels']
+                           if not topics or c['topic'] in topics}
                     socket.send(json.dumps({'op': 'subscribe', 'subscriptions': [
                         {'id': i, 'channelId': i} for i in new]}))
                     channels.update(new)
