@@ -58,6 +58,13 @@ def test_unannounced_payload_is_reidentified_from_the_rolling_record(seed: int):
     true_masses = np.array([0.5, 1.5, 1.5])
     np.testing.assert_allclose(found.fit.masses_kg, true_masses, rtol=0.01)
     np.testing.assert_allclose(found.fit.stiffness_n_m, [200.0, 200.0, 200.0], rtol=0.01)
+    # three samples lost (a best-effort link): filled on the grid, the same chain
+    stamps, theta, effort = record.arrays()
+    keep = np.ones(len(stamps), dtype=bool)
+    keep[5000:5003] = False
+    lossy = reidentify(stamps[keep], theta[keep], effort[keep], n=3, nominal=nominal)
+    assert lossy.gaps == 1 and lossy.samples == len(stamps)
+    np.testing.assert_allclose(lossy.fit.masses_kg, true_masses, rtol=0.01)
     model = fitted_chain(found.fit, nominal)
     assert model.nominal == nominal and len(model.masses_kg) == 3
     assert model.identification['uncertainty']['masses_kg'][1] > 0.0

@@ -91,6 +91,8 @@ class Reidentification:
     pulse_end_ns: int
     rate_hz: float
     samples: int
+    gaps: int = 0
+    """Gaps in the record (lost samples, filled on the grid before the fit)."""
 
 
 def last_pulse(effort_n_m: Array) -> tuple[int, int]:
@@ -120,8 +122,9 @@ def reidentify(stamps_ns: NDArray[np.int64], position_rad: Array, effort_n_m: Ar
     Fit the chain to the last impulse test of a motor record.
 
     ``since_ns``: only the samples stamped at or after it are searched and used (the start
-    of the hold phase, when known). Raises :class:`IdentificationError` when there is no
-    pulse, or too little ring after it.
+    of the hold phase, when known). A pulse must leave at least 0.5 s of ring; lost samples
+    are filled (θ linearly, the effort held). Raises :class:`IdentificationError` when there
+    is no pulse, or too little ring after it.
     """
     stamps = np.asarray(stamps_ns, dtype=np.int64)
     theta = np.asarray(position_rad, dtype=float)
@@ -133,18 +136,21 @@ def reidentify(stamps_ns: NDArray[np.int64], position_rad: Array, effort_n_m: Ar
         raise IdentificationError(f'only {len(stamps)} motor samples recorded')
     steps = np.diff(stamps)
     period_ns = float(np.median(steps))
-    if np.any(steps > 1.5 * period_ns):  # a gap: use what follows the last one
-        last_gap = int(np.flatnonzero(steps > 1.5 * period_ns)[-1]) + 1
-        stamps, theta, effort = stamps[last_gap:], theta[last_gap:], effort[last_gap:]
     rate_hz = 1e9 / period_ns
-    start, end = last_pulse(effort)
+    gaps = int(np.sum(steps > 1.5 * period_ns))
+    if gaps:  # samples lost (a best-effort link): back on the sample grid, θ interpolated
+        grid = np.arange(stamps[0], stamps[-1] + 1, round(period_ns), dtype=np.int64)
+        theta = np.interp(grid, stamps, theta)
+        effort = effort[np.clip(np.searchsorted(stamps, grid, side='right') - 1, 0, None)]
+        stamps = grid
+    start, end = last_pulse(effort[:max(2, len(effort) - round(0.5 * rate_hz))])
     fit = fit_chain(effort, theta, rate_hz, n=n, pulse_start=start, pulse_end=end,
                     inertia_kg_m2=nominal.inertia_kg_m2,
                     damping_n_m_s_rad=nominal.damping_n_m_s_rad,
                     crank_radius_m=nominal.crank_radius_m, window_s=window_s)
     return Reidentification(fit=fit, pulse_start_ns=int(stamps[start]),
                             pulse_end_ns=int(stamps[min(end, len(stamps) - 1)]),
-                            rate_hz=rate_hz, samples=len(stamps))
+                            rate_hz=rate_hz, samples=len(stamps), gaps=gaps)
 
 
 def fitted_chain(fit: ChainFit, nominal: NominalMotor, *, boundary: str = 'closed_loop',

@@ -26,7 +26,7 @@ def summary(result: Reidentification) -> dict[str, Any]:
             'stiffness_sigma_n_m': floats(fit.stiffness_sigma_n_m),
             'damping_sigma_n_s_m': floats(fit.damping_sigma_n_s_m),
             'pulse_start_ns': result.pulse_start_ns, 'pulse_end_ns': result.pulse_end_ns,
-            'window_s': list(fit.window_s), 'samples': result.samples,
+            'window_s': list(fit.window_s), 'samples': result.samples, 'gaps': result.gaps,
             'residual_rms_n_m': fit.residual_rms_n_m}
 
 

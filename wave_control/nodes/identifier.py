@@ -60,7 +60,9 @@ class IdentifierNode(Node):
                                 nominal=self.chain.nominal, window_s=window)
         except (WaveControlError, ValueError, ArithmeticError) as exc:
             response.success = False
-            response.message = f'identification failed: {exc}'
+            span = (f'{len(stamps)} samples, {stamps[0]}-{stamps[-1]} ns' if len(stamps)
+                    else 'no samples')
+            response.message = f'identification failed: {exc} (record: {span})'
             self.get_logger().warn(response.message)
             return response
         self.calls += 1
