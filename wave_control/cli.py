@@ -235,6 +235,24 @@ def _faults(args: argparse.Namespace) -> int:
     return 0 if result['faults_survived'] == result['faults_tried'] else 1
 
 
+def _hosts(args: argparse.Namespace) -> int:
+    from wave_control.tools.hosts import format_link_table, run_hosts_experiment, run_link_faults
+
+    if args.hosts_command == 'experiment':
+        metrics = run_hosts_experiment(args.config, args.out, mode=args.mode,
+                                       progress=not args.no_progress)
+        print(summary_table(metrics))
+        crossed = metrics['hosts']['link_crossed']
+        print(f"across the link: {crossed['tx_bytes']} B sent, {crossed['rx_bytes']} B "
+              'received by the drive host')
+        print(f'report: {args.out}/report.md (bag: {args.out}/bag, on the drive host)')
+        return 0
+    result = run_link_faults(args.out, down_s=args.down, rate_hz=args.rate_hz)
+    print(format_link_table(result))
+    print(f'wrote {args.out}/link_faults.json and {args.out}/link_faults.md')
+    return 0 if all(r['resumed'] for r in result['rows']) else 1
+
+
 def _canopen_check(args: argparse.Namespace) -> int:
     from wave_control.tools.canopen_check import check_drive, format_report
 
@@ -351,6 +369,23 @@ def build_parser() -> argparse.ArgumentParser:
     flt.add_argument('--out', default='out/faults', help='folder for faults.json, bags, logs')
     flt.add_argument('--rate-hz', type=float, default=1000.0, help='driver rate [Hz]')
     flt.set_defaults(run=_faults)
+    hst = commands.add_parser('hosts', help='the graph across two hosts (network namespaces; '
+                                            'root): experiment, link faults')
+    hosts = hst.add_subparsers(dest='hosts_command', required=True)
+    hexp = hosts.add_parser('experiment', help='experiment with the driver and recorder on '
+                                               'one host, the other nodes on another')
+    hexp.add_argument('config', help='experiment YAML (a path or a name in config/)')
+    hexp.add_argument('--out', required=True, help='output folder')
+    hexp.add_argument('--mode', choices=('lockstep', 'realtime'), default=None,
+                      help="override the file's mode")
+    hexp.add_argument('--no-progress', action='store_true', help='no progress bar')
+    hflt = hosts.add_parser('link-faults', help='take the link down for each duration, print '
+                                                'a table')
+    hflt.add_argument('--out', default='out/link_faults', help='folder for the table, bag, logs')
+    hflt.add_argument('--down', type=float, nargs='+', default=[0.1, 2.0, 30.0],
+                      metavar='SECONDS', help='outage durations [s], in turn')
+    hflt.add_argument('--rate-hz', type=float, default=1000.0, help='driver rate [Hz]')
+    hst.set_defaults(run=_hosts)
     can_ = commands.add_parser('canopen-check',
                                help='is the CiA 402 drive wired? (reads only; never enables)')
     can_.add_argument('--interface', default='socketcan', help='python-can interface')

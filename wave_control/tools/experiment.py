@@ -25,6 +25,7 @@ lacks the impulse test.
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 import math
 import os
 from pathlib import Path
@@ -76,10 +77,17 @@ def executable(name: str) -> str:
 
 
 class Graph:
-    """The node processes of one experiment, their logs and parameter files."""
+    """
+    The node processes of one experiment, their logs and parameter files.
 
-    def __init__(self, out: Path, env: dict[str, str]) -> None:
+    ``prefixes`` puts a command before a node's executable (``ip netns exec HOST``: the node on
+    another host, see :mod:`wave_control.tools.hosts`).
+    """
+
+    def __init__(self, out: Path, env: dict[str, str],
+                 prefixes: Mapping[str, Sequence[str]] | None = None) -> None:
         self.out, self.env = out, env
+        self.prefixes = dict(prefixes or {})
         self.processes: dict[str, subprocess.Popen] = {}
         self._logs: dict[str, Any] = {}
         (out / 'params').mkdir(parents=True, exist_ok=True)
@@ -106,8 +114,8 @@ class Graph:
         log = open(self.out / 'logs' / f'{node}.log', 'ab')  # noqa: SIM115 - closed in stop
         self._logs[node] = log
         self.processes[node] = subprocess.Popen(
-            [executable(node), *args, '--ros-args', '--params-file', str(path)], env=self.env,
-            stdout=log, stderr=subprocess.STDOUT)
+            [*self.prefixes.get(node, ()), executable(node), *args, '--ros-args',
+             '--params-file', str(path)], env=self.env, stdout=log, stderr=subprocess.STDOUT)
 
     def cpu_seconds(self) -> dict[str, float]:
         """CPU time [s] (user + system) each running process has used so far."""
@@ -357,12 +365,16 @@ def _realtime_figures(conductor: Conductor, rate_hz: float) -> dict[str, Any]:
 
 def run_experiment(config_path: Path | str, out_dir: Path | str, *, mode: str | None = None,
                    graph: str | None = None, recorder: str | None = None,
-                   realtime_priority: int = 0, progress: bool = True) -> dict[str, Any]:
+                   realtime_priority: int = 0, progress: bool = True,
+                   prefixes: Mapping[str, Sequence[str]] | None = None,
+                   network: Mapping[str, str] | None = None) -> dict[str, Any]:
     """
     Run an experiment file on a live graph; returns the analysis metrics.
 
     ``mode``, ``graph`` and ``recorder`` override the file's; ``realtime_priority`` > 0 puts
-    the control nodes on SCHED_FIFO at that priority (the driver one above).
+    the control nodes on SCHED_FIFO at that priority (the driver one above). ``prefixes``
+    (a command before a node's executable) and ``network`` (environment over the private
+    domain's) run nodes on other hosts (:mod:`wave_control.tools.hosts`).
     """
     from dataclasses import replace
 
@@ -385,13 +397,13 @@ def run_experiment(config_path: Path | str, out_dir: Path | str, *, mode: str | 
     if (out / 'bag').exists():
         shutil.rmtree(out / 'bag')
     out.mkdir(parents=True, exist_ok=True)
-    env = {**os.environ, **private_domain()}
+    env = {**os.environ, **private_domain(**dict(network or {}))}
     driver_params = config.node_params('motor_driver')
     rate = float(driver_params.get('rate_hz', 1000.0))
     period_ns = round(1e9 / rate)
     boundaries = sorted({e.time_s for e in config.events if e.time_s > 0.0})
     lockstep = config.mode == 'lockstep'
-    processes = Graph(out, env)
+    processes = Graph(out, env, prefixes)
     conductor = Conductor(period_ns)
     started = time.monotonic()
     recorder_params = {**config.node_params('bag_recorder'), 'output': str(out / 'bag'),

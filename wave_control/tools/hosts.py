@@ -1,0 +1,444 @@
+# Copyright 2026 wave_control maintainers
+# SPDX-License-Identifier: Apache-2.0
+"""
+``python -m wave_control hosts``: the graph across two hosts, and faults on the link between.
+
+Two network namespaces joined by a veth pair stand for two computers (root only): the
+**drive host** (``10.200.0.1``) runs ``motor_driver`` and ``bag_recorder``, the
+**workstation** (``10.200.0.2``) runs ``torque_observer``, ``position_estimator`` and
+``controller``. Each node is started as ``ip netns exec HOST <executable>`` (the
+experiment's ``Graph`` prefixes). DDS goes over UDP only (``FASTDDS_BUILTIN_TRANSPORTS=UDPv4``:
+Fast DDS's shared-memory transport would bypass the link, ``/dev/shm`` being common to both
+namespaces); discovery by the subnet (``ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET``, a multicast
+route on each veth) and ``ROS_STATIC_PEERS`` naming the other host. The bytes counted on the
+drive host's veth show that the traffic crossed the link. The addresses exist only inside the
+two namespaces; both are deleted at the end, also on failure (and stale ones of dead
+processes at the next start).
+
+* ``hosts experiment CONFIG --out DIR``: ``wave-control experiment`` with the nodes on their
+  hosts, the tool's own node (the conductor) on the workstation.
+* ``hosts link-faults --out DIR --down 0.1 2 30``: a realtime graph (controller in ``hold``)
+  whose link goes down (``ip link set dev X down``) for each duration in turn, then up; the
+  tool's probe sits on the drive host. Per fault, from the drive host's bag: the torque
+  applied after the command timeout, the periods from link down to zero torque, the motor
+  samples lost in the bag, and whether commands resumed after the link came back.
+
+netem (loss, delay, reordering) is used where the kernel has it; here ``tc qdisc add ...
+netem`` fails (no ``sch_netem``) and those faults are skipped with that reason.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator, Sequence
+import contextlib
+import ctypes
+from dataclasses import asdict, dataclass
+import json
+import os
+from pathlib import Path
+import shutil
+import subprocess
+import time
+from typing import Any
+
+import numpy as np
+
+from wave_control.core.errors import WaveControlError
+
+DRIVE, WORKSTATION = 'drive', 'workstation'
+"""The two hosts."""
+DRIVE_NODES = ('motor_driver', 'bag_recorder')
+"""The nodes on the drive host; the others run on the workstation."""
+WORKSTATION_NODES = ('torque_observer', 'position_estimator', 'controller')
+ADDRESSES = {DRIVE: '10.200.0.1', WORKSTATION: '10.200.0.2'}
+PREFIX_LENGTH = 24
+CLONE_NEWNET = 0x40000000
+NAME_PREFIX = 'wch'
+TIMEOUT_PERIODS = 3
+
+
+class HostsError(WaveControlError):
+    """The hosts could not be made, or the graph across them did not run."""
+
+
+def unavailable() -> str | None:
+    """Return why namespaces cannot be made here (not root, no ``ip netns``), or None."""
+    if os.geteuid() != 0:
+        return 'network namespaces need root'
+    if shutil.which('ip') is None:
+        return "no 'ip' command (iproute2)"
+    probe = subprocess.run(['ip', 'netns', 'list'], capture_output=True, text=True, check=False)
+    if probe.returncode != 0:
+        return f'ip netns is unavailable: {probe.stderr.strip()}'
+    return None
+
+
+def _ip(*args: str, check: bool = True) -> subprocess.CompletedProcess:
+    run = subprocess.run(['ip', *args], capture_output=True, text=True, check=False)
+    if check and run.returncode != 0:
+        raise HostsError(f"ip {' '.join(args)}: {run.stderr.strip()}")
+    return run
+
+
+def _sweep_stale() -> list[str]:
+    """Delete this tool's namespaces whose process is gone (a run that was SIGKILLed)."""
+    removed = []
+    for line in _ip('netns', 'list', check=False).stdout.splitlines():
+        name = line.split()[0] if line.split() else ''
+        digits = name[len(NAME_PREFIX):-1]
+        if name.startswith(NAME_PREFIX) and digits.isdigit() \
+                and not Path(f'/proc/{digits}').exists():
+            _ip('netns', 'del', name, check=False)
+            removed.append(name)
+    return removed
+
+
+class Hosts:
+    """
+    Two network namespaces joined by a veth pair; a context manager that always deletes them.
+
+    Names carry this process's id (``wch<pid>d`` and ``wch<pid>w``), so that runs in parallel
+    do not meet; the private addresses are the same in each pair, seen only inside it.
+    """
+
+    def __init__(self, tag: str | None = None) -> None:
+        tag = tag or str(os.getpid())
+        self.namespace = {DRIVE: f'{NAME_PREFIX}{tag}d', WORKSTATION: f'{NAME_PREFIX}{tag}w'}
+        self.device = {DRIVE: f'{NAME_PREFIX}{tag}d0', WORKSTATION: f'{NAME_PREFIX}{tag}w0'}
+        self.link_events: list[tuple[int, str]] = []  # (wall clock [ns], 'down' | 'up')
+
+    def __enter__(self) -> Hosts:
+        """Make the namespaces, the veth pair, the addresses and routes."""
+        reason = unavailable()
+        if reason is not None:
+            raise HostsError(reason)
+        _sweep_stale()
+        try:
+            for host in (DRIVE, WORKSTATION):
+                _ip('netns', 'add', self.namespace[host])
+            _ip('link', 'add', self.device[DRIVE], 'netns', self.namespace[DRIVE], 'type', 'veth',
+                'peer', 'name', self.device[WORKSTATION], 'netns', self.namespace[WORKSTATION])
+            for host in (DRIVE, WORKSTATION):
+                ns, dev = self.namespace[host], self.device[host]
+                _ip('-n', ns, 'addr', 'add', f'{ADDRESSES[host]}/{PREFIX_LENGTH}', 'dev', dev)
+                _ip('-n', ns, 'link', 'set', 'lo', 'up')
+                _ip('-n', ns, 'link', 'set', dev, 'up')
+                # DDS discovery multicasts: out of the veth (there is no default route)
+                _ip('-n', ns, 'route', 'add', '224.0.0.0/4', 'dev', dev)
+        except BaseException:
+            self.close()
+            raise
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        """Delete the namespaces (the veth pair goes with them)."""
+        self.close()
+
+    def close(self) -> None:
+        """Delete both namespaces; never raises."""
+        for host in (DRIVE, WORKSTATION):
+            _ip('netns', 'del', self.namespace[host], check=False)
+
+    def prefix(self, host: str) -> list[str]:
+        """Return the command that runs an executable on ``host``."""
+        return ['ip', 'netns', 'exec', self.namespace[host]]
+
+    def prefixes(self) -> dict[str, list[str]]:
+        """Return the command prefix of every node (the drive's host or the workstation)."""
+        return {**{node: self.prefix(DRIVE) for node in DRIVE_NODES},
+                **{node: self.prefix(WORKSTATION) for node in WORKSTATION_NODES}}
+
+    @staticmethod
+    def network() -> dict[str, str]:
+        """Return the environment of every DDS participant (UDP only, subnet discovery)."""
+        return {'ROS_DOMAIN_ID': os.environ.get('ROS_DOMAIN_ID', '0'),
+                'ROS_AUTOMATIC_DISCOVERY_RANGE': 'SUBNET',
+                'ROS_STATIC_PEERS': ';'.join(ADDRESSES.values()),
+                'FASTDDS_BUILTIN_TRANSPORTS': 'UDPv4'}
+
+    def link_bytes(self) -> dict[str, int]:
+        """Return the bytes and packets sent and received on the drive host's veth."""
+        run = _ip('-n', self.namespace[DRIVE], '-s', '-j', 'link', 'show', 'dev',
+                  self.device[DRIVE])
+        stats = json.loads(run.stdout)[0]['stats64']
+        return {'tx_bytes': stats['tx']['bytes'], 'rx_bytes': stats['rx']['bytes'],
+                'tx_packets': stats['tx']['packets'], 'rx_packets': stats['rx']['packets']}
+
+    def set_link(self, up: bool) -> int:
+        """Set the drive host's end of the link up or down; returns the wall clock [ns]."""
+        _ip('-n', self.namespace[DRIVE], 'link', 'set', 'dev', self.device[DRIVE],
+            'up' if up else 'down')
+        now = time.time_ns()
+        self.link_events.append((now, 'up' if up else 'down'))
+        return now
+
+    def netem(self) -> str | None:
+        """Return why netem faults cannot be made here, or None (the qdisc was accepted)."""
+        if shutil.which('tc') is None:
+            return "no 'tc' command"
+        dev = self.device[DRIVE]
+        run = subprocess.run(['tc', '-n', self.namespace[DRIVE], 'qdisc', 'add', 'dev', dev,
+                              'root', 'netem', 'delay', '1ms'],
+                             capture_output=True, text=True, check=False)
+        if run.returncode != 0:
+            return f"'tc qdisc add dev {dev} root netem delay 1ms' failed: " \
+                   f'{run.stderr.strip()} (the kernel has no sch_netem)'
+        subprocess.run(['tc', '-n', self.namespace[DRIVE], 'qdisc', 'del', 'dev', dev, 'root'],
+                       capture_output=True, check=False)
+        return None
+
+    @contextlib.contextmanager
+    def inside(self, host: str) -> Iterator[None]:
+        """Run this process's (new) sockets and threads in ``host``'s namespace meanwhile."""
+        libc = ctypes.CDLL(None, use_errno=True)
+        own = os.open('/proc/thread-self/ns/net', os.O_RDONLY)
+        target = os.open(f'/run/netns/{self.namespace[host]}', os.O_RDONLY)
+        try:
+            if libc.setns(target, CLONE_NEWNET) != 0:
+                raise HostsError(f'setns {self.namespace[host]}: '
+                                 f'{os.strerror(ctypes.get_errno())}')
+            yield
+        finally:
+            libc.setns(own, CLONE_NEWNET)
+            os.close(own)
+            os.close(target)
+
+
+def _crossed(before: dict[str, int], after: dict[str, int]) -> dict[str, int]:
+    return {key: after[key] - before[key] for key in before}
+
+
+def run_hosts_experiment(config_path: Path | str, out_dir: Path | str,
+                         **options: Any) -> dict[str, Any]:
+    """
+    Run ``wave-control experiment`` with the driver and recorder on the drive host.
+
+    The observer, estimator, controller and the conductor run on the workstation. ``options``
+    go to :func:`~wave_control.tools.experiment.run_experiment` (``graph`` must be
+    ``processes``). Adds ``hosts`` (namespaces, bytes across the link) to the metrics.
+    """
+    from wave_control.tools.experiment import run_experiment
+
+    if options.get('graph', 'processes') != 'processes':
+        raise HostsError('across hosts the graph is one process a node (graph processes)')
+    options['graph'] = 'processes'
+    if options.get('recorder') == 'inprocess':
+        raise HostsError('across hosts the recorder is a process on the drive host')
+    out = Path(out_dir)
+    with Hosts() as hosts:
+        before = hosts.link_bytes()
+        with hosts.inside(WORKSTATION):
+            metrics = run_experiment(config_path, out, prefixes=hosts.prefixes(),
+                                     network=hosts.network(), **options)
+        crossed = _crossed(before, hosts.link_bytes())
+        netem = hosts.netem()
+        names = dict(hosts.namespace)
+    metrics['hosts'] = {'namespaces': names, 'addresses': ADDRESSES,
+                        'link_crossed': crossed, 'netem_unavailable': netem}
+    if crossed['tx_bytes'] == 0 or crossed['rx_bytes'] == 0:
+        raise HostsError(f'no traffic crossed the link ({crossed}): the nodes did not talk '
+                         'over the network')
+    (out / 'metrics.json').write_text(json.dumps(metrics, indent=2) + '\n', encoding='utf-8')
+    return metrics
+
+
+# --------------------------------------------------------------------- link faults
+@dataclass
+class LinkFaultRow:
+    """One outage of the link and what the drive host's bag says about it."""
+
+    fault: str
+    down_s: float
+    torque_before_n_m: float | None = None
+    torque_after_n_m: float | None = None
+    periods_to_zero: int | None = None
+    held_max_periods: int | None = None
+    samples_lost: int | None = None
+    resumed: bool = False
+    resumed_after_s: float | None = None
+    detail: str = ''
+    window_ns: tuple[int, int] = (0, 0)
+
+
+def _fault_params(rate_hz: float) -> dict[str, dict[str, Any]]:
+    """Return the node parameters of the link-fault graph (the fault campaign's hold loop)."""
+    common = {'rate_hz': rate_hz, 'diagnostics_period_s': 0.2}
+    return {
+        'torque_observer': dict(common),
+        'position_estimator': dict(common),
+        'controller': {**common, 'mode': 'hold', 'pulse.amplitude_n_m': 0.02,
+                       'hold.stiffness_n_m_rad': 0.005, 'hold.damping_n_m_s_rad': 1e-4},
+        # no current noise: the torque in motor/joint_states is the torque applied
+        'motor_driver': {'mode': 'realtime', 'rate_hz': rate_hz, 'diagnostics_period_s': 0.2,
+                         'start_min_subscribers': 4, 'start_settle_s': 1.0,
+                         'command_timeout_periods': TIMEOUT_PERIODS,
+                         'plant.sensors.current_noise_a': 0.0},
+    }
+
+
+class _LinkFaults:
+    """The graph across hosts, the probe on the drive host, and the outages of the link."""
+
+    def __init__(self, hosts: Hosts, out: Path, rate_hz: float) -> None:
+        from wave_control.tools._ros import private_domain
+        from wave_control.tools.experiment import Graph
+        from wave_control.tools.faults import _Probe
+
+        self.hosts, self.out, self.rate_hz = hosts, out, rate_hz
+        self.period_ns = round(1e9 / rate_hz)
+        self.env = {**os.environ, **private_domain(**hosts.network())}
+        self.graph = Graph(out, self.env, hosts.prefixes())
+        self.probe = _Probe()
+        self.params = _fault_params(rate_hz)
+        self.rows: list[LinkFaultRow] = []
+        self.bag = out / 'bag'
+
+    def start(self) -> None:
+        """Start the recorder, the workstation's nodes, then the driver; wait for commands."""
+        if self.bag.exists():
+            shutil.rmtree(self.bag)
+        self.graph.start('bag_recorder', {'output': str(self.bag), 'rate_hz': self.rate_hz,
+                                          'queue_depth': 10000})
+        for node in WORKSTATION_NODES:
+            self.graph.start(node, self.params[node])
+        wanted = {*WORKSTATION_NODES, 'bag_recorder'}
+        if not self.probe.spin_until(lambda: wanted <= set(self.probe.seen), 60.0):
+            raise HostsError('nodes did not come up across the link within 60 s: '
+                             f'{sorted(wanted - set(self.probe.seen))}')
+        self.graph.start('motor_driver', self.params['motor_driver'])
+        if not self.commands_flow(30.0):
+            raise HostsError('commands did not reach the driver across the link within 30 s')
+
+    def commands_flow(self, timeout: float, count: int = 100) -> bool:
+        """Wait until the driver counts ``count`` new commands (its /diagnostics)."""
+        self.probe.fresh(('motor_driver',), 1, min(timeout, 5.0))
+        before = self.probe.value('motor_driver', 'commands')
+        return self.probe.spin_until(
+            lambda: self.probe.value('motor_driver', 'commands') > before + count, timeout)
+
+    def outage(self, down_s: float) -> None:
+        """Take the link down for ``down_s`` seconds, bring it up, wait for the loop."""
+        self.probe.spin(1.0)
+        self.probe.window_reset()  # the driver's own longest hold without a command, from here
+        down = self.hosts.set_link(False)
+        deadline = time.monotonic() + down_s
+        while time.monotonic() < deadline:  # the probe keeps reading the driver meanwhile
+            self.probe.executor.spin_once(timeout_sec=min(0.01, deadline - time.monotonic()))
+        up = self.hosts.set_link(True)
+        resumed = self.commands_flow(60.0)
+        self.probe.spin(1.0)
+        self.probe.fresh(('motor_driver',), 1, 5.0)
+        self.rows.append(LinkFaultRow(f'link down {down_s:g} s', down_s, resumed=resumed,
+                                      held_max_periods=int(self.probe.window[1]),
+                                      window_ns=(down, up)))
+
+    def finish(self) -> dict[str, Any]:
+        """Stop the graph; the figures of every outage from the drive host's bag."""
+        from wave_control.io.bag import read_bag
+        from wave_control.io.topics import absolute, EFFORT_COMMAND, MOTOR_STATES
+
+        samples = int(self.probe.value('motor_driver', 'samples'))
+        codes = self.graph.stop()
+        probe_stamps = np.array(sorted(self.probe.motor_stamps), dtype=np.int64)
+        self.probe.close()
+        series = read_bag(self.bag, [absolute(MOTOR_STATES), absolute(EFFORT_COMMAND)])
+        motor = series[absolute(MOTOR_STATES)]
+        commands = series.get(absolute(EFFORT_COMMAND))
+        command_times = commands.log_time_ns if commands is not None else np.zeros(0, np.int64)
+        for row in self.rows:
+            _figures(row, motor.stamp_ns, motor.effort[:, 0], command_times, probe_stamps,
+                     self.period_ns)
+        return {'rate_hz': self.rate_hz, 'command_timeout_periods': TIMEOUT_PERIODS,
+                'driver_samples': samples, 'bag_motor_samples': len(motor.stamp_ns),
+                'exit_codes': codes,
+                'rows': [{k: v for k, v in asdict(r).items() if k != 'window_ns'}
+                         for r in self.rows]}
+
+
+def _figures(row: LinkFaultRow, stamps: np.ndarray, torque: np.ndarray,
+             command_times: np.ndarray, probe_stamps: np.ndarray, period_ns: int) -> None:
+    """Fill one outage's figures from the drive host's bag (stamps: the wall clock [ns])."""
+    down, up = row.window_ns
+    before = (stamps < down) & (stamps >= down - 200 * period_ns)
+    row.torque_before_n_m = float(np.max(np.abs(torque[before]))) if before.any() else None
+    during = (stamps >= down) & (stamps < up)
+    zero_at = None
+    for index in np.flatnonzero(during):  # the first sample from which the torque stays 0
+        if np.all(torque[index:np.searchsorted(stamps, up)] == 0.0):
+            zero_at = index
+            break
+    indices = np.flatnonzero(during)
+    if zero_at is not None:  # counted in the driver's samples (its periods), not wall time
+        row.periods_to_zero = int(zero_at - indices[0])
+    # the samples after the command timeout (and the one in flight) until the link is back
+    after = indices[TIMEOUT_PERIODS + 1:]
+    if after.size:
+        row.torque_after_n_m = float(np.max(np.abs(torque[after])))
+    after_up = command_times[command_times > up]
+    if row.resumed and after_up.size:
+        row.resumed_after_s = float(after_up[0] - up) * 1e-9
+    # every motor sample the driver host's probe saw around the outage is in the bag
+    end = up + 2_000_000_000 + (0 if row.resumed_after_s is None
+                                else round(row.resumed_after_s * 1e9))
+    window = probe_stamps[(probe_stamps >= down - 1_000_000_000) & (probe_stamps <= end)]
+    row.samples_lost = int(np.setdiff1d(window, stamps).size)
+    zero = '—' if row.periods_to_zero is None else str(row.periods_to_zero)
+    row.detail = (f'{int(during.sum())} motor samples during the outage; zero torque '
+                  f'{zero} periods after link down; commands '
+                  + (f'again {row.resumed_after_s:.3f} s after link up'
+                     if row.resumed_after_s is not None else 'did NOT resume'))
+
+
+def run_link_faults(out_dir: Path | str, *, down_s: Sequence[float] = (0.1, 2.0, 30.0),
+                    rate_hz: float = 1000.0) -> dict[str, Any]:
+    """
+    Take the link between the hosts down for each of ``down_s`` in turn (realtime graph).
+
+    Writes ``link_faults.json`` and ``link_faults.md`` in ``out_dir``; returns the report.
+    """
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    with Hosts() as hosts:
+        netem = hosts.netem()
+        with hosts.inside(DRIVE):
+            before = hosts.link_bytes()
+            faults = _LinkFaults(hosts, out, rate_hz)
+            try:
+                faults.start()
+                for seconds in down_s:
+                    faults.outage(seconds)
+            finally:
+                hosts.set_link(True)
+                result = faults.finish()
+        result['link_crossed'] = _crossed(before, hosts.link_bytes())
+        result['namespaces'] = dict(hosts.namespace)
+    result['netem_unavailable'] = netem
+    result['netem_faults'] = ('skipped: ' + netem) if netem else 'not run by this tool yet'
+    (out / 'link_faults.json').write_text(json.dumps(result, indent=2) + '\n', encoding='utf-8')
+    (out / 'link_faults.md').write_text(format_link_table(result) + '\n', encoding='utf-8')
+    return result
+
+
+def format_link_table(result: dict[str, Any]) -> str:
+    """Return the link faults as a Markdown table, with the run's figures under it."""
+    lines = ['| fault | torque before [N m] | torque after the timeout [N m] | periods until '
+             'zero torque | longest hold w/o command (driver) [periods] | samples lost in the '
+             'bag | resumed | detail |', '|---|---|---|---|---|---|---|---|']
+
+    def cell(value: Any, form: str = '') -> str:
+        return '—' if value is None else format(value, form)
+
+    for r in result['rows']:
+        lines.append(f"| {r['fault']} | {cell(r['torque_before_n_m'], '.2e')} | "
+                     f"{cell(r['torque_after_n_m'], 'g')} | {cell(r['periods_to_zero'])} | "
+                     f"{cell(r['held_max_periods'])} | "
+                     f"{cell(r['samples_lost'])} | {'yes' if r['resumed'] else '**no**'} | "
+                     f"{r['detail']} |")
+    crossed = result.get('link_crossed', {})
+    lines += ['', f"rate {result['rate_hz']:g} Hz, command timeout "
+              f"{result['command_timeout_periods']} periods; driver samples "
+              f"{result['driver_samples']}, in the drive host's bag "
+              f"{result['bag_motor_samples']}; across the link {crossed.get('tx_bytes', 0)} B "
+              f"sent, {crossed.get('rx_bytes', 0)} B received by the drive host; netem faults: "
+              f"{result['netem_faults']}"]
+    return '\n'.join(lines)
