@@ -68,13 +68,12 @@ def test_lockstep_experiment_across_hosts_equals_the_local_one(tmp_path):
             assert len(x.data) == len(y.data), topic
             assert x.row_labels == y.row_labels, topic  # the stamps commands answer
             for u, v in zip(x.data, y.data, strict=True):
-                assert np.max(np.abs(u - v), initial=0.0) <= 1e-12, topic
+                np.testing.assert_allclose(u, v, rtol=0.0, atol=1e-12, err_msg=topic)
             continue
         np.testing.assert_array_equal(x.stamp_ns, y.stamp_ns)
-        for field in ('position', 'velocity', 'effort'):
-            u, v = getattr(x, field), getattr(y, field)
-            assert u.shape == v.shape, (topic, field)
-            assert np.max(np.abs(u - v), initial=0.0) <= 1e-12, (topic, field)
+        for field in ('position', 'velocity', 'effort'):  # NaN where a field is not measured
+            np.testing.assert_allclose(getattr(x, field), getattr(y, field), rtol=0.0,
+                                       atol=1e-12, equal_nan=True, err_msg=f'{topic} {field}')
     # every motor sample crossed the link (the workstation's observer and estimator read it)
     assert metrics['hosts']['link_crossed']['tx_packets'] >= len(motor.stamp_ns)
 
@@ -86,7 +85,8 @@ def test_a_short_link_outage_gives_zero_torque_and_the_loop_resumes(tmp_path):
     assert not any(name in _namespaces() for name in report['namespaces'].values())
     (row,) = report['rows']
     assert row['resumed'], row
-    assert row['torque_after_n_m'] == 0.0, row
+    assert row['torque_after_n_m'] == 0.0, row  # from the last command's timeout on
+    assert row['periods_to_zero'] is not None, row
     assert row['held_max_periods'] <= TIMEOUT_PERIODS, row
     assert row['samples_lost'] == 0, row
     assert report['link_crossed']['rx_packets'] > 0

@@ -253,6 +253,11 @@ class LinkFaultRow:
     torque_after_n_m: float | None = None
     periods_to_zero: int | None = None
     held_max_periods: int | None = None
+    braking_samples: int = 0
+    braking_max_n_m: float = 0.0
+    torque_again_after_s: float | None = None
+    replayed_commands: int = 0
+    replayed_max_age_s: float = 0.0
     samples_lost: int | None = None
     resumed: bool = False
     resumed_after_s: float | None = None
@@ -272,6 +277,7 @@ def _fault_params(rate_hz: float) -> dict[str, dict[str, Any]]:
         'motor_driver': {'mode': 'realtime', 'rate_hz': rate_hz, 'diagnostics_period_s': 0.2,
                          'start_min_subscribers': 4, 'start_settle_s': 1.0,
                          'command_timeout_periods': TIMEOUT_PERIODS,
+                         'drive.position_limit_rad': 50.0,
                          'plant.sensors.current_noise_a': 0.0},
     }
 
@@ -345,36 +351,57 @@ class _LinkFaults:
         motor = series[absolute(MOTOR_STATES)]
         commands = series.get(absolute(EFFORT_COMMAND))
         command_times = commands.log_time_ns if commands is not None else np.zeros(0, np.int64)
+        limit = float(self.params['motor_driver'].get('drive.position_limit_rad', 50.0))
+        labels = commands.row_labels if commands is not None else []
+        answered = np.array([int(label[6:]) if label.startswith('stamp=') else -1
+                             for label in labels], dtype=np.int64)
         for row in self.rows:
-            _figures(row, motor.stamp_ns, motor.effort[:, 0], command_times, probe_stamps,
-                     self.period_ns)
+            _figures(row, motor, command_times, answered, probe_stamps, self.period_ns, limit)
         return {'rate_hz': self.rate_hz, 'command_timeout_periods': TIMEOUT_PERIODS,
                 'driver_samples': samples, 'bag_motor_samples': len(motor.stamp_ns),
                 'exit_codes': codes,
-                'rows': [{k: v for k, v in asdict(r).items() if k != 'window_ns'}
-                         for r in self.rows]}
+                'rows': [asdict(r) for r in self.rows]}  # window_ns: link down, up [ns]
 
 
-def _figures(row: LinkFaultRow, stamps: np.ndarray, torque: np.ndarray,
-             command_times: np.ndarray, probe_stamps: np.ndarray, period_ns: int) -> None:
-    """Fill one outage's figures from the drive host's bag (stamps: the wall clock [ns])."""
+def _figures(row: LinkFaultRow, motor: Any, command_times: np.ndarray, answered: np.ndarray,
+             probe_stamps: np.ndarray, period_ns: int, position_limit_rad: float) -> None:
+    """
+    Fill one outage's figures from the drive host's bag (stamps: the wall clock [ns]).
+
+    Periods are counted in the driver's samples: from the first sample after the last command
+    the drive host received to the first at zero torque. The torque after that excludes the
+    drive's own braking of a motor beyond ``±position_limit_rad`` (counted apart).
+    ``answered``: the sample stamp [ns] each command names (-1: none).
+    """
+    stamps, torque = motor.stamp_ns, motor.effort[:, 0]
+    angle = motor.position[:, 0]
     down, up = row.window_ns
+    inside = np.abs(angle) <= position_limit_rad
     before = (stamps < down) & (stamps >= down - 200 * period_ns)
     row.torque_before_n_m = float(np.max(np.abs(torque[before]))) if before.any() else None
-    during = (stamps >= down) & (stamps < up)
-    zero_at = None
-    for index in np.flatnonzero(during):  # the first sample from which the torque stays 0
-        if np.all(torque[index:np.searchsorted(stamps, up)] == 0.0):
-            zero_at = index
-            break
-    indices = np.flatnonzero(during)
-    if zero_at is not None:  # counted in the driver's samples (its periods), not wall time
-        row.periods_to_zero = int(zero_at - indices[0])
-    # the samples after the command timeout (and the one in flight) until the link is back
-    after = indices[TIMEOUT_PERIODS + 1:]
-    if after.size:
-        row.torque_after_n_m = float(np.max(np.abs(torque[after])))
-    after_up = command_times[command_times > up]
+    received = command_times[(command_times >= down - 1_000_000_000) & (command_times <= up)]
+    first = int(np.searchsorted(stamps, received[-1], side='right')) if received.size \
+        else int(np.searchsorted(stamps, down))
+    last = int(np.searchsorted(stamps, up))  # the samples up to the link's return
+    zeros = np.flatnonzero(torque[first:last] == 0.0)
+    if zeros.size:
+        row.periods_to_zero = int(zeros[0])  # samples the last command was held
+        after = slice(first + int(zeros[0]), last)
+        # the brake acts on the angle at the start of the period (the sample before)
+        free = inside[after] & np.concatenate(([True], inside[:-1]))[after]
+        applied = np.abs(torque[after])
+        row.torque_after_n_m = float(np.max(applied[free], initial=0.0))
+        row.braking_samples = int(np.count_nonzero(applied[~free]))
+        row.braking_max_n_m = float(np.max(applied[~free], initial=0.0))
+    after_up = command_times[(command_times > up) & (answered >= up)]  # fresh ones only
+    again = np.flatnonzero((stamps > up) & (torque != 0.0) & inside)  # not the brake
+    if again.size:
+        row.torque_again_after_s = float(stamps[again[0]] - up) * 1e-9
+    # commands sent before the outage, delivered (reliable QoS) after the link returned
+    old = (command_times > up) & (answered >= 0) & (answered < down)
+    row.replayed_commands = int(np.count_nonzero(old))
+    row.replayed_max_age_s = float(np.max(command_times[old] - answered[old]) * 1e-9) \
+        if old.any() else 0.0
     if row.resumed and after_up.size:
         row.resumed_after_s = float(after_up[0] - up) * 1e-9
     # every motor sample the driver host's probe saw around the outage is in the bag
@@ -383,10 +410,17 @@ def _figures(row: LinkFaultRow, stamps: np.ndarray, torque: np.ndarray,
     window = probe_stamps[(probe_stamps >= down - 1_000_000_000) & (probe_stamps <= end)]
     row.samples_lost = int(np.setdiff1d(window, stamps).size)
     zero = '—' if row.periods_to_zero is None else str(row.periods_to_zero)
-    row.detail = (f'{int(during.sum())} motor samples during the outage; zero torque '
-                  f'{zero} periods after link down; commands '
-                  + (f'again {row.resumed_after_s:.3f} s after link up'
-                     if row.resumed_after_s is not None else 'did NOT resume'))
+    brake = f'; the drive braked the coasting motor at its position limit (±' \
+        f'{position_limit_rad:g} rad) for {row.braking_samples} samples at up to ' \
+        f'{row.braking_max_n_m:g} N m' if row.braking_samples else ''
+    replay = f'; {row.replayed_commands} commands of before the outage delivered after it ' \
+        f'(up to {row.replayed_max_age_s:.3f} s old)' if row.replayed_commands else ''
+    row.detail = (f'{last - first} motor samples after the last command; zero torque {zero} '
+                  f'periods after it{brake}{replay}; commands '
+                  + (f'in the bag again {row.resumed_after_s:.3f} s after link up'
+                     if row.resumed_after_s is not None else 'did NOT resume')
+                  + ('' if row.torque_again_after_s is None else
+                     f', torque again after {row.torque_again_after_s:.3f} s'))
 
 
 def run_link_faults(out_dir: Path | str, *, down_s: Sequence[float] = (0.1, 2.0, 30.0),
@@ -436,7 +470,7 @@ def format_link_table(result: dict[str, Any]) -> str:
                      f"{r['detail']} |")
     crossed = result.get('link_crossed', {})
     lines += ['', f"rate {result['rate_hz']:g} Hz, command timeout "
-              f"{result['command_timeout_periods']} periods; driver samples "
+              f"{result['command_timeout_periods']} periods; driver samples (its last status) "
               f"{result['driver_samples']}, in the drive host's bag "
               f"{result['bag_motor_samples']}; across the link {crossed.get('tx_bytes', 0)} B "
               f"sent, {crossed.get('rx_bytes', 0)} B received by the drive host; netem faults: "
