@@ -164,13 +164,14 @@ class Hosts:
         return {'tx_bytes': stats['tx']['bytes'], 'rx_bytes': stats['rx']['bytes'],
                 'tx_packets': stats['tx']['packets'], 'rx_packets': stats['rx']['packets']}
 
-    def set_link(self, up: bool) -> int:
-        """Set the drive host's end of the link up or down; returns the wall clock [ns]."""
+    def set_link(self, up: bool) -> tuple[int, int]:
+        """Set the drive host's end of the link up or down; the wall clock before, after [ns]."""
+        before = time.time_ns()
         _ip('-n', self.namespace[DRIVE], 'link', 'set', 'dev', self.device[DRIVE],
             'up' if up else 'down')
         now = time.time_ns()
         self.link_events.append((now, 'up' if up else 'down'))
-        return now
+        return before, now
 
     def netem(self) -> str | None:
         """Return why netem faults cannot be made here, or None (the qdisc was accepted)."""
@@ -326,11 +327,11 @@ class _LinkFaults:
         """Take the link down for ``down_s`` seconds, bring it up, wait for the loop."""
         self.probe.spin(1.0)
         self.probe.window_reset()  # the driver's own longest hold without a command, from here
-        down = self.hosts.set_link(False)
+        down = self.hosts.set_link(False)[1]  # surely down from here
         deadline = time.monotonic() + down_s
         while time.monotonic() < deadline:  # the probe keeps reading the driver meanwhile
             self.probe.executor.spin_once(timeout_sec=min(0.01, deadline - time.monotonic()))
-        up = self.hosts.set_link(True)
+        up = self.hosts.set_link(True)[0]  # surely down until here
         resumed = self.commands_flow(60.0)
         self.probe.spin(1.0)
         self.probe.fresh(('motor_driver',), 1, 5.0)
@@ -379,7 +380,8 @@ def _figures(row: LinkFaultRow, motor: Any, command_times: np.ndarray, answered:
     inside = np.abs(angle) <= position_limit_rad
     before = (stamps < down) & (stamps >= down - 200 * period_ns)
     row.torque_before_n_m = float(np.max(np.abs(torque[before]))) if before.any() else None
-    received = command_times[(command_times >= down - 1_000_000_000) & (command_times <= up)]
+    # the last command before the link was surely down (a replay may come just before ``up``)
+    received = command_times[(command_times >= down - 1_000_000_000) & (command_times <= down)]
     first = int(np.searchsorted(stamps, received[-1], side='right')) if received.size \
         else int(np.searchsorted(stamps, down))
     last = int(np.searchsorted(stamps, up))  # the samples up to the link's return
