@@ -51,3 +51,16 @@ def test_clear_forgets_the_command_in_force():
     gate.clear()
     assert [gate.held() for _ in range(5)] == [(0.0, False)] * 5
     assert gate.counters['stale_command_samples'] == 0
+
+
+def test_a_command_for_a_sample_older_than_the_max_age_is_rejected_in_realtime():
+    """A reliable topic resends commands after a network outage: seconds old, never applied."""
+    gate = CommandGate(timeout_periods=3, max_age_ns=250_000_000)
+    assert gate.accept([0.1], 1_000_000, sample_stamp_ns=1_000_000, started=True).value == 0.1
+    resent = gate.accept([0.2], 2_000_000, sample_stamp_ns=2_002_000_000, started=True)
+    assert resent.value is None and 'ms old' in resent.reason
+    assert gate.counters['rejected_old'] == 1 and gate.command_n_m == 0.1
+    late = gate.accept([0.3], 2_000_000_000, sample_stamp_ns=2_002_000_000, started=True)
+    assert late.value == 0.3  # 2 ms late: a late command, applied
+    lockstep = CommandGate(timeout_periods=3, lockstep=True, max_age_ns=250_000_000)
+    assert lockstep.accept([0.1], 0, sample_stamp_ns=2_000_000_000, started=True).late

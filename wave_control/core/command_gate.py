@@ -5,8 +5,10 @@ The motor driver's command rules, without ROS: what a torque command may do to t
 
 A command is one value [N m], optionally naming the sample it answers (its stamp [ns]). The
 :class:`CommandGate` rejects (and counts) a command of another length, one naming a sample not
-yet taken or older than the one already applied (a rogue or reordered message), and — in
-lockstep — a late answer to an earlier sample; a NaN or infinite value is zero torque (counted).
+yet taken or older than the one already applied (a rogue or reordered message), one answering
+a sample more than ``max_age_ns`` before the newest (in realtime: a command a reliable topic
+resends after a network partition), and — in lockstep — a late answer to an earlier sample;
+a NaN or infinite value is zero torque (counted).
 Each period :meth:`CommandGate.held` gives the command in force: the last accepted one for at
 most ``timeout_periods`` periods after it arrived, then zero (stale, counted).
 """
@@ -18,7 +20,7 @@ from dataclasses import dataclass, field
 import math
 
 COUNTERS = ('commands', 'rejected_nan', 'rejected_inf', 'rejected_length',
-            'rejected_future_stamp', 'rejected_reordered', 'late_commands',
+            'rejected_future_stamp', 'rejected_reordered', 'rejected_old', 'late_commands',
             'stale_command_samples')
 
 
@@ -50,6 +52,8 @@ class CommandGate:
     """Periods since the last accepted command (None: none yet)."""
     command_max_n_m: float = 0.0
     last_answered_ns: int = -1
+    max_age_ns: int = 0
+    """Realtime: reject a command answering a sample older than this [ns] (0: any age)."""
 
     def accept(self, data: Sequence[float], answered: int | None, *, sample_stamp_ns: int,
                started: bool) -> Verdict:
@@ -68,6 +72,11 @@ class CommandGate:
                 self.counters['rejected_reordered'] += 1
                 return Verdict(None, f'a command for sample {answered} ns, older than the one '
                                      'applied', answered)
+            age_ns = sample_stamp_ns - answered
+            if self.max_age_ns and not self.lockstep and age_ns > self.max_age_ns:
+                self.counters['rejected_old'] += 1
+                return Verdict(None, f'a command for sample {answered} ns, {age_ns * 1e-6:.1f} '
+                                     'ms old (command_max_age_s)', answered)
             self.last_answered_ns = answered
             if answered < sample_stamp_ns:
                 self.counters['late_commands'] += 1

@@ -152,7 +152,8 @@ class MotorDriverNode(BusNode, LifecycleNode):
              'missed_commands', 'late_ticks', 'overrun_cycles'), 0)
         # The command rules (core): rejects, NaN/Inf, the hold and its timeout; shares counters.
         self.gate = CommandGate(timeout_periods=values['command_timeout_periods'],
-                                lockstep=self.mode == 'lockstep', counters=self.counters)
+                                lockstep=self.mode == 'lockstep', counters=self.counters,
+                                max_age_ns=round(values['command_max_age_s'] * 1e9))
         self.applied_torque_max_n_m = 0.0
         self.held_without_command_max_periods = 0
         self._window_max = [0.0, 0]  # torque applied, periods held: since the last diagnostics

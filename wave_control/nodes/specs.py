@@ -48,6 +48,9 @@ DRIVER_PARAMS: tuple[ParamSpec, ...] = (
     ParamSpec(name='command_timeout_periods', default=3, low=1, high=1_000_000, runtime=True,
               description='realtime: with no new command for more than this many sample '
                           'periods the command is stale: zero torque and a WARN'),
+    ParamSpec(name='command_max_age_s', default=0.25, unit='s', low=0.0, high=3600.0,
+              description='realtime: a command answering a sample older than this is '
+                          'rejected (commands resent after a network outage); 0: any age'),
     ParamSpec(name='lockstep_timeout_s', default=1.0, unit='s', low=0.0, low_exclusive=True,
               high=3600.0, description='lockstep: wall time to wait for a command'),
     ParamSpec(name='start_min_subscribers', default=0, low=0, high=1000,
