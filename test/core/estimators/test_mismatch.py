@@ -81,8 +81,8 @@ def test_an_unannounced_half_kilogram_is_flagged_within_a_second(mass: int):
     print(f'+0.5 kg on mass {mass}: model_mismatch after {first[0] / 1000:.3f} s')
 
 
-def test_no_false_alarm_in_four_minutes_of_nominal_motion():
-    flags, monitor = moving_run(240.0, seed=3)
-    print(f'4 min nominal: {int(flags.sum())} alarm samples; last statistic '
+def test_no_false_alarm_in_ten_minutes_of_nominal_motion():
+    flags, monitor = moving_run(600.0, seed=3)
+    print(f'10 min nominal: {int(flags.sum())} alarm samples; last statistic '
           f'{monitor.statistic:.1f}, threshold {monitor.threshold:.1f}')
     assert not flags.any()
