@@ -108,9 +108,11 @@ RECORDER_PARAMS: tuple[ParamSpec, ...] = (
               'contract topic'),
     ParamSpec(name='topic_regex', default='', description='also record topics matching this'),
     ParamSpec(name='split_size_mb', default=0.0, unit='MiB', low=0.0, high=1.0e6,
-              description='start a new bag after this much data (0 = never)'),
+              description='continue the bag in a new file (<bag>_N.mcap) after this much data '
+                          '(0 = never)'),
     ParamSpec(name='split_duration_s', default=0.0, unit='s', low=0.0, high=1.0e7,
-              description='start a new bag after this long (0 = never)'),
+              description='continue the bag in a new file (<bag>_N.mcap) after this long '
+                          '(0 = never)'),
     ParamSpec(name='flush_period_s', default=0.1, unit='s', low=0.001, high=60.0,
               description='data older than this is on disk (what a SIGKILL can lose)'),
     ParamSpec(name='rate_hz', default=1000.0, unit='Hz', low=1.0, high=20000.0,
