@@ -22,8 +22,9 @@ pytest.importorskip('canopen')
 def test_emulated_drive_closes_the_cycle(interface):
     values = resolve(CANOPEN_PARAMS, {'canopen.interface': interface, 'canopen.emulate': True,
                                       'canopen.channel': f'test_{interface}'})
-    backend = CanopenBackend(RigConfig.from_params({}), values)
+    backend = CanopenBackend(RigConfig.from_params({}), values)  # configured, not enabled
     try:
+        backend.enable()  # what the driver's activate does
         assert backend.sample() is not None
         samples = []
         for _ in range(200):
@@ -34,7 +35,9 @@ def test_emulated_drive_closes_the_cycle(interface):
         assert len(samples) >= 190  # the virtual bus may miss a SYNC deadline under load
         if interface == 'direct':
             assert len(samples) == 200  # answered before send returns: never late
-        assert samples[-1].velocity_rad_s > samples[0].velocity_rad_s > -1e-9  # it turns
+        # it turns (at 0.05 N m the motor reaches its terminal speed within a few periods)
+        assert samples[-1].position_rad > samples[0].position_rad
+        assert samples[-1].velocity_rad_s > 0.0
         assert backend.emulator.applied[-1] == pytest.approx(0.05, rel=1e-2)
     finally:
         backend.close()

@@ -528,10 +528,25 @@ def run_experiment(config_path: Path | str, out_dir: Path | str, *, mode: str | 
             processes.start_process('composed', params,
                                     ('--record',) if recorder_kind == 'inprocess' else ())
         nodes |= {'motor_driver', 'bag_recorder'}
-        if not conductor.spin_until(lambda: nodes <= conductor.ready
+
+        def up() -> set[str]:
+            if graph_kind == 'processes':
+                return conductor.ready
+            # composed: its nodes are built together before it spins, so a node in the graph
+            # is a constructed node. Seen twice on 2 cores: one node's 1 s diagnostics timer
+            # fired ~1000 times at start under the EventsExecutor, then never again; the run
+            # does not wait for that status (what it needs comes on the control path).
+            in_graph = {name for name, _ in conductor.node.get_node_names_and_namespaces()}
+            return conductor.ready | (in_graph & set(CONTROL_NODES)
+                                      if conductor.ready & set(CONTROL_NODES) else set())
+
+        if not conductor.spin_until(lambda: nodes <= up()
                                     and _graph_matched(conductor, graph_kind), 60.0, alive):
             raise ExperimentError('the graph did not come up and match within 60 s (see '
-                                  f'logs/): missing {sorted(nodes - conductor.ready)}')
+                                  f'logs/): missing {sorted(nodes - up())}')
+        if silent := sorted((nodes & set(CONTROL_NODES)) - conductor.ready):
+            print(f'wave-control experiment: warning: no /diagnostics from {silent} yet '
+                  '(running on the control path)', file=sys.stderr)
         if graph_kind == 'processes':  # composed activates its own driver
             failed = conductor.change_state('motor_driver', 'configure', 'activate')
             if failed:
