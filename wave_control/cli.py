@@ -233,6 +233,18 @@ def _bench(args: argparse.Namespace) -> int:
     return 0
 
 
+def _soak(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from wave_control.tools.soak import format_summary, soak
+
+    summary = soak(duration_s=args.duration, out=Path(args.out), interval_s=args.interval,
+                   rate_hz=args.rate_hz, warmup_s=args.warmup)
+    print(format_summary(summary))
+    print(f'wrote {args.out}/soak.csv, soak.json and soak.png')
+    return 0
+
+
 def _delay_table(args: argparse.Namespace) -> int:
     import json
     from pathlib import Path
@@ -397,6 +409,15 @@ def build_parser() -> argparse.ArgumentParser:
                      help='with --with-live: the client subscribes to these topics only '
                      '(default: every one live serves)')
     ben.set_defaults(run=_bench)
+    sok = commands.add_parser('soak', help='composed in real time, recording, for a long run: '
+                              'RSS, CPU and the driver\'s figures over time')
+    sok.add_argument('--duration', type=float, default=1800.0, help="the driver's run [s]")
+    sok.add_argument('--interval', type=float, default=10.0, help='seconds between samples')
+    sok.add_argument('--warmup', type=float, default=60.0,
+                     help='RSS growth and the trend of skipped cycles after this [s]')
+    sok.add_argument('--rate-hz', type=float, default=1000.0, help='driver rate [Hz]')
+    sok.add_argument('--out', default='out/soak', help='folder for soak.csv, .json, .png, bag')
+    sok.set_defaults(run=_soak)
     dly = commands.add_parser('delay-table', help='transport delay vs overshoot, settling '
                               'and the hold loop, with and without compensation (batch)')
     dly.add_argument('--delays', default='0,1,2,3,4,5',

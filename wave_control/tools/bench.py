@@ -46,31 +46,16 @@ DRIVER_LATENCY = re.compile(r'latency at the driver: p50 (?P<p50>[\d.]+) ms, '
 """The driver's own summary line at exit (motor_driver's close)."""
 
 
-def graph_run(*, composed: bool, rate_hz: float, duration_s: float, out: Path,
-              realtime_priority: int = 0, recorder: str = 'none',
-              with_live: bool = False, backend: str = 'sim',
-              live_topics: tuple[str, ...] = ()) -> dict[str, Any]:
+def write_graph_params(out: Path, *, rate_hz: float, duration_s: float,
+                       realtime_priority: int = 0, recorder: str = 'none',
+                       backend: str = 'sim') -> Path:
     """
-    One run of the live graph; returns its loop figures.
+    Write the parameter file of a realtime graph run into ``out``; returns its path.
 
-    ``with_live``: ``wave-control live`` runs beside the graph, with a WebSocket client (a
-    thread of the bench) subscribed to every topic it serves (``live_topics``: to those only).
-
-    ``realtime_priority`` > 0: every node (and the bench's own listener) on SCHED_FIFO at
-    that priority, the driver one above it so its clock preempts the pipeline.
-    ``recorder``: ``none``, ``process`` (a ``bag_recorder`` process, as ``experiment`` runs it)
-    or ``inprocess`` (``composed --record``; separate processes get the process instead).
-    ``backend``: ``sim``, or ``canopen`` against the emulated CiA 402 drive on python-can's
-    virtual bus in the driver's process (every sample one RPDO, one SYNC and two TPDOs), or
-    ``canopen-direct``: the same on the in-process direct bus (``io/canopen_direct.py``).
+    The driver in ``realtime`` at ``rate_hz`` [Hz] for ``duration_s`` [s], the pipeline at the
+    same rate; ``recorder`` other than ``none``: the recorder's parameters too, its bag
+    ``out/bag`` (removed first). See :func:`graph_run` for the arguments.
     """
-    if recorder == 'inprocess' and not composed:
-        recorder = 'process'
-    from rclpy.qos import QoSProfile, ReliabilityPolicy
-    from sensor_msgs.msg import JointState
-    from std_msgs.msg import Float64MultiArray
-
-    env = {**os.environ, **private_domain()}
     pipeline_priority = {'realtime_priority': realtime_priority}
     params = {
         'motor_driver': {'mode': 'realtime', 'rate_hz': rate_hz, 'duration_s': duration_s,
@@ -96,6 +81,37 @@ def graph_run(*, composed: bool, rate_hz: float, duration_s: float, out: Path,
         document.update(ros_parameter_file(node, values))
     params_file = out / 'bench_params.yaml'
     params_file.write_text(yaml.safe_dump(document))
+    return params_file
+
+
+def graph_run(*, composed: bool, rate_hz: float, duration_s: float, out: Path,
+              realtime_priority: int = 0, recorder: str = 'none',
+              with_live: bool = False, backend: str = 'sim',
+              live_topics: tuple[str, ...] = ()) -> dict[str, Any]:
+    """
+    One run of the live graph; returns its loop figures.
+
+    ``with_live``: ``wave-control live`` runs beside the graph, with a WebSocket client (a
+    thread of the bench) subscribed to every topic it serves (``live_topics``: to those only).
+
+    ``realtime_priority`` > 0: every node (and the bench's own listener) on SCHED_FIFO at
+    that priority, the driver one above it so its clock preempts the pipeline.
+    ``recorder``: ``none``, ``process`` (a ``bag_recorder`` process, as ``experiment`` runs it)
+    or ``inprocess`` (``composed --record``; separate processes get the process instead).
+    ``backend``: ``sim``, or ``canopen`` against the emulated CiA 402 drive on python-can's
+    virtual bus in the driver's process (every sample one RPDO, one SYNC and two TPDOs), or
+    ``canopen-direct``: the same on the in-process direct bus (``io/canopen_direct.py``).
+    """
+    if recorder == 'inprocess' and not composed:
+        recorder = 'process'
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64MultiArray
+
+    env = {**os.environ, **private_domain()}
+    params_file = write_graph_params(out, rate_hz=rate_hz, duration_s=duration_s,
+                                     realtime_priority=realtime_priority,
+                                     recorder=recorder, backend=backend)
     tool = ToolNode('wave_control_bench')
     node, spinner = tool.node, tool.executor
     refused = make_realtime(realtime_priority)
