@@ -410,7 +410,7 @@ def build_parser() -> argparse.ArgumentParser:
                      '(default: every one live serves)')
     ben.set_defaults(run=_bench)
     sok = commands.add_parser('soak', help='composed in real time, recording, for a long run: '
-                              'RSS, CPU and the driver\'s figures over time')
+                              "RSS, CPU and the driver's figures over time")
     sok.add_argument('--duration', type=float, default=1800.0, help="the driver's run [s]")
     sok.add_argument('--interval', type=float, default=10.0, help='seconds between samples')
     sok.add_argument('--warmup', type=float, default=60.0,

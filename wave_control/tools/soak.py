@@ -85,7 +85,7 @@ def process_name(pid: int, root: int) -> str:
 
 def summarize(rows: list[dict[str, Any]], *, warmup_s: float) -> dict[str, Any]:
     """
-    The soak's summary from its rows (:data:`COLUMNS`).
+    Return the soak's summary from its rows (:data:`COLUMNS`).
 
     Per process: RSS at the first sample at or after ``warmup_s`` [s] (the last one if the run
     was shorter), at the end, the growth between [MB] and whether it is <= :data:`RSS_LIMIT_MB`;
@@ -200,7 +200,7 @@ def soak(*, duration_s: float, out: Path, interval_s: float = 10.0, rate_hz: flo
                     **driver})
             mine = {r['process']: r['rss_mb'] for r in rows if r['t_s'] == rows[-1]['t_s']} \
                 if rows else {}
-            print(f"soak {now - started:6.0f} s: RSS "
+            print(f'soak {now - started:6.0f} s: RSS '
                   + ', '.join(f'{n} {v:.1f} MB' for n, v in mine.items())
                   + f"; driver samples {driver['samples']}, cycles skipped "
                   f"{driver['overrun_cycles']}", flush=True)
