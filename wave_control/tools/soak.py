@@ -28,7 +28,7 @@ from typing import Any
 
 import numpy as np
 
-from wave_control.io.topics import DIAGNOSTICS
+from wave_control.io.topics import DIAGNOSTICS, MOTOR_STATES
 from wave_control.tools._ros import private_domain, ToolNode
 from wave_control.tools.bench import DRIVER_LATENCY, write_graph_params
 from wave_control.tools.experiment import executable, process_cpu_seconds
@@ -154,6 +154,7 @@ def soak(*, duration_s: float, out: Path, interval_s: float = 10.0, rate_hz: flo
     [s]; ``warmup_s`` [s]: RSS growth and the trend of skipped cycles are taken after it.
     """
     from diagnostic_msgs.msg import DiagnosticArray
+    from sensor_msgs.msg import JointState
 
     out.mkdir(parents=True, exist_ok=True)
     env = {**os.environ, **private_domain()}
@@ -169,6 +170,11 @@ def soak(*, duration_s: float, out: Path, interval_s: float = 10.0, rate_hz: flo
                 status.update({kv.key: kv.value for kv in s.values})
 
     tool.node.create_subscription(DiagnosticArray, DIAGNOSTICS, on_diagnostics, 50)
+    # the bench's listener: the driver starts once it has this subscriber too (the
+    # parameters' start_min_subscribers counts it); the probe only counts the samples
+    heard = {'samples': 0}
+    tool.node.create_subscription(JointState, MOTOR_STATES,
+                                  lambda _: heard.update(samples=heard['samples'] + 1), 1000)
     stop = {'signal': False}
     previous = signal.signal(signal.SIGINT, lambda *_: stop.update(signal=True))
     rows: list[dict[str, Any]] = []
@@ -223,7 +229,7 @@ def soak(*, duration_s: float, out: Path, interval_s: float = 10.0, rate_hz: flo
     summary.update({
         'duration_s': duration_s, 'interval_s': interval_s, 'rate_hz': rate_hz,
         'interrupted': stop['signal'], 'exit_code': process.returncode,
-        'bag': str(out / 'bag'),
+        'bag': str(out / 'bag'), 'motor_samples_heard': heard['samples'],
         # the driver's own summary line at exit: over the whole run
         'driver_latency_p50_s': float(at_driver['p50']) * 1e-3 if at_driver else None,
         'driver_latency_p99_s': float(at_driver['p99']) * 1e-3 if at_driver else None,
