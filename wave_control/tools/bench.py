@@ -38,6 +38,7 @@ from wave_control.tools.experiment import (
     children_cpu_seconds,
     executable,
     process_cpu_seconds,
+    stop_process,
 )
 
 NODES = ('torque_observer', 'position_estimator', 'controller', 'motor_driver')
@@ -180,12 +181,7 @@ def graph_run(*, composed: bool, rate_hz: float, duration_s: float, out: Path,
             spinner.spin_once(timeout_sec=0.01)
     finally:
         for process in processes.values():
-            if process.poll() is None:
-                process.send_signal(2)
-                try:
-                    process.wait(timeout=10)
-                except subprocess.TimeoutExpired:
-                    process.kill()
+            stop_process(process, 10.0)
         stop_watch.set()
         tool.close()
     driver_log = (out / f"{'composed' if composed else 'motor_driver'}.log").read_text(

@@ -90,6 +90,18 @@ class ExperimentError(WaveControlError):
     """The experiment could not run to its end."""
 
 
+def stop_process(process: subprocess.Popen, timeout: float = 10.0) -> None:
+    """SIGINT a running process, wait ``timeout`` seconds [s], then kill it."""
+    if process.poll() is not None:
+        return
+    process.send_signal(signal.SIGINT)
+    try:
+        process.wait(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        process.kill()
+        process.wait(timeout=5)
+
+
 def executable(name: str) -> str:
     """Return the installed executable of a node (console script or colcon's lib/wave_control)."""
     found = shutil.which(name) or shutil.which(name, path=str(Path(sys.executable).parent))
@@ -197,13 +209,7 @@ class Graph:
             process = self.processes.get(node)
             if process is None:
                 continue
-            if process.poll() is None:
-                process.send_signal(signal.SIGINT)
-                try:
-                    process.wait(timeout=10)
-                except subprocess.TimeoutExpired:
-                    process.kill()
-                    process.wait(timeout=5)
+            stop_process(process, 10.0)
             codes[node] = process.returncode
             self._logs[node].close()
         return codes

@@ -31,7 +31,7 @@ import numpy as np
 from wave_control.io.topics import DIAGNOSTICS, MOTOR_STATES
 from wave_control.tools._ros import private_domain, ToolNode
 from wave_control.tools.bench import DRIVER_LATENCY, write_graph_params
-from wave_control.tools.experiment import executable, process_cpu_seconds
+from wave_control.tools.experiment import executable, process_cpu_seconds, stop_process
 
 DRIVER_KEYS = ('samples', 'overrun_cycles', 'late_ticks', 'missed_commands',
                'latency_p50_s', 'latency_max_s', 'latency_run_p50_s', 'latency_run_p99_s')
@@ -211,13 +211,7 @@ def soak(*, duration_s: float, out: Path, interval_s: float = 10.0, rate_hz: flo
                   + f"; driver samples {driver['samples']}, cycles skipped "
                   f"{driver['overrun_cycles']}", flush=True)
     finally:
-        if process.poll() is None:
-            process.send_signal(signal.SIGINT)
-            try:
-                process.wait(timeout=30)
-            except subprocess.TimeoutExpired:
-                process.kill()
-                process.wait()
+        stop_process(process, 30.0)
         log.close()
         signal.signal(signal.SIGINT, previous if previous is not None
                       else signal.default_int_handler)
