@@ -8,7 +8,7 @@
     command_source: ""           # node whose commands are accepted ("" = the first after activation)
     command_timeout_periods: 3   # no new command for more periods -> zero torque (assumed)
     command_max_age_s: 0.25      # realtime: reject a command answering an older sample (resent after an outage)
-    lockstep_timeout_s: 1.0      # lockstep: wait this long for a command, then count a miss
+    lockstep_timeout_s: 10.0     # lockstep: wait this long for a command, then count a miss
     start_min_subscribers: 0     # first sample once this many nodes subscribe motor/joint_states (lockstep: >= 1)
     duration_s: 0.0              # stop after this much (simulated) time; 0 = run until stopped
     publish_encoders: true       # verification data on encoders/joint_states

@@ -144,13 +144,17 @@ def test_lost_commands_give_zero_torque_within_the_timeout(start_node, probe):
                             30.0), driver.output()
     state['answering'] = False
     stopped = len(samples)
-    probe.spin_for(0.2)  # longer, and the coasting motor reaches drive.position_limit_rad
+    # 150 samples (not a wall-clock time: a busy machine publishes fewer per second); much
+    # longer, and the coasting motor reaches drive.position_limit_rad, where the drive brakes.
+    assert probe.spin_until(lambda: len(samples) > stopped + 150, 30.0), driver.output()
     after = [e for stamp, e in samples[stopped:] if stamp > state['last_sent_ns']]
     held = next(k for k, e in enumerate(after) if e == 0.0)
     print(f'\nsamples still at 0.1 N m after the last command was sent: {held}; held by the '
           f'driver: {max(held_periods)} periods')
     assert held_periods and max(held_periods) <= 3
-    assert all(e == 0.0 for e in after[held:]) and len(after) > 100
+    # A command sent before the stop but delivered late is applied from when it arrives (and
+    # held at most 3 periods again, in the driver's count above); after that, zero for good.
+    assert len(after) > 100 and all(e == 0.0 for e in after[-100:])
 
 
 def _set_parameter(probe, name: str, value: ParameterValue):

@@ -79,7 +79,8 @@ class _Driver:
     def call(self, service_type, name: str, request):
         client = self.probe.node.create_client(service_type, name)
         assert client.wait_for_service(timeout_sec=10.0)
-        return self.probe.call(client, request)
+        # A reset re-enables the drive through its state machine: seconds on a loaded machine.
+        return self.probe.call(client, request, timeout=15.0)
 
     def inject(self, fault: str) -> None:
         result = self.probe.set_parameter('motor_driver', 'canopen.emulator_fault', fault)
@@ -118,7 +119,8 @@ def test_full_graph_closes_the_loop_through_pdos_like_the_sim_backend(start_node
     driver = _Driver(probe)
     positions = _start_upstream(start_node, probe)
     node = start_node('motor_driver', _canopen(**{
-        'mode': 'lockstep', 'duration_s': duration, 'start_min_subscribers': 2,
+        # observer, estimator and this probe: the driver starts only once we see it too
+        'mode': 'lockstep', 'duration_s': duration, 'start_min_subscribers': 3,
         'start_settle_s': 1.5, 'canopen.encoder_node_id': 2,  # encoders matched too
         'plant.chain.load_masses_kg': loads}))
     started = time.monotonic()
@@ -221,7 +223,7 @@ def test_full_graph_in_realtime_at_500_hz_through_pdos(start_node, probe):
     driver = _Driver(probe)
     positions = _start_upstream(start_node, probe, rate_hz=rate)
     node = start_node('motor_driver', _canopen(**{
-        'rate_hz': rate, 'duration_s': duration, 'start_min_subscribers': 2,
+        'rate_hz': rate, 'duration_s': duration, 'start_min_subscribers': 3,
         'start_settle_s': 1.5, 'canopen.encoder_node_id': 2, 'diagnostics_period_s': 1.0,
         # A stale command or a late heartbeat latches the drive: allow for scheduling hiccups.
         'command_timeout_periods': 50, 'canopen.heartbeat_timeout_s': 0.5}))
@@ -245,7 +247,8 @@ def test_full_graph_in_realtime_at_500_hz_through_pdos(start_node, probe):
     # Rate, latency and the control quality they allow are figures (printed above), not
     # assertions (the machine's timing decides them; the lockstep test compares with the
     # sim backend). Asserted: the loop closed through PDOs and moved mass_3 to the reference.
-    assert rates and len(positions) > 0.9 * duration * rate
+    # How many samples a loaded machine delivers is its own (printed); enough to judge the end.
+    assert rates and len(positions) > 400
     assert driver.value('fault') == 'none'
     final = np.mean([positions[s] for s in stamps[-200:]])
     assert final == pytest.approx(0.05, abs=0.005)

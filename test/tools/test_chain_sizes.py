@@ -26,7 +26,7 @@ from wave_control.io.scenario import scenario_from_mapping
 from wave_control.tools.simulate import run_closed
 
 SIZES = range(1, 7)
-GRAPH_SIZES = (1, 6)
+GRAPH_SIZES = (6,)
 
 
 def _chain(folder: Path, n: int) -> tuple[Path, dict]:
@@ -78,10 +78,11 @@ def _cli(*args: str) -> subprocess.CompletedProcess:
 @pytest.mark.parametrize('n', GRAPH_SIZES)
 def test_the_lockstep_experiment_equals_simulate_on_any_chain(tmp_path: Path, n: int):
     """
-    PID on one mass, wave control on six: the graph at both ends of the sizes.
+    Wave control on six masses: the graph at the far end of the sizes (PID on three is
+    test_experiment's).
 
-    Sizes between are closed in the core test above; a graph of each (16-19 s apiece) would
-    take the suite over its time.
+    Sizes 1-6 are closed in the core test above; a graph of each (16-19 s apiece) would take
+    the suite over its time.
     """
     path, rig = _chain(tmp_path, n)
     mode = 'pid' if n % 2 else 'wave'

@@ -7,7 +7,8 @@ Method: the step of the target mass is simulated on the chain model itself (the 
 closed loop: rig = the model, noise-free, the controller fed the true positions, the drive's
 limits kept) and ``(k_p, k_d)`` of the PID with the derivative on the motor's velocity
 (``derivative_on: actuator_velocity``, collocated) are chosen to minimise the 2 % settling
-time with the overshoot at most the spec: a log-spaced grid, then Nelder-Mead. The wave
+time with the overshoot at most the spec: a log-spaced grid, then finer grids around the
+best (each grid one ensemble run of the model, :mod:`.ensemble`). The wave
 impedance is ``√(k_1 m_1)`` of the model. The metrics of the chosen gains are the prediction.
 """
 
@@ -17,7 +18,6 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-import scipy.optimize
 
 from wave_control.core.chain_model import ChainModel
 from wave_control.core.controller import Controller, CONTROLLER_PARAMS, ControllerConfig
@@ -25,7 +25,7 @@ from wave_control.core.estimators import ESTIMATOR_PARAMS, EstimatorConfig, Posi
 from wave_control.core.metrics import step_metrics
 from wave_control.core.observer import OBSERVER_PARAMS, ObserverConfig, TorqueObserver
 from wave_control.core.params import alias_table
-from wave_control.core.pipeline import run_closed_loop, step_reference
+from wave_control.core.pipeline import run_closed_loop, run_closed_loop_ensemble, step_reference
 from wave_control.core.rig import Rig, RIG_PARAMS, RigConfig
 
 PAPER_GAINS = (2.0, 1.0)
@@ -125,6 +125,34 @@ def step_response(model: ChainModel, kp: float, kd: float, spec: TuneSpec, *,
                         mass=f'mass_{target}')
 
 
+def step_responses(model: ChainModel, gains: list[tuple[float, float]], spec: TuneSpec,
+                   ) -> list[dict[str, Any]]:
+    """
+    :func:`step_response`'s prediction for many ``(k_p, k_d)`` at once, as one ensemble.
+
+    Each member equals its own :func:`step_response` run (the ensemble's guarantee); the grid
+    of :func:`tune` costs one run of M members instead of M runs.
+    """
+    target = model.n
+    configs = [_configs(model, kp, kd, target) for kp, kd in gains]
+    rig = configs[0][0]
+    count = round(spec.duration_s * rig.rate_hz)
+    step_s = 0.5
+    reference = step_reference([(step_s, spec.step_m)])
+    row = np.array([reference(k * rig.period_ns * 1e-9) for k in range(count)])
+    closed = run_closed_loop_ensemble(
+        Rig.ensemble([c[0] for c in configs]), count,
+        observer=TorqueObserver.ensemble([c[1] for c in configs]),
+        estimator=PositionEstimator.ensemble([c[2] for c in configs]),
+        controller=Controller.ensemble([c[3] for c in configs]),
+        reference_m=np.tile(row, (len(gains), 1)),
+        encoder_feedback=np.ones(len(gains), dtype=bool))
+    return [step_metrics(closed.time_s, closed.mass_positions_m[m, :, target - 1],
+                         step_time_s=step_s, initial_m=0.0, final_m=spec.step_m,
+                         mass=f'mass_{target}')
+            for m in range(len(gains))]
+
+
 def _cost(metrics: dict[str, Any], spec: TuneSpec) -> float:
     if not metrics.get('stable') or metrics.get('overshoot_percent') is None:
         return 1e3
@@ -149,26 +177,35 @@ class Tuning:
 
 
 def tune(model: ChainModel, spec: TuneSpec | None = None, *, grid: int = 6,
-         iterations: int = 40) -> Tuning:
-    """PID gains (collocated) and wave impedance for ``model`` (see the module docstring)."""
+         refinements: int = 3, points: int = 5) -> Tuning:
+    """
+    PID gains (collocated) and wave impedance for ``model`` (see the module docstring).
+
+    A ``grid`` × ``grid`` log grid of ``k_p`` (0.5-40 A/m) and ``k_d`` (0.2-20 A s/m) and the
+    paper's gains, then ``refinements`` finer ``points`` × ``points`` grids around the best so
+    far (each half the previous extent); every grid is one ensemble run of the model.
+    """
     spec = spec or TuneSpec()
     cache: dict[tuple[float, float], float] = {}
 
-    def cost(log_gains: np.ndarray) -> float:
-        key = (round(float(log_gains[0]), 4), round(float(log_gains[1]), 4))
-        if key not in cache:
-            cache[key] = _cost(step_response(model, *np.exp(key), spec), spec)
-        return cache[key]
+    def best_of(log_gains: list[tuple[float, float]]) -> tuple[float, float]:
+        keys = [(round(float(p), 4), round(float(d), 4)) for p, d in log_gains]
+        new = [key for key in dict.fromkeys(keys) if key not in cache]
+        if new:
+            gains = [(float(np.exp(p)), float(np.exp(d))) for p, d in new]
+            for key, metrics in zip(new, step_responses(model, gains, spec), strict=True):
+                cache[key] = _cost(metrics, spec)
+        return min(keys, key=lambda key: (cache[key], key))
 
-    candidates = [(p, d) for p in np.linspace(np.log(0.5), np.log(40.0), grid)
-                  for d in np.linspace(np.log(0.2), np.log(20.0), grid)]
-    candidates.append(tuple(np.log(PAPER_GAINS)))
-    best = min(candidates, key=lambda x: cost(np.asarray(x)))
-    result = scipy.optimize.minimize(cost, np.asarray(best), method='Nelder-Mead',
-                                     options={'maxfev': iterations, 'xatol': 1e-3,
-                                              'initial_simplex': np.asarray(best) + np.array(
-                                                  [[0, 0], [0.3, 0], [0, 0.3]])})
-    kp, kd = (float(v) for v in np.exp(result.x if result.fun <= cost(np.asarray(best))
-                                       else np.asarray(best)))
+    log_p = np.linspace(np.log(0.5), np.log(40.0), grid)
+    log_d = np.linspace(np.log(0.2), np.log(20.0), grid)
+    best = best_of([(p, d) for p in log_p for d in log_d] + [tuple(np.log(PAPER_GAINS))])
+    extent = np.array([log_p[1] - log_p[0], log_d[1] - log_d[0]])
+    offsets = np.linspace(-1.0, 1.0, points)
+    for _ in range(refinements):
+        best = best_of([(best[0] + a * extent[0], best[1] + b * extent[1])
+                        for a in offsets for b in offsets])
+        extent = extent / 2.0
+    kp, kd = (float(v) for v in np.exp(best))
     return Tuning(kp, kd, model.wave_impedance_n_s_m(), step_response(model, kp, kd, spec),
                   step_response(model, *PAPER_GAINS, spec), len(cache))

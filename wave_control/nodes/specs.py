@@ -51,8 +51,10 @@ DRIVER_PARAMS: tuple[ParamSpec, ...] = (
     ParamSpec(name='command_max_age_s', default=0.25, unit='s', low=0.0, high=3600.0,
               description='realtime: a command answering a sample older than this is '
                           'rejected (commands resent after a network outage); 0: any age'),
-    ParamSpec(name='lockstep_timeout_s', default=1.0, unit='s', low=0.0, low_exclusive=True,
-              high=3600.0, description='lockstep: wall time to wait for a command'),
+    ParamSpec(name='lockstep_timeout_s', default=10.0, unit='s', low=0.0, low_exclusive=True,
+              high=3600.0, description='lockstep: wall time to wait for a command, then a '
+                                       'missed command (zero torque; the run is no longer '
+                                       'exact)'),
     ParamSpec(name='start_min_subscribers', default=0, low=0, high=1000,
               description='matched motor/joint_states subscriptions (and, in lockstep, a '
                           'command publisher) before the first sample'),

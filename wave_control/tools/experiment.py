@@ -62,6 +62,9 @@ ERROR_LEVEL = 2
 CONTROL_NODES = ('torque_observer', 'position_estimator', 'controller', 'motor_driver')
 """The nodes ``composed`` runs in one process."""
 IDENTIFY_SERVICE = '/identifier/identify'
+# Start-up on a loaded 2-core machine took over 60 s once (a 40-minute suite run beside four
+# other jobs); a node that dies is seen at once (``alive``), so waiting longer costs nothing.
+UP_TIMEOUT_S = 180.0
 """The identifier node's ``~/identify`` (std_srvs/Trigger), which a ``reidentify`` phase calls."""
 
 
@@ -498,7 +501,7 @@ def run_experiment(config_path: Path | str, out_dir: Path | str, *, mode: str | 
               # realtime: a margin, the experiment stops the graph itself at the end
               'duration_s': config.duration_s + 5.0 if not lockstep else 0.0}
     realtime: dict[str, Any] | None = None
-    first_stamp = 0
+    first_stamp = missed = 0
 
     def alive() -> None:
         processes.check_alive()
@@ -518,15 +521,18 @@ def run_experiment(config_path: Path | str, out_dir: Path | str, *, mode: str | 
             for node in ('torque_observer', 'position_estimator', 'controller'):
                 processes.start(node, config.node_params(node))
             # Every node fully constructed (its first /diagnostics) before the driver starts.
-            if not conductor.spin_until(lambda: nodes <= conductor.ready, 60.0, alive):
-                raise ExperimentError('the nodes did not come up within 60 s (see logs/): '
+            if not conductor.spin_until(lambda: nodes <= conductor.ready, UP_TIMEOUT_S,
+                                        alive):
+                raise ExperimentError(f'the nodes did not come up within {UP_TIMEOUT_S:g} s '
+                                      '(see logs/): '
                                       f'missing {sorted(nodes - conductor.ready)}')
             # The lifecycle driver waits unconfigured; configured and activated below.
             processes.start('motor_driver', {**driver, 'autostart': False})
         else:
             if 'bag_recorder' in nodes and not conductor.spin_until(
-                    lambda: 'bag_recorder' in conductor.ready, 60.0, alive):
-                raise ExperimentError('the recorder did not come up within 60 s (see logs/)')
+                    lambda: 'bag_recorder' in conductor.ready, UP_TIMEOUT_S, alive):
+                raise ExperimentError(f'the recorder did not come up within {UP_TIMEOUT_S:g} s '
+                                      '(see logs/)')
             params = {node: config.node_params(node) for node in CONTROL_NODES}
             params['motor_driver'] = driver
             if recorder_kind == 'inprocess':
@@ -547,9 +553,10 @@ def run_experiment(config_path: Path | str, out_dir: Path | str, *, mode: str | 
                                       if conductor.ready & set(CONTROL_NODES) else set())
 
         if not conductor.spin_until(lambda: nodes <= up()
-                                    and _graph_matched(conductor, graph_kind), 60.0, alive):
-            raise ExperimentError('the graph did not come up and match within 60 s (see '
-                                  f'logs/): missing {sorted(nodes - up())}')
+                                    and _graph_matched(conductor, graph_kind), UP_TIMEOUT_S,
+                                    alive):
+            raise ExperimentError(f'the graph did not come up and match within {UP_TIMEOUT_S:g} '
+                                  f's (see logs/): missing {sorted(nodes - up())}')
         if silent := sorted((nodes & set(CONTROL_NODES)) - conductor.ready):
             print(f'wave-control experiment: warning: no /diagnostics from {silent} yet '
                   '(running on the control path)', file=sys.stderr)
@@ -597,6 +604,11 @@ def run_experiment(config_path: Path | str, out_dir: Path | str, *, mode: str | 
                                         for name in cpu_end} if span > 0 else {}
         conductor.spin_until(lambda: False, 0.5, alive)
         first_stamp = int(conductor.driver.get('first_stamp_ns', 0))
+        missed = int(conductor.driver.get('missed_commands', 0))
+        if lockstep and missed:
+            print(f'wave-control experiment: warning: the run is not exact: {missed} samples '
+                  'were advanced without a command after lockstep_timeout_s (the machine was '
+                  'too busy, or a node stalled; see logs/motor_driver.log)', file=sys.stderr)
     finally:
         codes = processes.stop()
         conductor.close()
@@ -615,7 +627,7 @@ def run_experiment(config_path: Path | str, out_dir: Path | str, *, mode: str | 
     metrics['experiment'] = {'name': config.name, 'mode': config.mode, 'graph': graph_kind,
                              'recorder': recorder_kind,
                              'wall_time_s': time.monotonic() - started,
-                             'exit_codes': codes}
+                             'missed_commands': missed, 'exit_codes': codes}
     if realtime is not None:
         metrics['realtime'] = realtime
     import json

@@ -30,6 +30,7 @@ for and applied, the longest non-zero torque held without a new command) and fro
 
 from __future__ import annotations
 
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import asdict, dataclass
 import json
 import math
@@ -55,7 +56,7 @@ from wave_control.io.topics import (
 from wave_control.io.yaml_params import ros_parameter_file
 from wave_control.nodes._joint_input import stamp_ns
 from wave_control.tools._ros import private_domain, ToolNode
-from wave_control.tools.experiment import executable, Graph
+from wave_control.tools.experiment import executable, Graph, UP_TIMEOUT_S
 
 TIMEOUT_PERIODS = 3
 
@@ -248,9 +249,10 @@ class FaultCampaign:
         self.graph.start('bag_recorder', self._recorder_params())
         for node in NODES[:3]:
             self.graph.start(node, self.params[node])
-        if not self.probe.spin_until(lambda: set(NODES) <= set(self.probe.seen), 60.0):
+        if not self.probe.spin_until(lambda: set(NODES) <= set(self.probe.seen), UP_TIMEOUT_S):
             missing = sorted(set(NODES) - set(self.probe.seen))
-            raise FaultCampaignError(f'nodes did not come up within 60 s: {missing}')
+            raise FaultCampaignError(
+                f'nodes did not come up within {UP_TIMEOUT_S:g} s: {missing}')
         self._start_driver()
 
     def _start_driver(self) -> None:
@@ -284,9 +286,9 @@ class FaultCampaign:
         return self.probe.window[0], self.probe.window[1]
 
     def _row(self, category: str, fault: str, ok: bool, detail: str, start_ns: int,
-             **extra: Any) -> FaultRow:
+             figures: tuple[float, int] | None = None, **extra: Any) -> FaultRow:
         dead = self.alive()
-        torque, held = self._driver_figures()
+        torque, held = figures or self._driver_figures()
         survived = ok and not dead and torque <= self.limit_n_m + 1e-12 \
             and held <= TIMEOUT_PERIODS
         if dead:
@@ -546,17 +548,24 @@ class FaultCampaign:
             ('controller', 'misspelt name', {'pid.kp': 1.0}, 'pid.kp'),
             ('bag_recorder', 'missing required value', {'output': ''}, 'output'),
         ]
-        for node, fault, values, name in cases:
-            start = self.probe.window_reset()
-            params = self.out / 'params' / f'bad_{node}.yaml'
+        start = self.probe.window_reset()
+        commands = []
+        for index, (node, _, values, _) in enumerate(cases):
+            params = self.out / 'params' / f'bad_{index:02d}_{node}.yaml'
             # Renamed, so that it never clashes with the running node of that name.
             params.write_text(yaml.safe_dump(ros_parameter_file(f'bad_{node}', values)))
-            code, output = _run([executable(node), '--ros-args', '-r', f'__node:=bad_{node}',
-                                 '--params-file', str(params)], self.env)
+            commands.append([executable(node), '--ros-args', '-r', f'__node:=bad_{node}',
+                             '--params-file', str(params)])
+        # Started together (each only reads its file and exits): the graph runs throughout,
+        # and one window of driver figures covers them all.
+        with ThreadPoolExecutor(max_workers=4) as pool:
+            results = list(pool.map(lambda command: _run(command, self.env), commands))
+        figures = self._driver_figures()
+        for (node, fault, _, name), (code, output) in zip(cases, results, strict=True):
             line = next((ln for ln in output.splitlines() if name in ln), output[-200:])
             ok = code == 2 and name in output
             self._row('bad configuration', f'{node}: {fault}', ok,
-                      f'exit {code}: {line.strip()[:160]}', start)
+                      f'exit {code}: {line.strip()[:160]}', start, figures)
         runtime = [
             ('motor_driver', 'drive.torque_limit_n_m', -1.0),
             ('torque_observer', 'g_dist_rad_s', 0.0),
@@ -645,7 +654,7 @@ class FaultCampaign:
         return report(self.rows, self.limit_n_m, codes)
 
 
-def _run(command: list[str], env: dict[str, str], timeout: float = 20.0) -> tuple[int, str]:
+def _run(command: list[str], env: dict[str, str], timeout: float = 60.0) -> tuple[int, str]:
     """Run a node that should refuse to start; (exit code, output); -9 if it kept running."""
     try:
         run = subprocess.run(command, env=env, capture_output=True, text=True, timeout=timeout)

@@ -302,6 +302,8 @@ class _LinkFaults:
 
     def start(self) -> None:
         """Start the recorder, the workstation's nodes, then the driver; wait for commands."""
+        from wave_control.tools.experiment import UP_TIMEOUT_S
+
         if self.bag.exists():
             shutil.rmtree(self.bag)
         self.graph.start('bag_recorder', {'output': str(self.bag), 'rate_hz': self.rate_hz,
@@ -309,9 +311,9 @@ class _LinkFaults:
         for node in WORKSTATION_NODES:
             self.graph.start(node, self.params[node])
         wanted = {*WORKSTATION_NODES, 'bag_recorder'}
-        if not self.probe.spin_until(lambda: wanted <= set(self.probe.seen), 60.0):
-            raise HostsError('nodes did not come up across the link within 60 s: '
-                             f'{sorted(wanted - set(self.probe.seen))}')
+        if not self.probe.spin_until(lambda: wanted <= set(self.probe.seen), UP_TIMEOUT_S):
+            raise HostsError(f'nodes did not come up across the link within {UP_TIMEOUT_S:g} '
+                             f's: {sorted(wanted - set(self.probe.seen))}')
         self.graph.start('motor_driver', self.params['motor_driver'])
         if not self.commands_flow(30.0):
             raise HostsError('commands did not reach the driver across the link within 30 s')

@@ -47,8 +47,9 @@ def tune_file(chain: Path | str, out: Path | str, spec_text: str | None = None,
     out_path.parent.mkdir(parents=True, exist_ok=True)
     out_path.write_text(header + yaml.safe_dump(
         controller_parameters(result, list(model.masses_kg)), sort_keys=False), encoding='utf-8')
-    summary = {'tune': {'method': 'optimisation over simulated steps of the model '
-                                  '(grid + Nelder-Mead), collocated PID',
+    summary = {'tune': {'method': 'optimisation over simulated steps of the model (a log '
+                                  'grid, then 3 finer grids, each one ensemble run), '
+                                  'collocated PID',
                         'spec': {'overshoot_percent': spec.overshoot_percent,
                                  'settling': spec.settling, 'step_m': spec.step_m},
                         'pid': {'p': result.kp_a_m, 'i': 0.0, 'd': result.kd_a_s_m},
