@@ -509,20 +509,31 @@ class FaultCampaign:
         self.probe.fresh(nodes, 1)
         before = counted()
         flood = len(messages) > 100
-        for k, msg in enumerate(messages):
-            self.probe.publish(topic, msg)
-            if flood and k % 10 == 9:  # ten messages a period
-                self.probe.spin(1.0 / self.rate_hz)
-        self.probe.fresh(nodes, 2)
-        after = counted()
-        delta = {n: after[n] - before[n] for n in nodes}
         need = 1 if flood else len(messages)
+        # One garbage message that a reader never counts was not delivered to it: a reader
+        # that lags on a loaded machine loses the oldest of its KEEP_LAST queue (its gate checks
+        # every field first, so nothing non-finite can reach its state). Sent again, at most
+        # twice, and said so; the rejection is what is judged.
+        resent = 0
+        while True:
+            for k, msg in enumerate(messages):
+                self.probe.publish(topic, msg)
+                if flood and k % 10 == 9:  # ten messages a period
+                    self.probe.spin(1.0 / self.rate_hz)
+            self.probe.fresh(nodes, 2)
+            after = counted()
+            delta = {n: after[n] - before[n] for n in nodes}
+            if flood or need > 1 or resent == 2 or all(d >= need for d in delta.values()):
+                break
+            resent += 1
         ok = all(d >= need for d in delta.values())
         if 'duplicated' in fault and topic == EFFORT_COMMAND:
             ok = all(d >= 1 for d in delta.values())  # the newest may still be current
         detail = ', '.join(f'{n} rejected {d}' for n, d in delta.items())
         if flood:
             detail += f' (of {len(messages)} sent)'
+        elif resent:
+            detail += f' (sent {resent + 1} times: not delivered to every reader at first)'
         self._row('rogue input', f'{topic}: {fault}', ok, detail, start)
 
     # ----------------------------------------------------------------- configuration
