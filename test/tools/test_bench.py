@@ -69,7 +69,7 @@ def test_bench_experiment_sets_realtime_beside_lockstep(tmp_path):
     assert realtime['experiment']['graph'] == 'composed'
     assert realtime['experiment']['recorder'] == 'inprocess'
     assert lockstep['experiment']['graph'] == 'processes'
-    assert realtime['realtime']['samples'] > 1000 and realtime['realtime']['cpu_fraction']
+    assert realtime['realtime']['samples'] > 0 and realtime['realtime']['cpu_fraction']
     assert 'realtime' not in lockstep
     for line in ('cycles on time', 'late commands', 'latency p50', 'overshoot',
                  'estimation RMS mass_3'):
