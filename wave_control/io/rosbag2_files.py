@@ -10,22 +10,77 @@ at a split, and lists every file in one ``metadata.yaml`` (``relative_file_paths
 ``_<n>`` files. :class:`Rosbag2Writer` keeps rosbags' storage plugins, connections and metadata
 format, and adds that naming and :meth:`Rosbag2Writer.split`. Every file is self-contained
 (schemas and channels are repeated), as with rosbag2.
+
+Memory: an mcap file's summary lists every chunk (one ChunkIndex record each), and rosbags'
+``McapWriter`` keeps those records in a list until it closes the file. A recorder that closes a
+chunk every flush period (0.1 s: 10 a second) would grow by ~0.5 MB a minute;
+:class:`Rosbag2Writer` hands the storage a :class:`SpilledRecords` instead, which keeps them in
+an unnamed temporary file in the bag folder (gone with the process, whatever its end) and reads
+them back for the summary at close: the writer's memory does not grow with the file's length.
 """
 
 from __future__ import annotations
 
-from io import StringIO
+from collections.abc import Iterator
+from io import BytesIO, StringIO
 from pathlib import Path
 import re
+import struct
+import tempfile
 from typing import Any
 
 from rosbags.interfaces import Connection, ConnectionExtRosbag2, Qos
 from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin, Writer
 from rosbags.rosbag2.errors import WriterError
 from rosbags.rosbag2.metadata import dump_qos_v9
+from rosbags.rosbag2.storage_mcap import McapWriter
 from ruamel.yaml import YAML
 
 EXTENSIONS = {StoragePlugin.MCAP: '.mcap', StoragePlugin.SQLITE3: '.db3'}
+_LENGTH = struct.Struct('<I')
+
+
+class SpilledRecords:
+    """
+    A list of records (``BytesIO``) kept on disk: append, count, iterate in order; no indexing.
+
+    Stands in for ``McapWriter.chunks`` (the ChunkIndex records of the file's summary), which
+    rosbags only appends to, counts and iterates once at close. The records go to an unnamed
+    temporary file in ``folder`` (``O_TMPFILE``: no name, removed when closed or when the
+    process dies), each as a u32 length and its bytes.
+    """
+
+    def __init__(self, folder: Path) -> None:
+        self._file = tempfile.TemporaryFile(dir=folder)  # noqa: SIM115 - closed by close()
+        self._count = 0
+
+    def append(self, record: BytesIO) -> None:
+        """Add one record (the bytes written to it so far)."""
+        data = record.getvalue()
+        self._file.write(_LENGTH.pack(len(data)) + data)
+        self._count += 1
+
+    def __len__(self) -> int:
+        """Return the number of records."""
+        return self._count
+
+    def __iter__(self) -> Iterator[BytesIO]:
+        """Yield every record in order, each a ``BytesIO`` positioned at its end."""
+        stream = self._file
+        stream.flush()
+        stream.seek(0)
+        try:
+            for _ in range(self._count):
+                (length,) = _LENGTH.unpack(stream.read(_LENGTH.size))
+                record = BytesIO()
+                record.write(stream.read(length))
+                yield record
+        finally:
+            stream.seek(0, 2)
+
+    def close(self) -> None:
+        """Drop the records (the temporary file)."""
+        self._file.close()
 
 
 class _FileIn:
@@ -68,8 +123,16 @@ class Rosbag2Writer(Writer):
     """rosbags' writer with rosbag2's file names and splits (metadata version 9)."""
 
     def __init__(self, path: Path | str, *,
-                 storage_plugin: StoragePlugin = StoragePlugin.MCAP) -> None:
+                 storage_plugin: StoragePlugin = StoragePlugin.MCAP,
+                 spill_chunk_index: bool = True) -> None:
+        """
+        Prepare the bag ``path`` (a folder, created by :meth:`open`).
+
+        ``spill_chunk_index``: keep an mcap file's chunk index on disk until its close
+        (:class:`SpilledRecords`); False keeps it in memory, as rosbags does (for comparison).
+        """
         super().__init__(path, version=9, storage_plugin=storage_plugin)
+        self.spill_chunk_index = spill_chunk_index
         self.closed_files: list[dict[str, Any]] = []
         self._qos_text: dict[int, str] = {}
         self._file_start = 2**63 - 1
@@ -98,8 +161,12 @@ class Rosbag2Writer(Writer):
 
     def _new_storage(self) -> Any:
         stem = self.file_path.stem
-        return self.STORAGE_PLUGINS[self.storage_plugin](_FileIn(self.path, stem),
-                                                         self.compression_mode)
+        storage = self.STORAGE_PLUGINS[self.storage_plugin](_FileIn(self.path, stem),
+                                                            self.compression_mode)
+        if self.spill_chunk_index and isinstance(storage, McapWriter) and \
+                isinstance(storage.chunks, list) and not storage.chunks:
+            storage.chunks = SpilledRecords(self.path)
+        return storage
 
     def add_connection(self, topic: str, msgtype: str, *,
                        offered_qos_profiles: list[Qos] | tuple[Qos, ...] = (),
@@ -141,7 +208,12 @@ class Rosbag2Writer(Writer):
         }
         self.closed_files.append(entry)
         info = self.metadata()['rosbag2_bagfile_information']
-        self.storage.close(self.version, _yaml_text(info).strip())
+        storage = self.storage
+        try:
+            storage.close(self.version, _yaml_text(info).strip())
+        finally:
+            if isinstance(getattr(storage, 'chunks', None), SpilledRecords):
+                storage.chunks.close()
         self.storage = None
         self._file_start, self._file_end, self._file_count = 2**63 - 1, 0, 0
 
