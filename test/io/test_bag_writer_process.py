@@ -12,6 +12,7 @@ import sys
 import time
 
 import pytest
+import yaml
 
 from wave_control.io.bag import joint_state, read_bag, read_custom_data, TYPESTORE
 from wave_control.io.bag_writer_process import (
@@ -57,6 +58,30 @@ def test_batches_become_the_bag_with_counts_gaps_and_metadata(tmp_path):
     assert json.loads(custom['wave_control.messages']) == {MOTOR: len(stamps)}
     assert json.loads(custom['wave_control.gaps']) == {MOTOR: 1}
     assert custom['wave_control.writer'] == 'composed --record'
+
+
+@pytest.mark.parametrize('split', [{'split_duration_s': 0.1}, {'split_size_mb': 0.002}])
+def test_a_split_bag_is_one_bag_with_every_sample(tmp_path, split):
+    """split_duration_s (receive time) or split_size_mb: bag_0, bag_1, ... read as one bag."""
+    client = WriterClient(_config(tmp_path / 'bag', **split))
+    stamps = [k for k in range(350) if k != 100]  # one sample missing: one gap
+    for start in range(0, len(stamps), 10):  # receive time 1 ms a sample, as the stamps
+        client.send([(0, _sample(k), k * 1_000_000) for k in stamps[start:start + 10]])
+    status = client.close()
+    assert status['closed'] and not status['error']
+    files = sorted((tmp_path / 'bag').glob('*.mcap'))
+    info = yaml.safe_load((tmp_path / 'bag' / 'metadata.yaml').read_text())
+    info = info['rosbag2_bagfile_information']
+    assert info['relative_file_paths'] == [f'bag_{n}.mcap' for n in range(len(files))]
+    assert len(files) >= 3
+    assert sum(f['message_count'] for f in info['files']) == info['message_count'] == len(stamps)
+    if 'split_duration_s' in split:  # the message at 0.1 s ends a file
+        assert [f['message_count'] for f in info['files']] == [101, 101, 101, 46]
+    motor = read_bag(tmp_path / 'bag')[MOTOR]
+    assert list(motor.stamp_ns) == [k * 1_000_000 for k in stamps]
+    custom = read_custom_data(tmp_path / 'bag')
+    assert json.loads(custom['wave_control.messages']) == {MOTOR: len(stamps)}
+    assert json.loads(custom['wave_control.gaps']) == {MOTOR: 1}
 
 
 def test_a_full_pipe_keeps_the_batches_and_counts_them(tmp_path):

@@ -5,7 +5,9 @@
 from __future__ import annotations
 
 from pathlib import Path
+import tracemalloc
 
+from mcap.reader import make_reader
 import pytest
 from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability
 from rosbags.interfaces import QosTime as T
@@ -151,3 +153,46 @@ def test_a_killed_split_bag_is_recovered_whole_in_file_order(tmp_path, storage):
     assert list(series.log_time_ns) == [k * 1_000_000 for k in range(1200)]
     with Reader(Path(result['bag'])) as reader:
         assert reader.connections[0].ext.offered_qos_profiles == [BEST_EFFORT]
+
+
+def _retained_by_chunks(writer: Rosbag2Writer, start: int, count: int) -> int:
+    """Write one message a chunk for ``count`` chunks; return the bytes they leave in memory."""
+    motor = writer.connections[0]
+    data = [_raw(k) for k in range(start, start + count)]
+    tracemalloc.start()
+    try:
+        before = tracemalloc.get_traced_memory()[0]
+        for k, raw in enumerate(data, start):
+            writer.write(motor, k * 1_000_000, raw)
+            writer.storage.close_chunk()  # what a flush does every flush period
+        return tracemalloc.get_traced_memory()[0] - before
+    finally:
+        tracemalloc.stop()
+
+
+@pytest.mark.parametrize('spill', [True, False])
+def test_the_chunk_index_does_not_grow_the_writer_with_the_file(tmp_path, spill):
+    bag = tmp_path / 'bag'
+    writer = Rosbag2Writer(bag, spill_chunk_index=spill)
+    writer.open()
+    writer.add_connection('/motor/joint_states', 'sensor_msgs/msg/JointState',
+                          typestore=TYPESTORE)
+    _retained_by_chunks(writer, 0, 100)  # warm-up: the first allocations of every kind
+    retained = _retained_by_chunks(writer, 100, 2000)
+    writer.split()
+    _retained_by_chunks(writer, 2100, 50)
+    writer.close()
+    if spill:
+        assert retained < 20_000  # bytes, for 2000 chunks
+    else:  # rosbags' list: a ChunkIndex record (~240 B) a chunk
+        assert retained > 200 * 2000
+    assert sorted(p.name for p in bag.iterdir()) == ['bag_0.mcap', 'bag_1.mcap', 'metadata.yaml']
+    assert [t for _, t, _ in _messages(bag)] == [k * 1_000_000 for k in range(2150)]
+    assert [f['message_count'] for f in _metadata(bag)['files']] == [2100, 50]
+    for name, chunks in (('bag_0.mcap', 2100), ('bag_1.mcap', 50)):  # a complete summary
+        with open(bag / name, 'rb') as stream:
+            summary = make_reader(stream).get_summary()
+        assert len(summary.chunk_indexes) == summary.statistics.chunk_count == chunks
+    with open(bag / 'bag_0.mcap', 'rb') as stream:
+        starts = [c.message_start_time for c in make_reader(stream).get_summary().chunk_indexes]
+    assert starts == [k * 1_000_000 for k in range(2100)]

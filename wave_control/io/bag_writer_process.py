@@ -9,7 +9,9 @@ frames what it recorded (topic, CDR bytes, receive time) and hands one batch at 
 pipe with a non-blocking write (:class:`WriterClient`); ``python -m
 wave_control.io.bag_writer_process`` (:func:`main`, no rclpy) reads the batches and writes
 the bag with :class:`~wave_control.io.recording.SafeBagWriter`: it cuts the alignment padding
-off JointState messages, counts stamp gaps, flushes every ``flush_period_s`` and closes the
+off JointState messages, counts stamp gaps, flushes every ``flush_period_s``, splits the bag
+(``<bag>_1.mcap``, ... of the same bag) after ``split_size_mb`` or ``split_duration_s`` of
+receive time as ``bag_recorder`` does, and closes the
 bag with the counts and gaps in its custom metadata when the pipe ends — at a clean stop of
 its parent as after a SIGKILL of it (end of file either way), so a killed ``composed`` loses
 at most what it had not yet handed over (about one batch). SIGINT and SIGTERM are ignored:
@@ -118,6 +120,9 @@ class BagWriter:
         self.gaps = {t['name']: 0 for t in self.topics}
         self._last_stamp: dict[int, int] = {}
         self.error = ''
+        self.split_bytes = float(config.get('split_size_mb', 0.0)) * 2**20
+        self.split_ns = float(config.get('split_duration_s', 0.0)) * 1e9
+        self._file_start_ns: int | None = None  # receive time of the file's first message
         for topic in self.topics:
             self.writer.add_topic(topic['name'], topic['type'])
 
@@ -139,6 +144,12 @@ class BagWriter:
                         self.gaps[topic['name']] += 1
                     self._last_stamp[index] = stamp
                 writer.write(topic['name'], raw, now)
+                if self._file_start_ns is None:
+                    self._file_start_ns = now
+                if (self.split_bytes and writer.bytes_written >= self.split_bytes) or (
+                        self.split_ns and now - self._file_start_ns >= self.split_ns):
+                    writer.split()
+                    self._file_start_ns = None
         except Exception as exc:  # OSError, RecordingError, a bad record
             self.error = f'writing {writer.path} failed: {exc}'
 

@@ -13,8 +13,9 @@ a timer every :data:`SEND_PERIOD_S`, the list goes as one batch down a pipe to t
 process (:mod:`~wave_control.io.bag_writer_process`) with a non-blocking write: the loop never
 waits for the writer or the disk, and the writer's pure-Python mcap code runs under its own
 interpreter lock. The writer cuts the JointState padding, counts stamp gaps, flushes every
-``flush_period_s`` and closes the bag with the same custom metadata as ``bag_recorder``; when
-the pipe ends — this process closed it, or died — it closes the bag. Topics no node of this
+``flush_period_s``, splits the bag by ``split_size_mb``/``split_duration_s`` (``<bag>_1.mcap``,
+... of the same bag) and closes it with the same custom metadata as ``bag_recorder``; when the
+pipe ends — this process closed it, or died — it closes the bag. Topics no node of this
 process publishes (``controller/reference``, from the experiment) come in over DDS as raw
 messages into the same list.
 
@@ -61,10 +62,9 @@ class InProcessRecorderNode(BusNode):
         self.values = declare(self, NODE_SPECS['bag_recorder'])
         if not self.values['output']:
             raise RecordingError("parameter 'output' is required: the bag folder to create")
-        if self.values['split_size_mb'] or self.values['split_duration_s'] or \
-                self.values['topic_regex']:
-            raise RecordingError('the in-process recorder does not split bags or follow '
-                                 'topic_regex: use the bag_recorder node')
+        if self.values['topic_regex']:
+            raise RecordingError('the in-process recorder does not follow topic_regex: use the '
+                                 'bag_recorder node')
         self.done = False
         self._recording = False  # until the writer runs; again False once it is gone
         self._batch: list[tuple[int, bytes, int]] = []
@@ -95,6 +95,8 @@ class InProcessRecorderNode(BusNode):
                 'output': self.values['output'], 'storage': self.values['storage'],
                 'compression': self.values['compression'],
                 'flush_period_s': self.values['flush_period_s'],
+                'split_size_mb': self.values['split_size_mb'],
+                'split_duration_s': self.values['split_duration_s'],
                 'gap_ns': 1.5e9 / self.values['rate_hz'], 'topics': topics,
                 'metadata': {'wave_control.writer': 'composed --record'}})
         except (OSError, RuntimeError, TimeoutError) as exc:
