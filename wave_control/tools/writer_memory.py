@@ -91,8 +91,10 @@ def run(seconds: float, *, out: Path, storage: str = 'mcap', flush_period_s: flo
         header=joint_state(0, [], [], [], []).header, status=[]))
     bag = BagWriter({'output': str(out), 'storage': storage, 'compression': 'none',
                      'flush_period_s': 1e9, 'gap_ns': 1.5e6, 'topics': topics})
-    if in_memory_index and storage == 'mcap':
-        bag.writer._writer.storage.chunks = []
+    mcap = bag.writer._writer.storage
+    if in_memory_index and storage == 'mcap':  # back to rosbags' list
+        mcap.chunks.close()
+        mcap.chunks = []
     ticks_per_flush = max(1, round(flush_period_s * 1000))
     ticks_per_report = max(ticks_per_flush, round(report_s * 1000))
     rows, messages, chunks = [], 0, 0
