@@ -1,6 +1,6 @@
 # Copyright 2026 wave_control maintainers
 # SPDX-License-Identifier: Apache-2.0
-"""The in-process recorder on its own, no graph: receive times from the node's clock."""
+"""The in-process recorder on its own, no graph: receive times from the node's clock, splits."""
 
 from __future__ import annotations
 
@@ -13,6 +13,7 @@ from rclpy.time import Time
 from sensor_msgs.msg import JointState
 
 from wave_control.io.bag import read_bag
+from wave_control.io.recording import RecordingError
 from wave_control.nodes._inprocess_recorder import InProcessRecorderNode
 from wave_control.nodes._local_bus import BusNode, LocalBus
 
@@ -54,3 +55,28 @@ def test_receive_times_follow_the_nodes_clock(context, tmp_path, use_sim_time):
         assert set(log) == {sim_ns}
     else:
         assert log.min() >= before_ns
+
+
+def test_split_size_is_followed_and_topic_regex_refused(context, tmp_path):
+    bus = LocalBus(['motor/joint_states'])
+    source = BusNode('source', bus=bus, context=context)
+    publisher = source.create_publisher(JointState, 'motor/joint_states', 10)
+    with pytest.raises(RecordingError, match='topic_regex'):
+        InProcessRecorderNode(bus=bus, context=context, parameter_overrides=[
+            Parameter('output', value=str(tmp_path / 'refused')),
+            Parameter('topic_regex', value='.*')])
+    recorder = InProcessRecorderNode(bus=bus, context=context, parameter_overrides=[
+        Parameter('output', value=str(tmp_path / 'bag')),
+        Parameter('topics', value='motor/joint_states'),
+        Parameter('split_size_mb', value=0.0002)])  # 210 bytes: a few samples a file
+    try:
+        for k in range(20):
+            msg = JointState(name=['motor_joint'], position=[0.001 * k])
+            msg.header.stamp.nanosec = k * 1_000_000
+            publisher.publish(msg)
+        recorder.close()
+    finally:
+        recorder.destroy_node()
+        source.destroy_node()
+    assert len(list((tmp_path / 'bag').glob('bag_*.mcap'))) >= 3
+    assert list(read_bag(tmp_path / 'bag')[MOTOR].stamp_ns) == [k * 1_000_000 for k in range(20)]
