@@ -9,7 +9,14 @@ import pytest
 
 from wave_control.core.chain_model import NominalMotor
 from wave_control.core.identification import IdentificationError
-from wave_control.core.reidentify import fitted_chain, last_pulse, MotorRecord, reidentify
+from wave_control.core.reidentify import (
+    fitted_chain,
+    last_pulse,
+    MotorRecord,
+    plan_test,
+    reidentify,
+    replay_s,
+)
 from wave_control.io.scenario import scenario_from_mapping
 from wave_control.tools.simulate import run
 
@@ -83,3 +90,38 @@ def test_no_pulse_in_the_record_is_an_identification_error():
     stamps = np.arange(2000, dtype=np.int64) * 1_000_000
     with pytest.raises(IdentificationError):
         reidentify(stamps, np.zeros(2000), np.zeros(2000), n=3, nominal=NominalMotor())
+
+
+def test_a_run_time_test_is_timed_on_the_drivers_sample_grid():
+    """Where ~/identify holds, pulses and stops: the samples a lockstep pause is at."""
+    period = 1_000_000
+    origin = 5_000_000_123  # the driver's first stamp (realtime: its clock)
+    test = plan_test(origin_ns=origin, period_ns=period, pulse_after_s=1.0, duration_s=9.0,
+                     start_at_s=10.0)
+    assert (test.start_ns, test.end_ns) == (origin + 10_000_000_000, origin + 19_000_000_000)
+    assert test.pulse_start_s == 11.0  # the controller's clock starts at the first sample
+    assert test.samples == 9000 and test.last_ns == test.end_ns - period
+    assert replay_s(test) == 9.0
+    # off the grid: the first sample at or after it (the event's sample in the batch twin)
+    odd = plan_test(origin_ns=0, period_ns=period, pulse_after_s=0.3, duration_s=5.0,
+                    start_at_s=2.0000004)
+    assert (odd.start_ns, odd.end_ns) == (2_001_000_000, 7_001_000_000)
+    # "now": the sample after the last one received
+    now = plan_test(origin_ns=origin, period_ns=period, pulse_after_s=1.0, duration_s=8.0,
+                    last_stamp_ns=origin + 4_321_000_000)
+    assert now.start_ns == origin + 4_322_000_000 and now.pulse_start_s == 5.322
+    with pytest.raises(ValueError, match='before'):
+        plan_test(origin_ns=0, period_ns=period, pulse_after_s=8.0, duration_s=8.0,
+                  start_at_s=0.0)
+    with pytest.raises(ValueError, match='no motor sample'):
+        plan_test(origin_ns=0, period_ns=period, pulse_after_s=1.0, duration_s=8.0)
+
+
+def test_the_fit_uses_only_the_tests_samples():
+    """A pulse whose ring lies past the test's end (realtime: the driver went on) is not used."""
+    stamps = np.arange(3000, dtype=np.int64) * 1_000_000
+    effort = np.zeros(3000)
+    effort[700:780] = 0.25  # 0.22 s of ring before until_ns: under the 0.5 s a fit needs
+    with pytest.raises(IdentificationError):
+        reidentify(stamps, np.zeros(3000), effort, n=3, nominal=NominalMotor(),
+                   since_ns=0, until_ns=1_000_000_000)

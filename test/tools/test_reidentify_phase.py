@@ -3,11 +3,11 @@
 """
 The ``reidentify`` phase on a lockstep graph: the identifier node's ``~/identify``.
 
-An unannounced +1 kg on masses 2 and 3 (the rig has it, the model does not); the phase holds,
-pulses, lets the chain ring, calls ``/identifier/identify`` and hands the fitted chain to the
-estimator and the controller. The same file in the batch twin (``simulate``) gives the same
-pulse, the same chain (to 5e-3; usually bit-equal) and the same estimates afterwards (to
-0.05 mm).
+An unannounced +1 kg on masses 2 and 3 (the rig has it, the model does not); the phase calls
+``/identifier/identify``, which holds the controller, pulses, lets the chain ring, fits and
+hands the chain to the estimator and the controller. The identifier counts the test by the
+driver's stamps, so its record is the batch twin's (``simulate``): the same samples, the same
+pulse, the same chain bit for bit and the same estimates afterwards.
 """
 
 from __future__ import annotations
@@ -49,20 +49,27 @@ def test_reidentify_phase_fits_the_payload_and_reloads_the_model(tmp_path: Path)
     assert batch.returncode == 0, batch.stderr
     found = {name: json.loads((tmp_path / name / 'reidentified' / 'chain_1.json').read_text())
              for name in ('live', 'batch')}
-    assert found['live']['pulse_start_ns'] == found['batch']['pulse_start_ns'] == 301_000_000
-    # usually bit-equal; but the node's record has been seen to end a sample apart from the
-    # batch's at the call or to miss samples (filled on the grid), and the default window
-    # follows the modes of the whole ring: the same chain to 5e-3
-    for key in ('masses_kg', 'stiffness_n_m', 'damping_n_s_m'):
-        np.testing.assert_allclose(found['live'][key], found['batch'][key], rtol=5e-3)
+    for name in ('live', 'batch'):  # the test's samples, by the driver's stamps: all there
+        assert found[name]['pulse_start_ns'] == 301_000_000, name
+        assert (found[name]['test_start_ns'], found[name]['test_end_ns']) == (0, 5_000_000_000)
+        assert found[name]['test_samples'] == found[name]['samples'] == 5000, name
+        assert found[name]['gaps'] == 0, name
+    for key in ('masses_kg', 'stiffness_n_m', 'damping_n_s_m', 'window_s'):
+        assert found['live'][key] == found['batch'][key], key
     np.testing.assert_allclose(found['live']['masses_kg'], [0.5, 1.5, 1.5], rtol=0.02)
     np.testing.assert_allclose(found['live']['stiffness_n_m'], [200.0] * 3, rtol=0.02)
-    # the estimator runs on the new chain after the phase: the same estimates as the batch's
+    # the estimator re-ran the test on the new chain, then went on: the batch's estimates
     a, b = (read_bag(tmp_path / name / 'bag')['/estimator/joint_states']
             for name in ('live', 'batch'))
     np.testing.assert_array_equal(a.stamp_ns, b.stamp_ns)
     after = a.stamp_ns >= 5_000_000_000
-    assert np.max(np.abs(a.position[after] - b.position[after])) <= 5e-5
+    assert np.count_nonzero(after) == 500
+    assert np.max(np.abs(a.position[after] - b.position[after])) <= 1e-9
+    truth = read_bag(tmp_path / 'live' / 'bag')['/encoders/joint_states']
+    later = truth.stamp_ns >= 5_000_000_000
+    np.testing.assert_array_equal(truth.stamp_ns[later], a.stamp_ns[after])
+    # the ring estimated with 0.5 kg masses is re-estimated on the new chain: right at once
+    assert np.max(np.abs(a.position[after] - truth.position[later])) <= 0.2e-3
     # every node stopped with the experiment (the identifier too)
     assert 'identifier' in json.loads((tmp_path / 'live' / 'metrics.json').read_text())[
         'experiment']['exit_codes']

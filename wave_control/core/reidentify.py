@@ -12,11 +12,16 @@ from the ring after it: masses, stiffnesses and dampers from the motor alone, wi
 motor (``J_mn``, ``B_mn``, ``r``) as the only constants. The chain must be at rest before the
 pulse (the impulse test in ``hold`` gives that) and the record must hold the ring the fit uses
 (by default six periods of the slowest mode after the pulse).
+
+:func:`plan_test` times a run-time test on the driver's stamps (the node that runs it,
+``identifier``, and the batch twin place it on the same samples): the first sample of the test,
+the first one after it and the controller's ``pulse.start_s``.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+import math
 
 import numpy as np
 from numpy.typing import NDArray
@@ -40,7 +45,28 @@ IDENTIFIER_PARAMS: tuple[ParamSpec, ...] = (
               description='data after the pulse the fit uses (0 = six periods of the '
                           'slowest mode)'),
     ParamSpec(name='rate_hz', default=1000.0, unit='Hz', low=1.0, high=100000.0,
-              description='the motor sample rate (sizes the record)'),
+              description='the motor sample rate (sizes the record, times the test)'),
+    ParamSpec(name='start_at_s', default=-1.0, unit='s', low=-1.0, high=1.0e6, runtime=True,
+              description="where ~/identify's test starts, on the driver's clock from its "
+                          'first sample (-1 = at the next sample after the call)'),
+    ParamSpec(name='pulse_after_s', default=1.0, unit='s', low=0.0, high=600.0, runtime=True,
+              description='the pulse, after the test start (the chain settles under the '
+                          'hold loop before it)'),
+    ParamSpec(name='duration_s', default=8.0, unit='s', low=0.1, high=600.0, runtime=True,
+              description='the whole test: hold, pulse and ring (the samples fitted)'),
+    ParamSpec(name='hand_over', default=True, runtime=True,
+              description='set the new chain_file on the estimator and the controller '
+                          '(false: fit and write only)'),
+    ParamSpec(name='replay', default=True, runtime=True,
+              description="the estimator re-runs the test's samples on the new chain at the "
+                          'hand-over (its reload.replay_s); false: it keeps its state'),
+    ParamSpec(name='controller', default='controller', runtime=True,
+              description='the controller node (held for the test, handed the chain)'),
+    ParamSpec(name='estimator', default='position_estimator', runtime=True,
+              description='the estimator node (handed the chain)'),
+    ParamSpec(name='timeout_s', default=300.0, unit='s', low=1.0, high=3600.0, runtime=True,
+              description="a guard: ~/identify fails when the test's samples have not come "
+                          'within this wall time'),
 )
 """Parameters of the ``identifier`` node (``~/identify``)."""
 
@@ -57,11 +83,15 @@ class MotorRecord:
         self._next = 0
         self.count = 0
         self.last_stamp_ns: int | None = None
+        self.first_stamp_ns: int | None = None
+        """The run's first sample (kept when older ones roll out; a new run resets it)."""
 
     def append(self, stamp_ns: int, position_rad: float, effort_n_m: float) -> None:
         """Add one sample; a stamp that goes backwards (a restarted clock) clears the record."""
         if self.last_stamp_ns is not None and stamp_ns <= self.last_stamp_ns:
             self.clear()
+        if self.first_stamp_ns is None:
+            self.first_stamp_ns = stamp_ns
         i = self._next
         self._stamp[i] = stamp_ns
         self._data[i, 0] = position_rad
@@ -75,11 +105,67 @@ class MotorRecord:
         self._next = 0
         self.count = 0
         self.last_stamp_ns = None
+        self.first_stamp_ns = None
 
     def arrays(self) -> tuple[NDArray[np.int64], Array, Array]:
         """Return (stamps [ns], θ [rad], effort [N m]) in time order, copies."""
         order = (np.arange(self.count) + (self._next - self.count)) % self.capacity
         return self._stamp[order].copy(), self._data[order, 0].copy(), self._data[order, 1].copy()
+
+
+@dataclass(frozen=True)
+class ImpulseTest:
+    """A run-time impulse test on the driver's stamps [ns]: ``start_ns`` ≤ stamp < ``end_ns``."""
+
+    start_ns: int
+    end_ns: int
+    pulse_start_s: float
+    """The controller's ``pulse.start_s``: from the run's first sample [s]."""
+    period_ns: int
+
+    @property
+    def last_ns(self) -> int:
+        """The stamp of the test's last sample (the one the fit waits for)."""
+        return self.end_ns - self.period_ns
+
+    @property
+    def samples(self) -> int:
+        """How many samples the test has."""
+        return (self.end_ns - self.start_ns) // self.period_ns
+
+
+def replay_s(test: ImpulseTest) -> float:
+    """Return the estimator's ``reload.replay_s`` at a hand-over: the test's samples [s]."""
+    return test.samples * test.period_ns / 1e9
+
+
+def on_grid(time_s: float, period_ns: int) -> int:
+    """Return the first sample time [ns from the first sample] at or after ``time_s``."""
+    return math.ceil(time_s * 1e9 / period_ns - 1e-9) * period_ns
+
+
+def plan_test(*, origin_ns: int, period_ns: int, pulse_after_s: float, duration_s: float,
+              start_at_s: float | None = None, last_stamp_ns: int | None = None) -> ImpulseTest:
+    """
+    Time a run-time impulse test on the sample grid of the run that began at ``origin_ns``.
+
+    ``start_at_s`` (from the first sample [s]) is where it starts; None: at the sample after
+    ``last_stamp_ns``. Every time is the first sample at or after it (where the lockstep
+    driver pauses and the batch twin applies an event), so both run the same test.
+    """
+    if pulse_after_s >= duration_s:
+        raise ValueError(f'the pulse ({pulse_after_s:g} s after the start) must be before the '
+                         f"test's end ({duration_s:g} s)")
+    if start_at_s is None:
+        if last_stamp_ns is None:
+            raise ValueError('no motor sample yet: nothing to start the test after')
+        start = last_stamp_ns - origin_ns + period_ns
+    else:
+        start = on_grid(start_at_s, period_ns)
+    end = on_grid(start / 1e9 + duration_s, period_ns)
+    pulse = start / 1e9 + pulse_after_s
+    return ImpulseTest(start_ns=origin_ns + start, end_ns=origin_ns + end, pulse_start_s=pulse,
+                       period_ns=period_ns)
 
 
 @dataclass(frozen=True)
@@ -117,20 +203,24 @@ def last_pulse(effort_n_m: Array) -> tuple[int, int]:
 
 def reidentify(stamps_ns: NDArray[np.int64], position_rad: Array, effort_n_m: Array, *, n: int,
                nominal: NominalMotor, window_s: float | None = None,
-               since_ns: int | None = None) -> Reidentification:
+               since_ns: int | None = None, until_ns: int | None = None) -> Reidentification:
     """
     Fit the chain to the last impulse test of a motor record.
 
-    ``since_ns``: only the samples stamped at or after it are searched and used (the start
-    of the hold phase, when known). A pulse must leave at least 0.5 s of ring; lost samples
-    are filled (θ linearly, the effort held). Raises :class:`IdentificationError` when there
-    is no pulse, or too little ring after it.
+    ``since_ns``, ``until_ns``: only the samples stamped at or after the first and before the
+    second are searched and used (the test, when known). A pulse must leave at least 0.5 s
+    of ring; lost samples are filled (θ linearly, the effort held). Raises
+    :class:`IdentificationError` when there is no pulse, or too little ring after it.
     """
     stamps = np.asarray(stamps_ns, dtype=np.int64)
     theta = np.asarray(position_rad, dtype=float)
     effort = np.asarray(effort_n_m, dtype=float)
-    if since_ns is not None:
-        keep = stamps >= since_ns
+    if since_ns is not None or until_ns is not None:
+        keep = np.ones(len(stamps), dtype=bool)
+        if since_ns is not None:
+            keep &= stamps >= since_ns
+        if until_ns is not None:
+            keep &= stamps < until_ns
         stamps, theta, effort = stamps[keep], theta[keep], effort[keep]
     if len(stamps) < 100:
         raise IdentificationError(f'only {len(stamps)} motor samples recorded')

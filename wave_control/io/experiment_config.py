@@ -23,9 +23,10 @@ An experiment YAML looks like::
           mode: pid                           # the controller's mode in this phase
           reference: [[0.5, 0.05]]            # (time from the phase start [s], x_ref [m])
           load_change: {at_s: 4.0, rig_loads_kg: [0, 1, 1], estimator_masses_kg: [0.5, 1.5, 1.5]}
-      - reidentify: {duration_s: 8.0, pulse_at_s: 1.0}  # hold where it is, pulse, ring; the
-                                            # chain fitted from the motor alone (identifier's
-                                            # ~/identify), estimator and controller reloaded
+      - reidentify: {duration_s: 8.0, pulse_at_s: 1.0}  # the identifier's ~/identify: hold
+                                            # where it is, pulse, ring, the chain fitted from
+                                            # the motor alone, estimator and controller
+                                            # reloaded, the controller's mode given back
 
 Every time is turned into an absolute schedule of :class:`Event` on the simulated clock, which
 the ROS graph (``experiment``) and the batch tool (``simulate``) both follow.
@@ -195,7 +196,9 @@ def experiment_from_mapping(document: Mapping[str, Any], source: Path | None = N
             if clock == 0.0:  # the graph starts with it (events at 0 are the start values)
                 params['controller']['pulse.start_s'] = p['pulse_at_s']
             events.append(Event(clock, 'reidentify_start', {
-                'phase_start_s': clock, 'pulse_start_s': clock + p['pulse_at_s']}))
+                'phase_start_s': clock, 'pulse_start_s': clock + p['pulse_at_s'],
+                'pulse_after_s': p['pulse_at_s'], 'duration_s': p['duration_s'],
+                'window_s': p['window_s']}))
             clock += p['duration_s']
             events.append(Event(clock, 'reidentify', {
                 'phase_start_s': clock - p['duration_s'], 'window_s': p['window_s']}))

@@ -95,6 +95,7 @@ class PositionEstimatorNode(BusNode):
         values, config, source = changed_config(
             self, values=self._values, changes=changes, names=_ESTIMATOR_NAMES, source=self._chain,
             config=self.estimator.config, derive=estimator_derived)
+        replay_s = changes.get('reload.replay_s', 0.0)  # this call's new model only
         mismatch = self._mismatch
         if any(name.startswith('mismatch.') for name in changes):
             mismatch = MismatchConfig.from_params(
@@ -104,7 +105,7 @@ class PositionEstimatorNode(BusNode):
         def apply() -> None:
             if 'max_gap_s' in changes:
                 self._motor_in.max_gap_s = self._observer_in.max_gap_s = changes['max_gap_s']
-            self.estimator.reconfigure(config)
+            self.estimator.reconfigure(config, replay_s=replay_s)
             if mismatch is not self._mismatch:
                 self._mismatch = mismatch
                 self.estimator.kalman.monitor_innovations(mismatch)

@@ -80,7 +80,13 @@ OBSERVER_NODE_PARAMS: tuple[ParamSpec, ...] = (
     DIAGNOSTICS_PERIOD_SPEC,
 )
 
-ESTIMATOR_NODE_PARAMS: tuple[ParamSpec, ...] = PAIRING_PARAMS
+ESTIMATOR_NODE_PARAMS: tuple[ParamSpec, ...] = (
+    *PAIRING_PARAMS,
+    ParamSpec(name='reload.replay_s', default=0.0, unit='s', low=0.0, high=30.0, runtime=True,
+              description='set with a new model (chain_file) in the same call: the Kalman '
+                          'filter re-runs the last this-many seconds of samples on it (the '
+                          'samples a re-identification fitted it to); 0 = keep the state'),
+)
 
 REFERENCE_SPEC = ParamSpec(
     name='reference_m', default=0.0, unit='m', low=-100.0, high=100.0, runtime=True,

@@ -84,6 +84,24 @@ class ToolNode:
             return None
         return [(result.successful, result.reason) for result in future.result().results]
 
+    def get_parameters(self, node: str, names: list[str], *, timeout: float = 10.0,
+                       ) -> list[Any] | None:
+        """Return the values of parameters of a running node (None: no answer)."""
+        from rcl_interfaces.srv import GetParameters
+        from rclpy.parameter import parameter_value_to_python
+
+        name = f'/{node.lstrip("/")}/get_parameters'
+        client = self._parameter_clients.get(name)
+        if client is None:
+            client = self._parameter_clients[name] = self.node.create_client(GetParameters, name)
+        if not self.spin_until(client.service_is_ready, timeout):
+            return None
+        future = client.call_async(GetParameters.Request(names=list(names)))
+        if not self.spin_until(future.done, timeout) or future.result() is None:
+            client.remove_pending_request(future)
+            return None
+        return [parameter_value_to_python(value) for value in future.result().values]
+
     def change_state(self, node: str, *transitions: str, timeout: float = 20.0) -> str:
         """
         Drive a lifecycle node through ``transitions`` (``configure``, ``activate``, ...).

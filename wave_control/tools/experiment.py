@@ -238,6 +238,8 @@ class Conductor(ToolNode):
         self.driver_message = ''
         self.node.create_subscription(DiagnosticArray, DIAGNOSTICS, self._on_diagnostics, 100)
         self._triggers: dict[str, Any] = {}
+        self.identify_future: Any = None
+        """A ``reidentify`` phase's ``~/identify`` call, answered at the phase's end."""
         qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
         self._reference = self.node.create_publisher(Float64MultiArray, REFERENCE,
                                                      qos)
@@ -312,8 +314,8 @@ class Conductor(ToolNode):
                                   'impulse-test samples (see logs/bag_recorder.log)')
         return np.array([value for _, value in rows])
 
-    def trigger(self, service: str, timeout_s: float = 120.0) -> str:
-        """Call a std_srvs/Trigger service; return its message, raise if it failed."""
+    def start_trigger(self, service: str) -> Any:
+        """Call a std_srvs/Trigger service without waiting; return the answer's future."""
         from std_srvs.srv import Trigger
 
         client = self._triggers.get(service)
@@ -321,13 +323,21 @@ class Conductor(ToolNode):
             client = self._triggers[service] = self.node.create_client(Trigger, service)
         if not self.spin_until(client.service_is_ready, 30.0):
             raise ExperimentError(f'{service} is not offered (see logs/identifier.log)')
-        future = client.call_async(Trigger.Request())
-        if not self.spin_until(future.done, timeout_s) or future.result() is None:
+        return client.call_async(Trigger.Request())
+
+    def finish_trigger(self, service: str, future: Any, timeout_s: float = 300.0,
+                       each: Any = None) -> str:
+        """Wait for a Trigger's answer; return its message, raise if it failed."""
+        if not self.spin_until(future.done, timeout_s, each) or future.result() is None:
             raise ExperimentError(f'{service} did not answer within {timeout_s:g} s')
         answer = future.result()
         if not answer.success:
             raise ExperimentError(f'{service} failed: {answer.message}')
         return answer.message
+
+    def trigger(self, service: str, timeout_s: float = 120.0) -> str:
+        """Call a std_srvs/Trigger service; return its message, raise if it failed."""
+        return self.finish_trigger(service, self.start_trigger(service), timeout_s)
 
     def connect(self, node: str) -> Any:
         """Return the parameter client of ``node``, its service found (call before the run)."""
@@ -376,6 +386,36 @@ def _progress(now_s: float, total_s: float, label: str, *, force: bool = False) 
           end='', file=sys.stderr, flush=True)
 
 
+def start_reidentify(event: Event, conductor: Conductor, timeout_s: float = 60.0) -> None:
+    """
+    Start a ``reidentify`` phase: ``~/identify`` called, the controller held by it.
+
+    The identifier runs the test itself (hold, pulse, ring, fit, hand-over, the mode back); it
+    is given the phase's timing, and the run goes on only once the controller holds with the
+    pulse set (its own parameters say so): in lockstep the test then starts on the sample the
+    batch twin starts it, and the answer is awaited at the phase's end.
+    """
+    from wave_control.core.reidentify import plan_test
+
+    data = event.data
+    test = plan_test(origin_ns=0, period_ns=conductor.period_ns,
+                     pulse_after_s=data['pulse_after_s'], duration_s=data['duration_s'],
+                     start_at_s=data['phase_start_s'])
+    conductor.set_parameters('identifier', {
+        'start_at_s': data['phase_start_s'], 'pulse_after_s': data['pulse_after_s'],
+        'duration_s': data['duration_s'], 'window_s': data['window_s']})
+    conductor.identify_future = conductor.start_trigger(IDENTIFY_SERVICE)
+    deadline = time.monotonic() + timeout_s
+    while conductor.get_parameters('controller', ['mode', 'pulse.start_s']) != [
+            'hold', test.pulse_start_s]:
+        if conductor.identify_future.done():
+            conductor.finish_trigger(IDENTIFY_SERVICE, conductor.identify_future)
+        if time.monotonic() > deadline:
+            raise ExperimentError(f'the identifier did not hold the controller within '
+                                  f'{timeout_s:g} s (see logs/identifier.log)')
+        conductor.spin(0.01)
+
+
 def apply_event(event: Event, conductor: Conductor, config: ExperimentConfig, out: Path) -> str:
     """Carry one event out on the running graph; returns a label for the progress bar."""
     from wave_control.core.estimators import EstimatorConfig
@@ -398,15 +438,13 @@ def apply_event(event: Event, conductor: Conductor, config: ExperimentConfig, ou
             conductor.set_parameters('controller', {'chain.masses_kg': masses})
         return 'load change'
     if event.kind == 'reidentify_start':
-        conductor.set_parameters('controller', {'pulse.start_s': event.data['pulse_start_s'],
-                                                'mode': 'hold'})
-        return 'reidentify: hold, pulse'
+        start_reidentify(event, conductor)
+        return 'reidentify: hold, pulse, ring (~/identify)'
     if event.kind == 'reidentify':
-        if event.data['window_s']:
-            conductor.set_parameters('identifier', {'window_s': event.data['window_s']})
-        path = conductor.trigger(IDENTIFY_SERVICE)
-        conductor.set_parameters('position_estimator', {'chain_file': path})
-        conductor.set_parameters('controller', {'chain_file': path})
+        future, conductor.identify_future = conductor.identify_future, None
+        if future is None:
+            raise ExperimentError('reidentify: ~/identify was never called')
+        conductor.finish_trigger(IDENTIFY_SERVICE, future)
         return 're-identified, estimator and controller reloaded'
     if event.kind == 'identify':
         tau = conductor.impulse_record(out / 'bag', event.time_s,
@@ -492,11 +530,15 @@ def run_experiment(config_path: Path | str, out_dir: Path | str, *, mode: str | 
     recorder_params = {**config.node_params('bag_recorder'), 'output': str(out / 'bag'),
                        'storage': config.storage, 'rate_hz': rate}
     # observer, estimator and the recorder
-    driver = {**driver_params, 'mode': config.mode, 'start_min_subscribers': 3,
+    reidentifies = any(e.kind == 'reidentify' for e in config.events)
+    # the identifier subscribes the motor too: the run starts once it has every sample
+    driver = {**driver_params, 'mode': config.mode, 'start_min_subscribers': 3 + reidentifies,
               'pause_at_s': boundaries[0] if lockstep else 0.0,
               'mark_at_s': 0.0 if lockstep else boundaries[0],
               # realtime: a margin, the experiment stops the graph itself at the end
               'duration_s': config.duration_s + 5.0 if not lockstep else 0.0}
+    if reidentifies:  # the identifier is out of the loop: 10 s of samples queued for it
+        driver[f'qos_overrides.{absolute(MOTOR_STATES)}.publisher.depth'] = 10000
     realtime: dict[str, Any] | None = None
     first_stamp = 0
 
@@ -504,7 +546,6 @@ def run_experiment(config_path: Path | str, out_dir: Path | str, *, mode: str | 
         processes.check_alive()
         conductor.check_driver()
 
-    reidentifies = any(e.kind == 'reidentify' for e in config.events)
     if reidentifies:
         shutil.rmtree(out / 'reidentified', ignore_errors=True)
     try:
@@ -560,6 +601,9 @@ def run_experiment(config_path: Path | str, out_dir: Path | str, *, mode: str | 
         for node in ('motor_driver', 'controller', 'position_estimator',
                      *(('identifier',) if reidentifies else ())):
             conductor.connect(node)
+        for event in config.events:  # a first phase reidentify: its start values are set
+            if event.time_s == 0.0 and event.kind == 'reidentify_start':
+                start_reidentify(event, conductor)
         cpu_start, run_start = processes.cpu_seconds(), time.monotonic()
         pending = [e for e in config.events if e.time_s > 0.0]
         label = 'running'

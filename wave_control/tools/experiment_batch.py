@@ -31,6 +31,7 @@ from wave_control.core.observer import ObserverConfig, TorqueObserver
 from wave_control.core.params import subset
 from wave_control.core.pipeline import ClosedLoopRecord
 from wave_control.core.record import RunRecord
+from wave_control.core.reidentify import ImpulseTest, plan_test, replay_s
 from wave_control.core.rig import Rig, RIG_PARAMS, RigConfig
 from wave_control.io.chain_file import load_chain, write_chain
 from wave_control.io.experiment_config import Event, ExperimentConfig
@@ -96,23 +97,24 @@ def reload_chain(values: dict[str, Any], path: Path, derive: Any,
     return rederive(values, chain, derive, explicit), chain
 
 
-def batch_reidentify(rows: np.ndarray, k: int, event: Event, observer: ObserverConfig, n: int,
-                     out_dir: Path, index: int) -> Path:
+def batch_reidentify(rows: np.ndarray, k: int, test: ImpulseTest, window_s: float,
+                     observer: ObserverConfig, n: int, out_dir: Path, index: int) -> Path:
     """
-    Do what the identifier's ``~/identify`` does, on the batch record; return the file.
+    Do what the identifier's ``~/identify`` fits, on the batch record; return the file.
 
-    ``rows[:k]`` are the samples so far (time, θ, ω, i, effort, ...); the phase's own samples
-    are the record searched (the identifier's holds more; the last pulse is the same).
+    ``rows[:k]`` are the samples so far (time, θ, ω, i, effort, ...); the test's samples
+    (``test.start_ns`` ≤ stamp < ``test.end_ns``) are the ones fitted, as the node fits them.
     """
     from wave_control.core.reidentify import reidentify
     from wave_control.io.reidentified import write_reidentification
 
-    since = int(np.searchsorted(rows[:k, 0], event.data['phase_start_s'] - 1e-12))
-    stamps = np.round(rows[since:k, 0] * 1e9).astype(np.int64)
-    window = event.data['window_s'] or None
-    result = reidentify(stamps, rows[since:k, 1], rows[since:k, 4], n=n,
-                        nominal=nominal_motor(observer), window_s=window)
-    return write_reidentification(result, nominal_motor(observer), out_dir, index)
+    stamps = np.round(rows[:k, 0] * 1e9).astype(np.int64)
+    result = reidentify(stamps, rows[:k, 1], rows[:k, 4], n=n, nominal=nominal_motor(observer),
+                        window_s=window_s or None, since_ns=test.start_ns,
+                        until_ns=test.end_ns)
+    return write_reidentification(result, nominal_motor(observer), out_dir, index,
+                                  test_start_ns=test.start_ns, test_end_ns=test.end_ns,
+                                  test_samples=test.samples, origin_ns=0)
 
 
 def nominal_motor(observer: ObserverConfig) -> Any:
@@ -200,19 +202,26 @@ def run_experiment_batch(config: ExperimentConfig, out_dir: Path) -> BatchExperi
                     estimator.reconfigure(EstimatorConfig.from_values(estimator_values))
                     controller_values['chain.masses_kg'] = list(event.data['estimator_masses_kg'])
                     controller.configure(ControllerConfig.from_values(controller_values))
-            elif event.kind == 'reidentify_start':
-                controller_values['pulse.start_s'] = event.data['pulse_start_s']
+            elif event.kind == 'reidentify_start':  # what ~/identify does, in its order
+                test = plan_test(origin_ns=0, period_ns=period_ns,
+                                 pulse_after_s=event.data['pulse_after_s'],
+                                 duration_s=event.data['duration_s'],
+                                 start_at_s=event.data['phase_start_s'])
+                held_from = controller_values['mode']  # given back at the hand-over
+                controller_values['pulse.start_s'] = test.pulse_start_s
                 controller_values['mode'] = 'hold'
                 controller.configure(ControllerConfig.from_values(controller_values))
             elif event.kind == 'reidentify':
                 reidentified += 1
-                path = batch_reidentify(rows, k, event, observer_config, n,
-                                        out_dir / 'reidentified', reidentified)
+                path = batch_reidentify(rows, k, test, event.data['window_s'], observer_config,
+                                        n, out_dir / 'reidentified', reidentified)
                 estimator_values, _ = reload_chain(estimator_values, path, estimator_derived,
                                                    kept['estimator'])
-                estimator.reconfigure(EstimatorConfig.from_values(estimator_values))
+                estimator.reconfigure(EstimatorConfig.from_values(estimator_values),
+                                      replay_s=replay_s(test))
                 controller_values, _ = reload_chain(controller_values, path,
                                                     controller_derived, kept['controller'])
+                controller_values['mode'] = held_from  # one parameter call: chain and mode
                 controller.configure(ControllerConfig.from_values(controller_values))
             elif event.kind == 'identify':
                 result = impulse_identification(config, rows[:k, 6], event, estimator_values)

@@ -72,8 +72,14 @@ class PositionEstimator:
         estimator.kalman = KalmanEstimator.ensemble(configs) if method == 'kalman' else None
         return estimator
 
-    def reconfigure(self, config: EstimatorConfig) -> None:
-        """Take new masses, frequencies, noise levels or method from the next sample."""
+    def reconfigure(self, config: EstimatorConfig, *, replay_s: float = 0.0) -> None:
+        """
+        Take new masses, frequencies, noise levels or method from the next sample.
+
+        ``replay_s`` > 0: the Kalman filter re-runs the last ``replay_s`` seconds [s] of samples
+        on the new model (after a re-identification from those very samples); 0 keeps its
+        state (bumpless, e.g. for a load change told now).
+        """
         if config.n != self.config.n:
             raise ValueError('the number of masses cannot change at run time')
         old = self.config
@@ -88,6 +94,8 @@ class PositionEstimator:
         self.rigid.configure(config)
         self.factoriser.configure(config)
         self.kalman.configure(config)
+        if replay_s > 0.0:
+            self.kalman.replay(replay_s)
 
     def update(self, effort_n_m: float, position_rad: float, tau_hat_n_m: float,
                ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:

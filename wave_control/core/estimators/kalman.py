@@ -11,6 +11,12 @@ noise entering through the torque input (held per sample, as the drive measures 
 unmodelled force on each mass. Gain from ``scipy.linalg.solve_discrete_are``.
 
 Because θ anchors the chain through the springs, the estimate does not drift.
+
+A new model (:meth:`KalmanEstimator.configure`) keeps the physical state: bumpless. After a
+re-identification the samples just fitted were estimated with the wrong model, and that error
+would decay only slowly on the new one; :meth:`KalmanEstimator.replay` re-runs the last
+seconds of samples (kept, :data:`HISTORY_S`) on the new model from the state estimated before
+them, so the state is the new model's own estimate of those samples.
 """
 
 from __future__ import annotations
@@ -59,6 +65,10 @@ def model_matrices(config: EstimatorConfig) -> tuple[NDArray[np.float64], NDArra
     return a, b, c
 
 
+HISTORY_S = 30.0
+"""The samples a single filter keeps for :meth:`KalmanEstimator.replay` [s]."""
+
+
 class KalmanEstimator:
     """Per-sample steady-state Kalman filter; :meth:`run` loops the same update over a record."""
 
@@ -67,6 +77,9 @@ class KalmanEstimator:
         self.state: NDArray[np.float64] | None = None
         self.monitor: InnovationMonitor | None = None
         self._mismatch_config: MismatchConfig | None = None
+        self._history: NDArray[np.float64] | None = None
+        self.samples = 0
+        """Samples updated so far (one filter)."""
         self.configure(config)
         self._started = False
 
@@ -82,6 +95,7 @@ class KalmanEstimator:
             common([getattr(c, name) for c in configs], name)
         estimator = cls(configs[0])
         estimator.members = list(configs)
+        estimator._history = None  # one run's
         estimator._step = member_last(np.array([s._step for s in singles]))
         estimator._first = member_last(np.array([s._first for s in singles]))
         estimator.state = np.zeros((len(configs), singles[0].state.size))
@@ -133,6 +147,40 @@ class KalmanEstimator:
             self.state = resized
         if getattr(self, '_mismatch_config', None) is not None:  # a new model: a new test
             self.monitor_innovations(self._mismatch_config)
+        if self.members is None:
+            shape = (max(2, round(HISTORY_S * config.rate_hz)), self._work.size)
+            if self._history is None or self._history.shape != shape:
+                # a row a sample: the update's input [state before it, effort, θ(, τ̂)]
+                self._history = np.zeros(shape)
+                self._capacity, self._next, self._since = shape[0], 0, self.samples
+
+    def replay(self, seconds: float) -> int:
+        """
+        Re-run the last ``seconds`` [s] of samples on the current model; return how many.
+
+        From the state estimated before the first of them (as kept); the result is the state
+        this model would have reached on those samples from there. At most :data:`HISTORY_S`.
+        """
+        if self._history is None:
+            raise ValueError('an ensemble of filters keeps no samples to replay')
+        count = min(round(seconds * self.config.rate_hz), self.samples - self._since,
+                    self._capacity)
+        if count <= 0:
+            return 0
+        history = self._history
+        size = self.state.size
+        rows = (self._next - count + np.arange(count)) % len(history)
+        state = history[rows[0], :size].copy()
+        first_of_run = self.samples == count
+        for j, row in enumerate(rows):
+            work = history[row]
+            work[:size] = state
+            if j == 0 and first_of_run:
+                state = self._first @ np.delete(work, size)
+            else:
+                state = self._step @ work
+        self.state = state
+        return count
 
     def update(self, effort_n_m: float, position_rad: float,
                tau_hat_n_m: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -144,6 +192,12 @@ class KalmanEstimator:
         work[..., size + 1] = position_rad
         if self.c.shape[0] == 2:
             work[..., size + 2] = tau_hat_n_m
+        history = self._history
+        if history is not None:  # kept for a replay on a new model
+            i = self._next
+            history[i] = work
+            self._next = i + 1 if i + 1 < self._capacity else 0
+            self.samples += 1
         if self.monitor is not None:
             self._monitored(work, size)
         elif self._started:
