@@ -19,7 +19,7 @@ the whole run-time impulse test itself and answers when it is over:
    dampers, the nominal motor from ``chain_file`` the only constants) and writes
    ``output_dir/chain_<k>.yaml`` (and its ``.json``);
 5. sets it as ``chain_file`` of the estimator, then of the controller together with its former
-   ``mode`` (one parameter call: the controller is reconfigured once). With ``replay`` the
+   ``mode`` (each one atomic parameter call: each node is reconfigured once). With ``replay`` the
    estimator re-runs the test's samples on the new model at that reload (its
    ``reload.replay_s``, ``core/estimators/kalman.py``).
 
@@ -173,14 +173,13 @@ class IdentifierNode(Node):
         return [parameter_value_to_python(value) for value in answer.values]
 
     def _set(self, node: str, values: Mapping[str, Any], deadline: float) -> None:
+        """Set ``values`` on ``node`` atomically: one on-set callback, one reconfiguration."""
         client = self._ready(node, deadline)
-        answer = self._result(client.set_parameters(
+        answer = self._result(client.set_parameters_atomically(
             [Parameter(name, value=value) for name, value in values.items()]), deadline,
-            f'{node}: set_parameters {sorted(values)}')
-        refused = [f'{name}: {r.reason}' for name, r in zip(values, answer.results, strict=True)
-                   if not r.successful]
-        if refused:
-            raise ImpulseTestError(f'{node} refused {"; ".join(refused)}')
+            f'{node}: set_parameters_atomically {sorted(values)}')
+        if not answer.result.successful:
+            raise ImpulseTestError(f'{node} refused {sorted(values)}: {answer.result.reason}')
 
     # ----------------------------------------------------------------- ~/identify
     def _identify(self, _request: Trigger.Request, response: Trigger.Response,

@@ -83,9 +83,10 @@ OBSERVER_NODE_PARAMS: tuple[ParamSpec, ...] = (
 ESTIMATOR_NODE_PARAMS: tuple[ParamSpec, ...] = (
     *PAIRING_PARAMS,
     ParamSpec(name='reload.replay_s', default=0.0, unit='s', low=0.0, high=30.0, runtime=True,
-              description='set with a new model (chain_file) in the same call: the Kalman '
-                          'filter re-runs the last this-many seconds of samples on it (the '
-                          'samples a re-identification fitted it to); 0 = keep the state'),
+              description='setting it > 0 makes the Kalman filter re-run the last this-many '
+                          'seconds of samples on the model it has after the same call (give '
+                          'it with a new chain_file, atomically: the samples a '
+                          're-identification fitted it to); 0 = keep the state'),
 )
 
 REFERENCE_SPEC = ParamSpec(
