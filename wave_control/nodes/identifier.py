@@ -136,8 +136,8 @@ class IdentifierNode(Node):
             while not reached():
                 left = deadline - time.monotonic()
                 if left <= 0.0 or not self.context.ok():
-                    raise ImpulseTestError(f'{what}: not there within timeout_s = '
-                                     f"{self.get_parameter('timeout_s').value:g} s")
+                    timeout = self.get_parameter('timeout_s').value
+                    raise ImpulseTestError(f'{what}: not there within timeout_s = {timeout:g} s')
                 self._lock.wait(min(left, 0.5))
 
     def _result(self, future: Any, deadline: float, what: str) -> Any:
@@ -199,7 +199,7 @@ class IdentifierNode(Node):
         start_at = self.get_parameter('start_at_s').value
         # the first sample gives the run's origin (the controller's clock starts there too)
         self._wait_for(lambda: self.record.first_stamp_ns is not None, deadline,
-                       f"a first sample on {MOTOR_STATES}")
+                       f'a first sample on {MOTOR_STATES}')
         with self._lock:
             origin, last = self.record.first_stamp_ns, self.record.last_stamp_ns
         if self.driver_origin_ns is not None:  # started after the driver: its word

@@ -16,7 +16,7 @@ PAYLOAD_KG = [0.0, 1.0, 1.0]  # +1 kg on masses 2 and 3, told to nobody
 
 @pytest.fixture(scope='module')
 def loaded_hold_test():
-    """A 6 s hold test of the loaded chain, its pulse at 1 s (seeded default noise)."""
+    """Return a 6 s hold test of the loaded chain, its pulse at 1 s (seeded default noise)."""
     return run(scenario_from_mapping({
         'rig': {'plant': {'chain': {'load_masses_kg': PAYLOAD_KG}, 'sensors': {'seed': 4}}},
         'simulate': {'duration_s': 6.0, 'control': 'hold',
