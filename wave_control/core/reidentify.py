@@ -125,12 +125,12 @@ class ImpulseTest:
 
     @property
     def last_ns(self) -> int:
-        """The stamp of the test's last sample (the one the fit waits for)."""
+        """Return the stamp of the test's last sample (the one the fit waits for)."""
         return self.end_ns - self.period_ns
 
     @property
     def samples(self) -> int:
-        """How many samples the test has."""
+        """Return how many samples the test has."""
         return (self.end_ns - self.start_ns) // self.period_ns
 
 
