@@ -82,7 +82,14 @@ OBSERVER_NODE_PARAMS: tuple[ParamSpec, ...] = (
     DIAGNOSTICS_PERIOD_SPEC,
 )
 
-ESTIMATOR_NODE_PARAMS: tuple[ParamSpec, ...] = PAIRING_PARAMS
+ESTIMATOR_NODE_PARAMS: tuple[ParamSpec, ...] = (
+    *PAIRING_PARAMS,
+    ParamSpec(name='reload.replay_s', default=0.0, unit='s', low=0.0, high=30.0, runtime=True,
+              description='setting it > 0 makes the Kalman filter re-run the last this-many '
+                          'seconds of samples on the model it has after the same call (give '
+                          'it with a new chain_file, atomically: the samples a '
+                          're-identification fitted it to); 0 = keep the state'),
+)
 
 REFERENCE_SPEC = ParamSpec(
     name='reference_m', default=0.0, unit='m', low=-100.0, high=100.0, runtime=True,
