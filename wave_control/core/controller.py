@@ -21,6 +21,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
+from functools import partial
 import math
 from typing import Any, NamedTuple
 
@@ -225,6 +226,13 @@ class ControllerConfig(ModelConfig, SampledChain):
                                                inertia_kg_m2=self.inertia_kg_m2,
                                                damping_n_m_s_rad=self.motor_damping_n_m_s_rad))
 
+    def wave_config(self) -> WaveConfig:
+        """Return the wave controller's parameters."""
+        return WaveConfig(impedance_n_s_m=self.wave_impedance_n_s_m,
+                          leak_time_s=self.wave_leak_time_s,
+                          launch_filter_s=self.wave_launch_filter_s, period_s=self.period_s,
+                          correction=self.wave_correction)
+
     def pid_gains(self) -> PidGains:
         """Return the PID's gains and limits."""
         return PidGains(p=self.pid_p, i=self.pid_i, d=self.pid_d,
@@ -268,26 +276,38 @@ class Controller:
     @classmethod
     def ensemble(cls, configs: list[ControllerConfig]) -> Controller:
         """
-        Return M controllers updated together (mode ``pid``, see :mod:`.ensemble`).
+        Return M controllers updated together (modes ``pid``, ``wave``, ``position``).
 
-        The members may differ in gains, limits, torque constant and crank; the mode, target
-        mass, anti-windup and derivative source are one for all. The start-up impulse, the
-        shaper and the other modes run one controller at a time (ValueError here).
+        The members may differ in gains, limits, torque constant, crank, chain, wave and
+        inner-loop parameters and in the shaper's modes; the mode, target mass, anti-windup,
+        derivative source, wave correction and shaper kind are one for all. Mode ``hold`` and
+        the start-up impulse run one controller at a time (ValueError here).
         """
         first = configs[0]
         for name in ('rate_hz', 'mode', 'target_mass', 'pid_antiwindup', 'pid_derivative_on',
-                     'startup_impulse', 'shaping_kind'):
+                     'startup_impulse', 'shaping_kind', 'wave_correction', 'n'):
             common([getattr(c, name) for c in configs], name)
-        if first.mode != 'pid' or first.startup_impulse or first.shaping_kind != 'none':
-            raise ValueError('an ensemble of controllers runs mode pid without the start-up '
-                             'impulse or a shaper')
+        if first.mode == 'hold' or first.startup_impulse:
+            raise ValueError('an ensemble of controllers runs modes pid, wave and position '
+                             'without the start-up impulse')
         controller = cls(first)
         controller.members = list(configs)
         controller._xp = ops(True)
         controller.pid = Pid.ensemble([c.pid_gains() for c in configs])
-        controller._radius_m = stacked(configs, lambda c: c.crank_radius_m)
-        controller._torque_limit = stacked(configs, lambda c: c.torque_limit_n_m)
-        controller._torque_constant = stacked(configs, lambda c: c.torque_constant_n_m_a)
+        v = partial(stacked, configs)
+        controller._radius_m = v(lambda c: c.crank_radius_m)
+        controller._torque_limit = v(lambda c: c.torque_limit_n_m)
+        controller._negative_torque_limit = -controller._torque_limit
+        controller._negative_radius_m = -controller._radius_m
+        controller._torque_constant = v(lambda c: c.torque_constant_n_m_a)
+        controller._masses_kg = v(lambda c: c.masses_kg)
+        controller._inner_stiffness = v(lambda c: c.inner_stiffness_n_m_rad)
+        controller._inner_damping = v(lambda c: c.inner_damping_n_m_s_rad)
+        controller._feedforward = v(lambda c: float(c.inner_reflected_feedforward))
+        controller.wave = WaveController.ensemble([c.wave_config() for c in configs])
+        controller.shaper = ReferenceShaper.ensemble(
+            [shaper_taps(c.shaping_frequencies_rad_s, c.shaping_damping_ratios, c.shaping_kind,
+                         c.rate_hz) for c in configs])
         return controller
 
     def configure(self, config: ControllerConfig) -> None:
@@ -301,6 +321,8 @@ class Controller:
         self._period_s = config.period_s
         self._radius_m = config.crank_radius_m
         self._torque_limit = config.torque_limit_n_m
+        self._negative_torque_limit = -config.torque_limit_n_m
+        self._negative_radius_m = -config.crank_radius_m
         self._torque_constant = config.torque_constant_n_m_a
         self._target_index = config.target_mass - 1
         self._derivative_on = config.pid_derivative_on
@@ -309,10 +331,11 @@ class Controller:
         if previous is not None and previous.mode != 'hold' and config.mode == 'hold':
             reference = None  # back to hold (a run-time impulse test): hold where the motor is
         self.hold = HoldLoop(config.hold, reference)
-        wave = WaveConfig(impedance_n_s_m=config.wave_impedance_n_s_m,
-                          leak_time_s=config.wave_leak_time_s,
-                          launch_filter_s=config.wave_launch_filter_s, period_s=config.period_s,
-                          correction=config.wave_correction)
+        self._masses_kg = config.masses_kg
+        self._inner_stiffness = config.inner_stiffness_n_m_rad
+        self._inner_damping = config.inner_damping_n_m_s_rad
+        self._feedforward = float(config.inner_reflected_feedforward)
+        wave = config.wave_config()
         if previous is None or getattr(self, 'wave', None) is None:
             self.wave = WaveController(wave)
             self._wave_started = False
@@ -345,19 +368,15 @@ class Controller:
         return 'closed_loop'
 
     def _limit(self, torque: float) -> float:
-        limit = self._torque_limit
-        return self._xp.clip(torque, -limit, limit)
+        return self._xp.clip(torque, self._negative_torque_limit, self._torque_limit)
 
     def update(self, sample: ControlInput) -> float:
         """Torque command [N m] for one sample (0 for non-finite inputs)."""
         c = self.config
-        isfinite = self._xp.isfinite
-        finite = (isfinite(sample.motor_position_rad) & isfinite(sample.motor_velocity_rad_s)
-                  & isfinite(sample.reflected_torque_n_m) & isfinite(sample.reference_m))
         batch = self.members is not None
-        if batch and finite.all():
-            finite = True
-        if not batch and not finite:
+        finite = self._xp.finite(sample.motor_position_rad, sample.motor_velocity_rad_s,
+                                 sample.reflected_torque_n_m, sample.reference_m)
+        if finite is False:  # one controller
             self.terms = terms(self._mode, self.phase, sample.reference_m, math.nan, 0.0, 0.0,
                                0.0, 0.0, 0.0)
             return 0.0
@@ -397,21 +416,27 @@ class Controller:
             self.terms = terms(mode, self.phase, reference, self._estimate(sample), k_tn * p,
                                k_tn * i, k_tn * d, 0.0, command, k_tn * (p + i + d))
             return command
+        xp = self._xp
         actuator = r * sample.motor_position_rad
         if mode == 'wave':
             if not self._wave_started:
                 self.wave.reset(actuator)
                 self._wave_started = True
-            momentum = sum(m * v for m, v in zip(c.masses_kg, sample.velocities_m_s,
-                                                 strict=False))
+            momentum = xp.weighted_sum(self._masses_kg, sample.velocities_m_s)
+            saved = self.wave.saved() if finite is not True else None
             target = self.wave.update(reference, actuator, sample.reflected_torque_n_m / r,
                                       momentum)
+            if saved is not None:  # a member with a non-finite input: its wave state kept
+                self.wave.keep(finite, saved)
         else:
             target = reference
-        p = c.inner_stiffness_n_m_rad * (target / r - sample.motor_position_rad)
-        d = -c.inner_damping_n_m_s_rad * sample.motor_velocity_rad_s
-        feedforward = sample.reflected_torque_n_m if c.inner_reflected_feedforward else 0.0
+        p = self._inner_stiffness * (target / r - sample.motor_position_rad)
+        d = -self._inner_damping * sample.motor_velocity_rad_s
+        feedforward = sample.reflected_torque_n_m * self._feedforward
         command = self._limit(p + d + feedforward)
+        if batch:
+            self.terms = None  # controller/state is one run's
+            return command if finite is True else np.where(finite, command, 0.0)
         self.terms = terms(mode, self.phase, reference, self._estimate(sample), p, 0.0, d,
                            feedforward, command)
         return command
@@ -430,8 +455,8 @@ class Controller:
                 return self.pid.compute(error, dt)
             if where == 'measurement':
                 return self.pid.compute(error, dt, error_dot=-sample.velocities_m_s[:, index])
-            return self.pid.compute(error, dt,
-                                    error_dot=-self._radius_m * sample.motor_velocity_rad_s)
+            return self.pid.compute(
+                error, dt, error_dot=self._negative_radius_m * sample.motor_velocity_rad_s)
         if index >= len(sample.positions_m):
             raise ParameterError(f"parameter 'target_mass' = {index + 1}: the chain has "
                                  f'{len(sample.positions_m)} masses')
@@ -446,4 +471,5 @@ class Controller:
         if where == 'measurement':
             velocity = sample.velocities_m_s[index]
             return self.pid.compute(error, dt, error_dot=-velocity)
-        return self.pid.compute(error, dt, error_dot=-self._radius_m * sample.motor_velocity_rad_s)
+        return self.pid.compute(error, dt,
+                                error_dot=self._negative_radius_m * sample.motor_velocity_rad_s)

@@ -93,17 +93,18 @@ def member_last(matrices: NDArray[np.float64]) -> NDArray[np.float64]:
     return np.ascontiguousarray(np.moveaxis(matrices, 0, -1))
 
 
-def matvec(matrix: NDArray[np.float64], vector: NDArray[np.float64]) -> NDArray[np.float64]:
+def matvec(matrix: NDArray[np.float64], vector: NDArray[np.float64],
+           out: NDArray[np.float64] | None = None) -> NDArray[np.float64]:
     """
-    Return ``matrix @ vector``; for an ensemble, every member's product.
+    Return ``matrix @ vector`` (into ``out`` if given); for an ensemble, every member's.
 
-    Ensemble: ``matrix`` r × c × M (:func:`member_last`), ``vector`` M × c; the result is
-    M × r, a view of an r × M array (the member axis innermost makes the sum over c
-    vectorise, twice as fast as M × r × c; a result fed back in is read without a copy).
+    Ensemble: ``matrix`` r × c × M (:func:`member_last`), ``vector`` c × M and the result
+    r × M, members last (the member axis innermost makes the sum over c vectorise, twice as
+    fast as M × r × c). ``out`` (contiguous, not overlapping ``vector``) saves the allocation.
     """
     if matrix.ndim == 2:
-        return matrix @ vector
-    return np.einsum('ijm,jm->im', matrix, np.ascontiguousarray(vector.T)).T
+        return np.dot(matrix, vector, out=out)
+    return np.einsum('ijm,jm->im', matrix, vector, out=out)
 
 
 def negate(value: Any) -> Any:
@@ -214,9 +215,24 @@ class ScalarOps:
         return array[index]
 
     @staticmethod
+    def finite(*values: Any) -> Any:
+        """Return whether every one of ``values`` is finite (``True`` or ``False``)."""
+        return all(map(math.isfinite, values))
+
+    @staticmethod
+    def rows(array: NDArray[np.float64], start: int, stop: int) -> NDArray[np.float64]:
+        """Return a copy of elements ``start:stop`` of a vector."""
+        return array[start:stop].copy()
+
+    @staticmethod
     def rowdot(weights: NDArray[np.float64], vector: NDArray[np.float64]) -> Any:
         """Return ``weights · vector`` as a float."""
         return float(weights @ vector)
+
+    @staticmethod
+    def weighted_sum(weights: Sequence[float], values: Sequence[float]) -> Any:
+        """Return ``Σ w_i v_i`` in Python floats, left to right."""
+        return sum(w * v for w, v in zip(weights, values, strict=False))
 
 
 class BatchOps:
@@ -237,14 +253,14 @@ class BatchOps:
     @staticmethod
     def truth(value: Any) -> bool:
         """Return whether every member's ``value`` is true."""
-        return bool(np.all(value))
+        return bool(np.logical_and.reduce(value, axis=None))
 
     @staticmethod
     def any_true(value: Any) -> bool:
         """Return whether any member's ``value`` is true."""
-        return bool(np.any(value))
+        return bool(np.logical_or.reduce(value, axis=None))
 
-    rounded = staticmethod(np.round)
+    rounded = staticmethod(np.rint)  # half to even, as numpy.round with no decimals
 
     @staticmethod
     def scalar(value: Any) -> Any:
@@ -262,9 +278,41 @@ class BatchOps:
         return array[:, index]
 
     @staticmethod
+    def finite(*values: Any) -> Any:
+        """
+        Return ``True`` when every member's ``values`` are all finite, else the mask of M.
+
+        One reduction of their sum decides the common case: a sum is finite only if every
+        term is (an overflow only costs the elementwise test, which gives the same answer).
+        """
+        total = values[0]
+        for value in values[1:]:
+            total = total + value
+        if math.isfinite(np.add.reduce(total, axis=None)):
+            return True
+        mask = np.isfinite(values[0])
+        for value in values[1:]:
+            mask &= np.isfinite(value)
+        return True if mask.all() else mask
+
+    @staticmethod
+    def rows(array: NDArray[np.float64], start: int, stop: int) -> NDArray[np.float64]:
+        """
+        Return rows ``start:stop`` of a members-last array as a members × k view.
+
+        A view of the caller's buffer, valid until its next update but one (copy to keep).
+        """
+        return array[start:stop].T
+
+    @staticmethod
     def rowdot(weights: NDArray[np.float64], vector: NDArray[np.float64]) -> Any:
         """Return every member's ``weights · vector`` (M × s each)."""
         return np.einsum('mj,mj->m', weights, vector)
+
+    @staticmethod
+    def weighted_sum(weights: NDArray[np.float64], values: NDArray[np.float64]) -> Any:
+        """Return every member's ``Σ w_i v_i`` (M × n each)."""
+        return np.einsum('mj,mj->m', weights, values)
 
 
 def ops(batch: bool) -> type[ScalarOps] | type[BatchOps]:

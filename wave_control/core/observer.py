@@ -142,6 +142,7 @@ class TorqueObserver:
             self._gain_j = c.g_dist_rad_s * c.inertia_kg_m2
             self._torque_scale = c.torque_constant_n_m_a / c.drive_torque_constant_n_m_a
             self._damping = c.damping_n_m_s_rad
+            self._velocity_gain = self._gain_j - self._damping
             return
         members = self.members
         coefficients = np.array(unique_map(
@@ -152,6 +153,7 @@ class TorqueObserver:
         self._torque_scale = stacked(
             members, lambda c: c.torque_constant_n_m_a / c.drive_torque_constant_n_m_a)
         self._damping = stacked(members, lambda c: c.damping_n_m_s_rad)
+        self._velocity_gain = self._gain_j - self._damping
 
     def reset(self) -> None:
         """Forget the filter state (the next sample starts from rest on its own value)."""
@@ -172,9 +174,8 @@ class TorqueObserver:
             self._filter.seat(self._last_input, self._last_filtered)
 
     def _filter_input(self, effort_n_m, velocity_rad_s):
-        return (self._torque_scale * effort_n_m
-                - self._damping * velocity_rad_s
-                + self._gain_j * velocity_rad_s)
+        """Return ``k_tn/k_drive τ_m + (g J_mn − B_mn) ω`` [N m], the filter's input."""
+        return self._torque_scale * effort_n_m + self._velocity_gain * velocity_rad_s
 
     def update(self, effort_n_m: float, velocity_rad_s: float) -> float:
         """One sample: drive effort [N m], velocity [rad/s] → τ̂_ref [N m]."""

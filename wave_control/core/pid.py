@@ -104,6 +104,15 @@ class Pid:
         self._tracked = g.i != 0.0
         self._any_deadband = not all_true(g.deadband == 0.0)
         self._all_tracked = all_true(self._tracked)
+        # No member integrates (i = 0): the integral term stays where set_gains clipped it.
+        self._any_integral = not all_true(g.i == 0.0)
+        self._alpha_dt: float | None = None  # the derivative filter's α, for this dt
+
+    def _zero(self) -> float:
+        """Return 0 (every member's) with zero terms: no step, the state untouched."""
+        zero = 0.0 if self.members is None else np.zeros(self.members)
+        self.terms = (zero, zero, zero)
+        return zero
 
     def _deadband(self, error: float) -> float:
         band = self.gains.deadband
@@ -118,14 +127,14 @@ class Pid:
         state, as one PID does.
         """
         xp = self._xp
-        valid = (xp.isfinite(error) if error_dot is None
-                 else xp.isfinite(error) & xp.isfinite(error_dot))
-        if not dt > 0.0 or not (self.members is not None or valid):
-            zero = 0.0 if self.members is None else np.zeros(self.members)
-            self.terms = (zero, zero, zero)
-            return zero
-        batch = self.members is not None and not valid.all()
-        if batch:
+        batch = self.members is not None
+        if not dt > 0.0:
+            return self._zero()
+        valid = xp.finite(error) if error_dot is None else xp.finite(error, error_dot)
+        masked = valid is not True
+        if masked:
+            if not batch:
+                return self._zero()
             error = np.where(valid, error, 0.0)
             if error_dot is not None:
                 error_dot = np.where(valid, error_dot, 0.0)
@@ -138,24 +147,27 @@ class Pid:
         else:
             raw = error_dot
         self._last_error = error
-        alpha = dt / (g.derivative_filter_s + dt)
-        filtered = self.derivative + alpha * (raw - self.derivative)
+        if dt != self._alpha_dt:
+            self._alpha = dt / (g.derivative_filter_s + dt)
+            self._alpha_dt = dt
+        filtered = self.derivative + self._alpha * (raw - self.derivative)
         self.derivative = (filtered if self._all_filtered
                            else xp.where(self._filtered, filtered, raw))
         p_term = g.p * error
         d_term = g.d * self.derivative
-        candidate = self.integral_term + g.i * error * dt
-        if g.antiwindup == 'conditional_integration':
-            unclamped = p_term + candidate + d_term
-            saturating = ((unclamped > g.u_max) & (error > 0)) | (
-                (unclamped < g.u_min) & (error < 0))
-            self.integral_term = xp.where(saturating, self.integral_term, candidate)
-        else:
-            self.integral_term = candidate
-        self.integral_term = xp.clip(self.integral_term, g.i_min, g.i_max)
+        if self._any_integral:
+            candidate = self.integral_term + g.i * error * dt
+            if g.antiwindup == 'conditional_integration':
+                unclamped = p_term + candidate + d_term
+                saturating = ((unclamped > g.u_max) & (error > 0)) | (
+                    (unclamped < g.u_min) & (error < 0))
+                self.integral_term = xp.where(saturating, self.integral_term, candidate)
+            else:
+                self.integral_term = candidate
+            self.integral_term = xp.clip(self.integral_term, g.i_min, g.i_max)
         unsaturated = p_term + self.integral_term + d_term
         command = xp.clip(unsaturated, g.u_min, g.u_max)
-        if g.antiwindup == 'back_calculation':
+        if g.antiwindup == 'back_calculation' and self._any_integral:
             tracked = xp.clip(
                 self.integral_term + dt * (command - unsaturated) / self._tracking,
                 g.i_min, g.i_max)
@@ -165,7 +177,7 @@ class Pid:
             integral = self.integral_term
         self.terms = (p_term, self.integral_term, d_term)
         self.integral_term = integral
-        if batch:
+        if masked:
             integral, derivative, last = before
             self.integral_term = np.where(valid, self.integral_term, integral)
             self.derivative = np.where(valid, self.derivative, derivative)

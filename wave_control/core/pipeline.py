@@ -208,6 +208,7 @@ def run_closed_loop_ensemble(rig: Rig, count: int, *, observer: TorqueObserver,
     encoder = np.asarray(encoder_feedback, dtype=bool)[:, None]
     any_encoder, all_encoder = bool(encoder.any()), bool(encoder.all())
     period_ns = rig.config.period_ns
+    references = np.ascontiguousarray(reference_m.T)  # one contiguous row of M a sample
     for k in range(count):
         motor, truth = rig.sample()
         tau_hat = observer.update(motor.effort_n_m, motor.velocity_rad_s)
@@ -223,7 +224,7 @@ def run_closed_loop_ensemble(rig: Rig, count: int, *, observer: TorqueObserver,
             velocities = np.where(encoder, truth.velocities_m_s, velocities)
         torque = controller.update(ControlInput(t, motor.position_rad, motor.velocity_rad_s,
                                                 tau_hat, positions, velocities,
-                                                reference_m[:, k]))
+                                                references[k]))
         commands[k] = torque
         rig.advance(torque)
     return EnsembleRecord(np.arange(count) * period_ns * 1e-9, truth_m.transpose(1, 0, 2),

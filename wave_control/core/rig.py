@@ -34,7 +34,6 @@ from wave_control.core.ensemble import (
     member_last,
     ops,
     stacked,
-    unique_map,
 )
 from wave_control.core.params import build, ParamSpec, RATE_SPEC, require_length, SampledChain
 
@@ -240,6 +239,12 @@ class Rig:
 
     :meth:`ensemble` builds M rigs stepped together (see :mod:`wave_control.core.ensemble`):
     the same :meth:`sample` and :meth:`advance`, every value with a leading axis of M.
+
+    One sample's arithmetic is one product ``w+ = [A B; wA wB] [z; u]`` (:func:`matvec` into
+    a preallocated buffer): the state ``z``, the inputs ``u`` (current reference, and the
+    friction forces when any mass has friction) and one more row, the reflected torque
+    ``τ_ref = w · z`` of the new state. An ensemble keeps its buffers members last (rows of
+    M), so a row read or written is one contiguous array.
     """
 
     NOISE_BLOCK = 1024
@@ -256,13 +261,11 @@ class Rig:
             common([m.current_loop_bandwidth_rad_s > 0.0 for m in members],
                    'a finite current-loop bandwidth')
             self._rngs = [np.random.default_rng(m.seed) for m in members]
-            self._noise = np.zeros((len(members), 0))
+            self._normals = np.zeros((0, len(members)))  # a block of draws, samples × M
             self._noise_at = 0
         self.sample_index = 0
+        self._work: NDArray[np.float64] | None = None
         self._build()
-        size = self._size
-        shape = (size,) if members is None else (len(members), size)
-        self.state = np.zeros(shape)
         self._applied_current_a = 0.0 if members is None else np.zeros(len(members))
         self.position_limited_samples = 0 if members is None else np.zeros(len(members), int)
         self._previous_angle_rad = 0.0
@@ -278,26 +281,38 @@ class Rig:
             return get(self.config)
         return stacked(self.members, get)
 
+    def _step_matrix(self, c: RigConfig, friction: bool) -> NDArray[np.float64]:
+        """``[A B; wA wB]``: the next state and its reflected torque from ``[z; u]``."""
+        a, b = self._discrete[self._key(c)]
+        b = b if friction else b[:, :1]
+        w = self._reflection_row(c, a.shape[0])
+        return np.vstack([np.hstack([a, b]), np.hstack([w @ a, w @ b])])
+
+    @staticmethod
+    def _key(c: RigConfig) -> tuple[Any, ...]:
+        """What the discretisation depends on (members sharing it share one expm)."""
+        return (c.total_masses_kg.tobytes(), c.stiffness_n_m, c.damping_n_s_m,
+                c.inertia_kg_m2, c.motor_damping_n_m_s_rad, c.crank_radius_m,
+                c.torque_constant_n_m_a, c.current_loop_bandwidth_rad_s, c.period_s)
+
     def _build(self) -> None:
-        if self.members is None:
-            a, b = continuous_model(self.config)
-            self._a_d, self._b_d = discretise_zoh(a, b, self.config.period_s)
-        else:
-            models = [continuous_model(m) for m in self.members]  # cheap; the expm is not
-            keys = [(a.tobytes(), b.tobytes(), m.period_s)
-                    for (a, b), m in zip(models, self.members, strict=True)]
-            built = dict(zip(keys, models, strict=True))
-            pairs = unique_map(keys, lambda key: discretise_zoh(*built[key], key[2]))
-            self._a_d = member_last(np.array([a for a, _ in pairs]))
-            self._b_d = member_last(np.array([b for _, b in pairs]))
-        self._xp = ops(self.members is not None)
-        self._size = self._a_d.shape[0]
-        self._b_current = (self._b_d[:, 0].copy() if self.members is None
-                           else self._b_d[:, 0, :].T.copy())
-        self._has_loop = self.config.current_loop_bandwidth_rad_s > 0.0
+        members = [self.config] if self.members is None else self.members
+        self._discrete = {}
+        for m in members:
+            key = self._key(m)
+            if key not in self._discrete:
+                self._discrete[key] = discretise_zoh(*continuous_model(m), m.period_s)
+        batch = self.members is not None
+        self._xp = ops(batch)
         v = self._values
         self._friction = v(lambda c: np.asarray(c.coulomb_friction_n, dtype=float))
         self._any_friction = bool(np.any(self._friction > 0.0))
+        matrices = [self._step_matrix(m, self._any_friction) for m in members]
+        self._step = member_last(np.array(matrices)) if batch else matrices[0]
+        self._size = size = self._step.shape[0] - 1
+        self._has_loop = self.config.current_loop_bandwidth_rad_s > 0.0
+        if batch:
+            self._friction = np.ascontiguousarray(self._friction.T)  # n × M
         self._angle_step = v(lambda c: 2.0 * np.pi / c.encoder_counts_per_rev)
         self._torque_limit = v(lambda c: c.torque_limit_n_m)
         self._position_limit = v(lambda c: c.position_limit_rad)
@@ -311,17 +326,36 @@ class Rig:
         self._current_noise = v(lambda c: c.current_noise_a)
         self._resolution = v(lambda c: c.linear_encoder_resolution_m)
         self._any_resolution = any_true(self._resolution > 0.0)
-        self._reflection = v(self._reflection_row)
-        shape = (1 + self.config.n,) if self.members is None else (len(self.members),
-                                                                   1 + self.config.n)
-        self._input = np.zeros(shape)
+        shape = (self._step.shape[1],) + (() if not batch else (len(self.members),))
+        state = None if self._work is None else self._work[:size].copy()
+        self._work, self._spare = np.zeros(shape), np.zeros(shape)
+        if batch:  # the block of draws, scaled by σ once (again when σ changes)
+            self._noise = self._normals * self._current_noise
+        if state is not None:
+            self.state = state if not batch else state.T
 
-    def _reflection_row(self, c: RigConfig) -> NDArray[np.float64]:
+    def _reflection_row(self, c: RigConfig, size: int) -> NDArray[np.float64]:
         """Weights ``w`` of the state with ``w · z`` the reflected torque τ_ref [N m]."""
         n, r, k1, c1 = c.n, c.crank_radius_m, c.stiffness_n_m[0], c.damping_n_s_m[0]
-        row = np.zeros(self._size)
+        row = np.zeros(size)
         row[0], row[1], row[n + 1], row[n + 2] = r * r * k1, -r * k1, r * r * c1, -r * c1
         return row
+
+    @property
+    def state(self) -> NDArray[np.float64]:
+        """Return the state ``z`` (a view; an ensemble's is members × size)."""
+        z = self._work[:self._size]
+        return z if self.members is None else z.T
+
+    @state.setter
+    def state(self, value: NDArray[np.float64]) -> None:
+        size = self._size
+        self._work[:size] = value if self.members is None else np.asarray(value).T
+        members = [self.config] if self.members is None else self.members
+        rows = np.array([self._reflection_row(c, size) for c in members])
+        z = self._work[:size]
+        self._work[size] = rows[0] @ z if self.members is None else np.einsum(
+            'mj,jm->m', rows, z)
 
     @property
     def time_s(self) -> float:
@@ -347,19 +381,17 @@ class Rig:
     def current_command_a(self, torque_command_n_m: float) -> float:
         """Drive's current reference for a torque command: clipped, divided by k_tn, clipped."""
         xp = self._xp
-        finite = xp.isfinite(torque_command_n_m)
-        if xp.truth(finite):
-            finite = True
-        elif self.members is None:
+        finite = xp.finite(torque_command_n_m)
+        if finite is False:  # one rig
             return 0.0
         limit_torque = self._torque_limit
         torque = xp.clip(torque_command_n_m if finite is True else xp.where(
             finite, torque_command_n_m, 0.0), self._negative_torque_limit, limit_torque)
         if self._any_position_limit:
-            angle = xp.first(self.state, 0)
+            angle = self._work[0]
             outside = xp.absolute(angle) > self._active_position_limit  # inf where off
             if xp.any_true(outside):
-                outward = angle * xp.first(self.state, self.config.n + 1) > 0.0
+                outward = angle * self._work[self.config.n + 1] > 0.0
                 brake = outside & outward  # still moving out: brake at the torque limit
                 push = outside & xp.negate(outward) & (torque * angle > 0.0)  # out again: 0
                 self.position_limited_samples += (brake | push) & finite
@@ -369,14 +401,16 @@ class Rig:
                           self._current_limit)
         return current if finite is True else xp.where(finite, current, 0.0)
 
-    def _normal(self) -> Any:
-        """Return the next standard-normal draw of the current noise (one per member)."""
+    def _current_noise_a(self) -> Any:
+        """Return the next current-noise draw [A] (σ × a standard normal; one per member)."""
         if self.members is None:
-            return float(self._rng.standard_normal())
-        if self._noise_at >= self._noise.shape[1]:
-            self._noise = np.array([rng.standard_normal(self.NOISE_BLOCK) for rng in self._rngs])
+            return self._current_noise * float(self._rng.standard_normal())
+        if self._noise_at >= self._noise.shape[0]:
+            self._normals = np.array([rng.standard_normal(self.NOISE_BLOCK)
+                                      for rng in self._rngs]).T
+            self._noise = self._normals * self._current_noise
             self._noise_at = 0
-        draw = self._noise[:, self._noise_at]
+        draw = self._noise[self._noise_at]
         self._noise_at += 1
         return draw
 
@@ -385,39 +419,35 @@ class Rig:
         c = self.config
         n = c.n
         xp = self._xp
-        z = self.state
+        w = self._work  # [z; τ_ref(z); ...]: rows, members last for an ensemble
         step = self._angle_step
-        angle = xp.rounded(xp.first(z, 0) / step) * step  # half to even
+        angle = xp.rounded(w[0] / step) * step  # half to even
         if self.sample_index == 0:
             self._previous_angle_rad = angle
         velocity = (angle - self._previous_angle_rad) * c.rate_hz
         self._previous_angle_rad = angle
-        true_current = (xp.scalar(xp.first(z, -1)) if self._has_loop
+        true_current = (xp.scalar(w[self._size - 1]) if self._has_loop
                         else self._applied_current_a)
-        current = true_current + self._current_noise * self._normal()
-        positions = z[..., 1:n + 1].copy()
+        current = true_current + self._current_noise_a()
+        positions = xp.rows(w, 1, n + 1)
         if self._any_resolution:
             res = xp.column(self._resolution)
             safe = xp.where(res > 0.0, res, 1.0)
             positions = xp.where(res > 0.0, np.round(positions / safe) * safe, positions)
-        # τ_ref = r (k_1 (r θ − x_1) + c_1 (r ω − ẋ_1)): one row of weights on the state
-        reflected = xp.rowdot(self._reflection, z)
         motor = MotorSample(angle, velocity, current, self._torque_constant * current)
-        truth = TruthSample(positions, z[..., n + 2:2 * n + 2].copy(), xp.scalar(reflected),
-                            xp.scalar(xp.first(z, 0)))
+        truth = TruthSample(positions, xp.rows(w, n + 2, 2 * n + 2), xp.scalar(w[self._size]),
+                            xp.scalar(w[0]))
         return motor, truth
 
     def advance(self, torque_command_n_m: float) -> None:
         """Apply a torque command [N m] (drive-limited) over one sample period."""
-        u = self._input
+        w, size = self._work, self._size
         current = self.current_command_a(torque_command_n_m)
-        u[..., 0] = current
-        n = self.config.n
+        w[size] = current
         if self._any_friction:
-            u[..., 1:] = -self._friction * np.sign(self.state[..., n + 2:2 * n + 2])
-            self.state = matvec(self._a_d, self.state) + matvec(self._b_d, u)
-        else:  # the friction inputs are zero: B u is its first column times the current
-            self.state = (matvec(self._a_d, self.state)
-                          + self._b_current * self._xp.column(current))
-        self._applied_current_a = self._xp.scalar(u[..., 0].copy())
+            n = self.config.n
+            w[size + 1:] = -self._friction * np.sign(w[n + 2:2 * n + 2])
+        matvec(self._step, w, out=self._spare[:size + 1])
+        self._work, self._spare = self._spare, w
+        self._applied_current_a = self._xp.scalar(current)
         self.sample_index += 1

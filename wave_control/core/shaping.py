@@ -10,7 +10,6 @@ For a mode of natural frequency ω and damping ζ: ``K = exp(−ζπ/√(1−ζ�
 
 from __future__ import annotations
 
-from collections import deque
 from collections.abc import Sequence
 
 import numpy as np
@@ -48,19 +47,59 @@ def shaper_taps(omegas_rad_s: Sequence[float], zetas: Sequence[float], kind: str
 
 
 class ReferenceShaper:
-    """The shaper as a per-sample FIR on the reference (starts as if at rest at ``initial``)."""
+    """
+    The shaper as a per-sample FIR on the reference (starts as if at rest at ``initial``).
 
-    def __init__(self, taps: NDArray[np.float64], initial: float = 0.0) -> None:
+    Only the taps that are not zero are applied (a few impulses, however long the filter):
+    the last ``L`` references sit in a doubled ring buffer, so the window newest-first is
+    one slice, and the shaped reference is the impulses' amplitudes times the references at
+    their delays. :meth:`ensemble` gives M shapers with their own taps (padded with
+    zero-amplitude impulses to one count), the same :meth:`update` on arrays of M.
+    """
+
+    def __init__(self, taps: NDArray[np.float64], initial: float = 0.0, *,
+                 members: list[NDArray[np.float64]] | None = None) -> None:
         self.taps = np.asarray(taps, dtype=float)
-        self._history: deque[float] = deque([initial] * len(self.taps), maxlen=len(self.taps))
-        self._gain = float(self.taps[0]) if len(self.taps) == 1 else None  # no shaper: a gain
+        every = [self.taps] if members is None else [np.asarray(t, dtype=float)
+                                                     for t in members]
+        length = max(len(t) for t in every)
+        delays = [np.flatnonzero(t) for t in every]
+        count = max(len(d) for d in delays)
+        self._length = length
+        self._delays = np.zeros((count, len(every)), dtype=np.intp)
+        self._amplitudes = np.zeros((count, len(every)))
+        for m, (t, d) in enumerate(zip(every, delays, strict=True)):
+            self._delays[:len(d), m] = d
+            self._amplitudes[:len(d), m] = t[d]
+        self.members = None if members is None else len(members)
+        if members is None:
+            self._delays, self._amplitudes = self._delays[:, 0], self._amplitudes[:, 0]
+        shape = (2 * length,) if members is None else (2 * length, len(members))
+        self._buffer = np.full(shape, initial, dtype=float)
+        self._at = 0  # the newest reference is at _at (and _at + L)
+        first = float(self._amplitudes.flat[0])
+        self._gain = (first if length == 1 and np.all(self._amplitudes == first)
+                      else None)  # no shaper (in every member): a gain, 1
+
+    @classmethod
+    def ensemble(cls, taps: list[NDArray[np.float64]], initial: float = 0.0,
+                 ) -> ReferenceShaper:
+        """Return M shapers stepped together (``taps``: each member's)."""
+        return cls(taps[0], initial, members=list(taps))
 
     def update(self, reference: float) -> float:
         """Shaped reference for this sample."""
-        self._history.appendleft(reference)
         if self._gain is not None:
-            return self._gain * reference
-        return float(np.dot(self.taps, np.fromiter(self._history, float, len(self.taps))))
+            return reference if self._gain == 1.0 else self._gain * reference
+        length = self._length
+        self._at = at = (self._at - 1) % length
+        self._buffer[at] = reference
+        self._buffer[at + length] = reference
+        window = self._buffer[at:at + length]  # newest first
+        if self.members is None:
+            return float(np.dot(self._amplitudes, window[self._delays]))
+        delayed = np.take_along_axis(window, self._delays, axis=0)
+        return np.einsum('qm,qm->m', self._amplitudes, delayed)
 
     def run(self, reference: NDArray[np.float64]) -> NDArray[np.float64]:
         """Return a whole record (same numbers as :meth:`update`)."""

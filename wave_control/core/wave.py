@@ -26,8 +26,13 @@ frequency), so the rest position is set by the encoder-anchored estimate.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
-from wave_control.core.filters import trapezoid_integrator
+import numpy as np
+from numpy.typing import NDArray
+
+from wave_control.core.ensemble import FieldStack
+from wave_control.core.filters import FirstOrderSection, trapezoid_integrator
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -42,38 +47,84 @@ class WaveConfig:
 
 
 class WaveController:
-    """Per-sample wave-based outer loop: (x_ref, x_0, f̂, momentum) → x_0,ref [m]."""
+    """
+    Per-sample wave-based outer loop: (x_ref, x_0, f̂, momentum) → x_0,ref [m].
 
-    def __init__(self, config: WaveConfig) -> None:
-        self.config = config
-        self._leaky = trapezoid_integrator(config.period_s, config.leak_time_s)
+    :meth:`ensemble` gives M of them updated together (every value an array of M; the
+    ``correction`` is one for all), the same :meth:`update`.
+    """
+
+    _STATE = ('_launch_1', '_launch_2', 'momentum_n_s', '_last_force', 'returning_m',
+              'launched_m')
+    """What one sample changes (:meth:`keep` restores it for some members)."""
+
+    def __init__(self, config: WaveConfig, *, members: list[WaveConfig] | None = None) -> None:
+        self.members = members
+        self.config = config if members is None else FieldStack(members)
         self.reset(0.0)
+
+    @classmethod
+    def ensemble(cls, configs: list[WaveConfig]) -> WaveController:
+        """Return M wave controllers updated together (one element of every array a member)."""
+        return cls(configs[0], members=list(configs))
+
+    @property
+    def config(self) -> WaveConfig:
+        """Return the impedance, leak, launch filter and period (arrays of M: an ensemble)."""
+        return self._config
+
+    @config.setter
+    def config(self, config: WaveConfig) -> None:
+        self._config = c = config
+        # launch_filter_s = 0 gives α = T / T = 1 exactly: no smoothing.
+        self._alpha = c.period_s / (c.launch_filter_s + c.period_s)
+        self._half_period = 0.5 * c.period_s
+        if self.members is None:
+            leaky = trapezoid_integrator(c.period_s, c.leak_time_s)
+        else:
+            leaky = FirstOrderSection.stack([trapezoid_integrator(m.period_s, m.leak_time_s)
+                                             for m in self.members])
+        if hasattr(self, '_leaky'):
+            leaky.state = self._leaky.state
+        self._leaky = leaky
 
     def reset(self, reference_m: float) -> None:
         """Start at rest at ``reference_m`` (no wave in flight)."""
-        self._launch = [reference_m, reference_m]
-        self._leaky.state = 0.0
-        self.momentum_n_s = 0.0
-        self._last_force = 0.0
+        zero = 0.0 if self.members is None else np.zeros(len(self.members))
+        self._launch_1 = self._launch_2 = reference_m
+        self._leaky.state = zero
+        self.momentum_n_s = zero
+        self._last_force = zero
         self.returning_m = 0.5 * reference_m
         self.launched_m = 0.5 * reference_m
 
+    def keep(self, valid: NDArray[np.bool_], saved: tuple[Any, ...]) -> None:
+        """Restore the members not ``valid`` to ``saved`` (:meth:`saved`): no sample for them."""
+        for name, old in zip((*self._STATE, '_leaky'), saved, strict=True):
+            if name == '_leaky':
+                self._leaky.state = np.where(valid, self._leaky.state, old)
+            else:
+                setattr(self, name, np.where(valid, getattr(self, name), old))
+
+    def saved(self) -> tuple[Any, ...]:
+        """Return the state one sample changes (for :meth:`keep`)."""
+        return (*(getattr(self, name) for name in self._STATE), self._leaky.state)
+
     def _integrate(self, force_n: float, momentum_n_s: float) -> float:
-        c = self.config
-        if c.correction == 'leak':
+        if self._config.correction == 'leak':
             return self._leaky.update(force_n)
-        integral = self.momentum_n_s + 0.5 * c.period_s * (force_n + self._last_force)
+        integral = self.momentum_n_s + self._half_period * (force_n + self._last_force)
         self._last_force = force_n
+        c = self._config
         return integral + (momentum_n_s - self.momentum_n_s) * c.period_s / c.leak_time_s
 
     def update(self, reference_m: float, actuator_m: float, force_n: float,
                momentum_n_s: float = 0.0) -> float:
         """Actuator position command [m]; ``momentum_n_s`` = Σ m_i ẋ̂_i (``momentum``)."""
-        c = self.config
-        alpha = c.period_s / (c.launch_filter_s + c.period_s) if c.launch_filter_s > 0 else 1.0
-        self._launch[0] += alpha * (reference_m - self._launch[0])
-        self._launch[1] += alpha * (self._launch[0] - self._launch[1])
-        self.launched_m = 0.5 * self._launch[1]
+        alpha = self._alpha
+        self._launch_1 = self._launch_1 + alpha * (reference_m - self._launch_1)
+        self._launch_2 = self._launch_2 + alpha * (self._launch_1 - self._launch_2)
+        self.launched_m = 0.5 * self._launch_2
         self.momentum_n_s = self._integrate(force_n, momentum_n_s)
-        self.returning_m = 0.5 * (actuator_m - self.momentum_n_s / c.impedance_n_s_m)
+        self.returning_m = 0.5 * (actuator_m - self.momentum_n_s / self._config.impedance_n_s_m)
         return self.launched_m + self.returning_m

@@ -106,14 +106,15 @@ def ensemble_key(scenario: Scenario) -> tuple[Any, ...]:
     Return what members of one ensemble must share (runs with equal keys step together).
 
     The chain's size, the rate, the length, the estimator's method and filter order, the
-    controller's mode and PID structure, the observer's discretisation, the current loop.
+    controller's mode, PID structure, wave correction and shaper kind, the observer's
+    discretisation, the current loop.
     """
     c = scenario.controller
     return (scenario.rig.n, scenario.rig.rate_hz, scenario.samples,
             scenario.rig.current_loop_bandwidth_rad_s > 0.0, scenario.estimator.method,
             scenario.estimator.filter_order, scenario.estimator.use_reflected_torque,
             scenario.observer.discretisation, c.mode, c.target_mass, c.pid_antiwindup,
-            c.pid_derivative_on, c.startup_impulse, c.shaping_kind)
+            c.pid_derivative_on, c.startup_impulse, c.shaping_kind, c.wave_correction)
 
 
 def check_ensemble_scenario(scenario: Scenario) -> None:

@@ -109,8 +109,8 @@ class FactoriserEstimator:
             out = [integrator.update(float(a))
                    for integrator, a in zip(self.integrators, acceleration, strict=True)]
             return np.array([p for p, _ in out]), np.array([v for _, v in out])
-        acceleration = matvec(self.weights, components)
-        out = [integrator.update(acceleration[:, i])
+        acceleration = matvec(self.weights, np.ascontiguousarray(components.T))  # n × M
+        out = [integrator.update(acceleration[i])
                for i, integrator in enumerate(self.integrators)]
         return np.stack([p for p, _ in out], axis=-1), np.stack([v for _, v in out], axis=-1)
 

@@ -19,7 +19,7 @@ import numpy as np
 from numpy.typing import NDArray
 import scipy.linalg
 
-from wave_control.core.ensemble import common, matvec, member_last, unique_map
+from wave_control.core.ensemble import common, matvec, member_last, ops, unique_map
 from wave_control.core.estimators.config import EstimatorConfig
 from wave_control.core.estimators.mismatch import InnovationMonitor, MismatchConfig
 from wave_control.core.rig import continuous_model, discretise_zoh, RigConfig
@@ -60,11 +60,18 @@ def model_matrices(config: EstimatorConfig) -> tuple[NDArray[np.float64], NDArra
 
 
 class KalmanEstimator:
-    """Per-sample steady-state Kalman filter; :meth:`run` loops the same update over a record."""
+    """
+    Per-sample steady-state Kalman filter; :meth:`run` loops the same update over a record.
+
+    One sample is one product ``x+ = S [x; u; θ; τ̂]`` into a preallocated buffer (two
+    buffers, swapped every sample: the new state is written beside the inputs of the next
+    sample). An ensemble keeps them members last (rows of M).
+    """
 
     def __init__(self, config: EstimatorConfig) -> None:
         self.members: list[EstimatorConfig] | None = None
-        self.state: NDArray[np.float64] | None = None
+        self._work: NDArray[np.float64] | None = None
+        self._xp = ops(False)
         self.monitor: InnovationMonitor | None = None
         self._mismatch_config: MismatchConfig | None = None
         self.configure(config)
@@ -82,12 +89,22 @@ class KalmanEstimator:
             common([getattr(c, name) for c in configs], name)
         estimator = cls(configs[0])
         estimator.members = list(configs)
+        estimator._xp = ops(True)
         estimator._step = member_last(np.array([s._step for s in singles]))
         estimator._first = member_last(np.array([s._first for s in singles]))
-        estimator.state = np.zeros((len(configs), singles[0].state.size))
-        # M × w, a view of a w × M array: matvec reads it without a copy
-        estimator._work = np.zeros((singles[0]._work.size, len(configs))).T
+        shape = (estimator._step.shape[1], len(configs))  # [x; u; θ; τ̂] × M
+        estimator._work, estimator._spare = np.zeros(shape), np.zeros(shape)
         return estimator
+
+    @property
+    def state(self) -> NDArray[np.float64]:
+        """Return the estimated state (a view; an ensemble's is members × size)."""
+        x = self._work[:self._size]
+        return x if self.members is None else x.T
+
+    @state.setter
+    def state(self, value: NDArray[np.float64]) -> None:
+        self._work[:self._size] = value if self.members is None else np.asarray(value).T
 
     def monitor_innovations(self, config: MismatchConfig | None) -> None:
         """Test every innovation against the model (``None``: stop); see ``mismatch.py``."""
@@ -97,6 +114,8 @@ class KalmanEstimator:
 
     def configure(self, config: EstimatorConfig) -> None:
         """Take a new model and noise levels; the physical state (positions, velocities) stays."""
+        if self.members is not None:
+            raise ValueError('an ensemble of Kalman filters is not reconfigured at run time')
         self.config = config
         a, b, c = model_matrices(config)
         self.a_d, b_d = discretise_zoh(a, b, config.period_s)
@@ -122,37 +141,36 @@ class KalmanEstimator:
         self._first = np.hstack([correct, self.gain])  # x+ = (I - K C) x + K y
         self._step = np.hstack([correct @ self.a_d, (correct @ self.b_torque)[:, None],
                                 self.gain])
-        self._work = np.zeros(self._step.shape[1])
         size = self.a_d.shape[0]
-        if self.state is None:
-            self.state = np.zeros(size)
-        elif self.state.size != size:  # the τ̂ measurement was switched on or off
-            physical = 2 * (config.n + 1)
-            resized = np.zeros(size)
-            resized[:physical] = self.state[:physical]
-            self.state = resized
+        previous = None if self._work is None else self._work[:self._size].copy()
+        self._size = size
+        self._work, self._spare = np.zeros(self._step.shape[1]), np.zeros(self._step.shape[1])
+        if previous is not None:  # keep the state (only the physical part when resized)
+            kept = previous.size if previous.size == size else 2 * (config.n + 1)
+            self._work[:kept] = previous[:kept]
         if getattr(self, '_mismatch_config', None) is not None:  # a new model: a new test
             self.monitor_innovations(self._mismatch_config)
 
     def update(self, effort_n_m: float, position_rad: float,
                tau_hat_n_m: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """One sample → (positions [m], velocities [m/s]) of the masses."""
-        size = self.state.shape[-1]
-        work = self._work  # [x, u, θ, τ̂]: one preallocated vector, one product
-        work[..., :size] = self.state
-        work[..., size] = effort_n_m
-        work[..., size + 1] = position_rad
+        size = self._size
+        work = self._work  # [x; u; θ; τ̂]: one preallocated buffer, one product
+        work[size] = effort_n_m
+        work[size + 1] = position_rad
         if self.c.shape[0] == 2:
-            work[..., size + 2] = tau_hat_n_m
+            work[size + 2] = tau_hat_n_m
         if self.monitor is not None:
             self._monitored(work, size)
-        elif self._started:
-            self.state = matvec(self._step, work)
         else:
-            self.state = matvec(self._first, np.delete(work, size, axis=-1))
+            if self._started:
+                matvec(self._step, work, out=self._spare[:size])
+            else:
+                matvec(self._first, np.delete(work, size, axis=0), out=self._spare[:size])
+            self._work, self._spare = self._spare, work
         self._started = True
-        n = self.config.n
-        return self.state[..., 1:n + 1].copy(), self.state[..., n + 2:2 * n + 2].copy()
+        n, xp = self.config.n, self._xp
+        return xp.rows(self._work, 1, n + 1), xp.rows(self._work, n + 2, 2 * n + 2)
 
     def _monitored(self, work: NDArray[np.float64], size: int) -> None:
         """Predict, test the innovation (NIS), correct: the same update, in two steps."""
