@@ -91,6 +91,43 @@ def test_every_member_equals_simulate(sweep_file: Path) -> None:
                                  - ensemble.torque_command_n_m[m])) <= 1e-9
 
 
+@pytest.mark.parametrize('controller', [
+    {'mode': 'wave'},
+    {'mode': 'wave', 'wave.correction': 'leak', 'shaping.kind': 'zv'},
+    {'mode': 'position', 'shaping.kind': 'zvd'},
+    {'mode': 'pid', 'shaping.kind': 'zv'},
+], ids=['wave', 'wave_leak_zv', 'position_zvd', 'pid_zv'])
+def test_wave_position_and_shaped_members_equal_simulate(controller: dict) -> None:
+    from dataclasses import replace
+
+    from wave_control.io.scenario import scenario_from_mapping
+    from wave_control.tools.simulate import run_closed_ensemble
+
+    base = scenario_from_mapping({
+        'estimator': {'method': 'kalman'}, 'controller': controller,
+        'simulate': {'duration_s': 0.6, 'control': 'closed_loop', 'reference': [[0.05, 0.05]]}})
+    scenarios = []
+    for m in range(3):  # other chains, inner loops, impedances and shaped modes
+        c = base.controller
+        scenarios.append(replace(
+            base, rig=replace(base.rig, seed=m, masses_kg=tuple(
+                (0.85 + 0.15 * m) * x for x in base.rig.masses_kg)),
+            controller=replace(
+                c, inner_stiffness_n_m_rad=(1 + 0.1 * m) * c.inner_stiffness_n_m_rad,
+                wave_impedance_n_s_m=(1 + 0.1 * m) * c.wave_impedance_n_s_m,
+                wave_launch_filter_s=0.0 if m == 2 else c.wave_launch_filter_s,
+                inner_reflected_feedforward=m != 1,
+                shaping_frequencies_rad_s=tuple((1 + 0.05 * m) * w
+                                                for w in c.shaping_frequencies_rad_s))))
+    ensemble = run_closed_ensemble(scenarios)
+    assert np.max(np.abs(ensemble.mass_positions_m)) > 0.01  # the chain moved
+    for m, scenario in enumerate(scenarios):
+        one = run_closed(scenario)
+        assert np.max(np.abs(one.run.mass_positions_m - ensemble.mass_positions_m[m])) <= 1e-9
+        assert np.max(np.abs(one.run.torque_command_n_m
+                             - ensemble.torque_command_n_m[m])) <= 1e-9
+
+
 def test_killed_sweep_resumes_without_loss_or_repeat(small_sweep: Path, tmp_path: Path) -> None:
     out = tmp_path / 'out'
     ran: list[int] = []

@@ -93,14 +93,28 @@ def member_last(matrices: NDArray[np.float64]) -> NDArray[np.float64]:
     return np.ascontiguousarray(np.moveaxis(matrices, 0, -1))
 
 
+def shared_or_member_last(matrices: Sequence[NDArray[np.float64]]) -> NDArray[np.float64]:
+    """
+    Return the one matrix (r × c) every member shares, else them members last (r × c × M).
+
+    Members of one model (a sweep of the plant with the estimator's model fixed, or noise
+    replicas) then step in one matrix product (BLAS) instead of one product a member.
+    """
+    first = matrices[0]
+    if all(m is first or np.array_equal(m, first) for m in matrices[1:]):
+        return first
+    return member_last(np.array(matrices))
+
+
 def matvec(matrix: NDArray[np.float64], vector: NDArray[np.float64],
            out: NDArray[np.float64] | None = None) -> NDArray[np.float64]:
     """
     Return ``matrix @ vector`` (into ``out`` if given); for an ensemble, every member's.
 
-    Ensemble: ``matrix`` r × c × M (:func:`member_last`), ``vector`` c × M and the result
-    r × M, members last (the member axis innermost makes the sum over c vectorise, twice as
-    fast as M × r × c). ``out`` (contiguous, not overlapping ``vector``) saves the allocation.
+    Ensemble: ``matrix`` r × c × M (:func:`member_last`), or r × c when every member shares
+    it (one matrix product), ``vector`` c × M and the result r × M, members last (the member
+    axis innermost makes the sum over c vectorise, twice as fast as M × r × c). ``out``
+    (contiguous, not overlapping ``vector``) saves the allocation.
     """
     if matrix.ndim == 2:
         return np.dot(matrix, vector, out=out)

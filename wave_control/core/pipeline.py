@@ -202,8 +202,8 @@ def run_closed_loop_ensemble(rig: Rig, count: int, *, observer: TorqueObserver,
     compensation and load changes run one run at a time (:func:`run_closed_loop`).
     """
     members, n = reference_m.shape[0], rig.config.n
-    truth_m = np.zeros((count, members, n))
-    estimate_m = np.zeros((count, members, n))
+    truth_m = np.zeros((count, n, members))  # members last: a sample's rows are contiguous
+    estimate_m = np.zeros((count, n, members))
     commands = np.zeros((count, members))
     encoder = np.asarray(encoder_feedback, dtype=bool)[:, None]
     any_encoder, all_encoder = bool(encoder.any()), bool(encoder.all())
@@ -215,8 +215,8 @@ def run_closed_loop_ensemble(rig: Rig, count: int, *, observer: TorqueObserver,
         t = k * period_ns * 1e-9  # as a node computes it from the stamp
         positions, velocities, _ = estimator.update(motor.effort_n_m, motor.position_rad,
                                                     tau_hat)
-        estimate_m[k] = positions
-        truth_m[k] = truth.positions_m
+        estimate_m[k] = positions.T
+        truth_m[k] = truth.positions_m.T
         if all_encoder:
             positions, velocities = truth.positions_m, truth.velocities_m_s
         elif any_encoder:
@@ -227,5 +227,5 @@ def run_closed_loop_ensemble(rig: Rig, count: int, *, observer: TorqueObserver,
                                                 references[k]))
         commands[k] = torque
         rig.advance(torque)
-    return EnsembleRecord(np.arange(count) * period_ns * 1e-9, truth_m.transpose(1, 0, 2),
-                          estimate_m.transpose(1, 0, 2), reference_m, commands.T)
+    return EnsembleRecord(np.arange(count) * period_ns * 1e-9, truth_m.transpose(2, 0, 1),
+                          estimate_m.transpose(2, 0, 1), reference_m, commands.T)

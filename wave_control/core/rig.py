@@ -31,8 +31,8 @@ from wave_control.core.ensemble import (
     any_true,
     common,
     matvec,
-    member_last,
     ops,
+    shared_or_member_last,
     stacked,
 )
 from wave_control.core.params import build, ParamSpec, RATE_SPEC, require_length, SampledChain
@@ -305,11 +305,12 @@ class Rig:
         batch = self.members is not None
         self._xp = ops(batch)
         v = self._values
+        xp_max, xp_min = (max, min) if not batch else (np.maximum, np.minimum)
         self._friction = v(lambda c: np.asarray(c.coulomb_friction_n, dtype=float))
         self._any_friction = bool(np.any(self._friction > 0.0))
         matrices = [self._step_matrix(m, self._any_friction) for m in members]
-        self._step = member_last(np.array(matrices)) if batch else matrices[0]
-        self._size = size = self._step.shape[0] - 1
+        self._step = shared_or_member_last(matrices) if batch else matrices[0]
+        self._size = size = matrices[0].shape[0] - 1
         self._has_loop = self.config.current_loop_bandwidth_rad_s > 0.0
         if batch:
             self._friction = np.ascontiguousarray(self._friction.T)  # n × M
@@ -323,10 +324,18 @@ class Rig:
         self._torque_constant = v(lambda c: c.nominal_torque_constant_n_m_a)
         self._current_limit = v(lambda c: c.current_limit_a)
         self._negative_current_limit = -self._current_limit
+        # Both clips in one: division by k_tn > 0 keeps the order of the rounded values, so
+        # clip(clip(τ, ±τ_max) / k_tn, ±i_max) = clip(τ / k_tn, max(−τ_max/k_tn, −i_max),
+        # min(τ_max/k_tn, i_max)) exactly (used unless the position limit changes τ).
+        self._low_current = xp_max(self._negative_torque_limit / self._torque_constant,
+                                   self._negative_current_limit)
+        self._high_current = xp_min(self._torque_limit / self._torque_constant,
+                                    self._current_limit)
+        self._rate_hz = v(lambda c: c.rate_hz)  # an ensemble's as an array: array × array
         self._current_noise = v(lambda c: c.current_noise_a)
         self._resolution = v(lambda c: c.linear_encoder_resolution_m)
         self._any_resolution = any_true(self._resolution > 0.0)
-        shape = (self._step.shape[1],) + (() if not batch else (len(self.members),))
+        shape = (matrices[0].shape[1],) + (() if not batch else (len(self.members),))
         state = None if self._work is None else self._work[:size].copy()
         self._work, self._spare = np.zeros(shape), np.zeros(shape)
         if batch:  # the block of draws, scaled by σ once (again when σ changes)
@@ -385,20 +394,24 @@ class Rig:
         if finite is False:  # one rig
             return 0.0
         limit_torque = self._torque_limit
-        torque = xp.clip(torque_command_n_m if finite is True else xp.where(
-            finite, torque_command_n_m, 0.0), self._negative_torque_limit, limit_torque)
+        command = (torque_command_n_m if finite is True
+                   else xp.where(finite, torque_command_n_m, 0.0))
         if self._any_position_limit:
             angle = self._work[0]
             outside = xp.absolute(angle) > self._active_position_limit  # inf where off
             if xp.any_true(outside):
+                torque = xp.clip(command, self._negative_torque_limit, limit_torque)
                 outward = angle * self._work[self.config.n + 1] > 0.0
                 brake = outside & outward  # still moving out: brake at the torque limit
                 push = outside & xp.negate(outward) & (torque * angle > 0.0)  # out again: 0
                 self.position_limited_samples += (brake | push) & finite
                 torque = xp.where(brake, -xp.copysign(limit_torque, angle),
                                   xp.where(push, 0.0, torque))
-        current = xp.clip(torque / self._torque_constant, self._negative_current_limit,
-                          self._current_limit)
+                current = xp.clip(torque / self._torque_constant, self._negative_current_limit,
+                                  self._current_limit)
+                return current if finite is True else xp.where(finite, current, 0.0)
+        current = xp.clip(command / self._torque_constant, self._low_current,
+                          self._high_current)
         return current if finite is True else xp.where(finite, current, 0.0)
 
     def _current_noise_a(self) -> Any:
@@ -424,7 +437,7 @@ class Rig:
         angle = xp.rounded(w[0] / step) * step  # half to even
         if self.sample_index == 0:
             self._previous_angle_rad = angle
-        velocity = (angle - self._previous_angle_rad) * c.rate_hz
+        velocity = (angle - self._previous_angle_rad) * self._rate_hz
         self._previous_angle_rad = angle
         true_current = (xp.scalar(w[self._size - 1]) if self._has_loop
                         else self._applied_current_a)

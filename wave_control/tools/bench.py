@@ -389,6 +389,7 @@ def bench(*, duration_s: float, rates: list[float], out: Path, realtime_priority
         summary['ensemble'] = every[-1]['ensemble'] if runs == 1 else {
             key: _median([r['ensemble'][key] for r in every])
             for key in ('members', 'loop_samples_per_s', 'total_samples_per_s', 'speedup')}
+    out.mkdir(parents=True, exist_ok=True)  # --graphs none writes nothing else
     (out / 'bench.json').write_text(json.dumps(summary, indent=2) + '\n', encoding='utf-8')
     return summary
 

@@ -125,6 +125,9 @@ def check_ensemble_scenario(scenario: Scenario) -> None:
             or scenario.delay_compensation.periods > 0:
         raise ValueError('load changes, transport delay and delay compensation run one run at '
                          'a time (simulate), not in an ensemble')
+    if scenario.controller.mode == 'hold' or scenario.controller.startup_impulse:
+        raise ValueError('mode hold and the start-up impulse run one run at a time (simulate), '
+                         'not in an ensemble')
 
 
 def run_closed_ensemble(scenarios: list[Scenario], timings: dict[str, float] | None = None,

@@ -19,7 +19,7 @@ import numpy as np
 from numpy.typing import NDArray
 import scipy.linalg
 
-from wave_control.core.ensemble import common, matvec, member_last, ops, unique_map
+from wave_control.core.ensemble import common, matvec, ops, shared_or_member_last, unique_map
 from wave_control.core.estimators.config import EstimatorConfig
 from wave_control.core.estimators.mismatch import InnovationMonitor, MismatchConfig
 from wave_control.core.rig import continuous_model, discretise_zoh, RigConfig
@@ -90,8 +90,8 @@ class KalmanEstimator:
         estimator = cls(configs[0])
         estimator.members = list(configs)
         estimator._xp = ops(True)
-        estimator._step = member_last(np.array([s._step for s in singles]))
-        estimator._first = member_last(np.array([s._first for s in singles]))
+        estimator._step = shared_or_member_last([s._step for s in singles])
+        estimator._first = shared_or_member_last([s._first for s in singles])
         shape = (estimator._step.shape[1], len(configs))  # [x; u; θ; τ̂] × M
         estimator._work, estimator._spare = np.zeros(shape), np.zeros(shape)
         return estimator
