@@ -14,6 +14,12 @@ one for arrays; both give the same numbers.
 Members may differ in every numeric parameter; the structure (chain size ``n``, sample rate,
 the choice of method, mode, anti-windup or discretisation) is one per ensemble, checked by
 :func:`common`.
+
+What costs in an ensemble is the number of numpy calls a sample (each ~0.5 µs however small
+the arrays), so the shared code keeps them few: the linear steps (rig, Kalman) are one
+product each into preallocated buffers stored members last (a row of M is contiguous), one
+BLAS product when every member has the same matrix; finiteness is tested by one reduction
+(:meth:`BatchOps.finite`); constant factors are computed once.
 """
 
 from __future__ import annotations
@@ -230,7 +236,7 @@ class ScalarOps:
 
     @staticmethod
     def finite(*values: Any) -> Any:
-        """Return whether every one of ``values`` is finite (``True`` or ``False``)."""
+        """Tell whether every one of ``values`` is finite: ``True`` or ``False``."""
         return all(map(math.isfinite, values))
 
     @staticmethod

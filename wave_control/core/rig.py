@@ -282,7 +282,7 @@ class Rig:
         return stacked(self.members, get)
 
     def _step_matrix(self, c: RigConfig, friction: bool) -> NDArray[np.float64]:
-        """``[A B; wA wB]``: the next state and its reflected torque from ``[z; u]``."""
+        """Build ``[A B; wA wB]``: the next state and its reflected torque from ``[z; u]``."""
         a, b = self._discrete[self._key(c)]
         b = b if friction else b[:, :1]
         w = self._reflection_row(c, a.shape[0])
@@ -290,7 +290,7 @@ class Rig:
 
     @staticmethod
     def _key(c: RigConfig) -> tuple[Any, ...]:
-        """What the discretisation depends on (members sharing it share one expm)."""
+        """Return what the discretisation depends on (members sharing it share one expm)."""
         return (c.total_masses_kg.tobytes(), c.stiffness_n_m, c.damping_n_s_m,
                 c.inertia_kg_m2, c.motor_damping_n_m_s_rad, c.crank_radius_m,
                 c.torque_constant_n_m_a, c.current_loop_bandwidth_rad_s, c.period_s)

@@ -98,7 +98,7 @@ class KalmanEstimator:
 
     @property
     def state(self) -> NDArray[np.float64]:
-        """Return the estimated state (a view; an ensemble's is members × size)."""
+        """Return the estimated state, a view; an ensemble's is members × size."""
         x = self._work[:self._size]
         return x if self.members is None else x.T
 
