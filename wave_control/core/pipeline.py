@@ -116,6 +116,15 @@ def step_reference(steps: Sequence[tuple[float, float]]) -> Callable[[float], fl
     return reference
 
 
+def step_reference_values(steps: Sequence[tuple[float, float]],
+                          times_s: np.ndarray) -> np.ndarray:
+    """Return :func:`step_reference` at every one of ``times_s`` [s] at once (the same rule)."""
+    values = np.zeros(len(times_s))
+    for at, x in sorted(steps):
+        values[times_s + 1e-12 >= at] = x
+    return values
+
+
 def run_closed_loop(rig: Rig, count: int, *, observer: TorqueObserver,
                     estimator: PositionEstimator, controller: Controller,
                     reference: Callable[[float], float], feedback: str = 'estimate',

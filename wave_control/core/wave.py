@@ -31,7 +31,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from wave_control.core.ensemble import FieldStack
+from wave_control.core.ensemble import FieldStack, unique_map
 from wave_control.core.filters import FirstOrderSection, trapezoid_integrator
 
 
@@ -82,8 +82,9 @@ class WaveController:
         if self.members is None:
             leaky = trapezoid_integrator(c.period_s, c.leak_time_s)
         else:
-            leaky = FirstOrderSection.stack([trapezoid_integrator(m.period_s, m.leak_time_s)
-                                             for m in self.members])
+            leaky = FirstOrderSection.stack(unique_map(
+                [(m.period_s, m.leak_time_s) for m in self.members],
+                lambda key: trapezoid_integrator(*key)))
         if hasattr(self, '_leaky'):
             leaky.state = self._leaky.state
         self._leaky = leaky

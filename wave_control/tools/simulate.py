@@ -21,6 +21,7 @@ from wave_control.config import config_file
 from wave_control.core.controller import Controller
 from wave_control.core.controller_state import STATE_NAMES
 from wave_control.core.delay import DelayCompensator, TransportDelay
+from wave_control.core.ensemble import unique_map
 from wave_control.core.estimators import PositionEstimator
 from wave_control.core.estimators.factoriser import band_labels
 from wave_control.core.hold import HoldLoop
@@ -34,6 +35,7 @@ from wave_control.core.pipeline import (
     run_closed_loop_ensemble,
     run_pipeline,
     step_reference,
+    step_reference_values,
 )
 from wave_control.core.record import RunRecord
 from wave_control.core.rig import Rig, RIG_PARAMS, RigConfig
@@ -146,10 +148,9 @@ def run_closed_ensemble(scenarios: list[Scenario], timings: dict[str, float] | N
         raise ValueError(f'the scenarios of one ensemble differ in structure: {sorted(keys)}')
     count = scenarios[0].samples
     period = scenarios[0].rig.period_ns * 1e-9
-    reference = np.zeros((len(scenarios), count))
-    for i, scenario in enumerate(scenarios):
-        ref = step_reference(scenario.reference_steps)
-        reference[i] = [ref(k * period) for k in range(count)]
+    times = np.arange(count) * period  # k × period, as the one-run loop's t
+    reference = np.array(unique_map([tuple(s.reference_steps) for s in scenarios],
+                                    lambda steps: step_reference_values(steps, times)))
     rig = Rig.ensemble([s.rig for s in scenarios])
     observer = TorqueObserver.ensemble([s.observer for s in scenarios])
     estimator = PositionEstimator.ensemble([s.estimator for s in scenarios])
