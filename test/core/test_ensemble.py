@@ -7,10 +7,13 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from wave_control.core.controller import Controller, ControllerConfig
 from wave_control.core.estimators import EstimatorConfig, PositionEstimator
 from wave_control.core.observer import ObserverConfig, TorqueObserver
 from wave_control.core.pid import Pid, PidGains
 from wave_control.core.rig import Rig, RigConfig
+from wave_control.core.shaping import ReferenceShaper, shaper_taps
+from wave_control.core.wave import WaveConfig, WaveController
 
 RIGS = [
     RigConfig.from_params({'plant.sensors.seed': 1}),
@@ -100,6 +103,26 @@ def test_estimator_ensemble_equals_single_estimators(method):
             assert np.max(np.abs(velocities[m] - v)) <= 1e-12
 
 
+@pytest.mark.parametrize('correction', ['momentum', 'leak'])
+def test_wave_and_shaper_ensembles_equal_single_ones(correction):
+    waves = [WaveConfig(impedance_n_s_m=z, leak_time_s=tau, launch_filter_s=f, period_s=1e-3,
+                        correction=correction)
+             for z, tau, f in ((10.0, 0.1, 0.05), (12.0, 0.3, 0.0), (8.0, 0.05, 0.02))]
+    taps = [shaper_taps([8.7, 24.5], [0.006, 0.015], 'zvd', 1000.0),
+            shaper_taps([9.5], [0.01], 'zv', 1000.0), np.array([1.0])]  # other lengths
+    wave, singles = WaveController.ensemble(waves), [WaveController(w) for w in waves]
+    shaper, shapers = ReferenceShaper.ensemble(taps), [ReferenceShaper(t) for t in taps]
+    rng = np.random.default_rng(2)
+    for k in range(800):
+        reference = np.full(3, 0.05 if k >= 10 else 0.0)
+        actuator, force, momentum = rng.normal(size=(3, 3)) * 0.01
+        target = wave.update(shaper.update(reference), actuator, force, momentum)
+        for m in range(3):
+            one = singles[m].update(shapers[m].update(float(reference[m])), float(actuator[m]),
+                                    float(force[m]), float(momentum[m]))
+            assert abs(target[m] - one) <= 1e-12
+
+
 def test_members_must_share_the_structure():
     with pytest.raises(ValueError, match='number of masses'):
         Rig.ensemble([RIGS[0], RigConfig.from_params({
@@ -108,3 +131,8 @@ def test_members_must_share_the_structure():
             'plant.chain.load_masses_kg': [0, 0]})])
     with pytest.raises(ValueError, match='antiwindup'):
         Pid.ensemble([PidGains(antiwindup='none'), PidGains(antiwindup='back_calculation')])
+    with pytest.raises(ValueError, match='modes pid, wave and position'):
+        Controller.ensemble([ControllerConfig.from_params({'mode': 'hold'})] * 2)
+    with pytest.raises(ValueError, match='wave_correction'):
+        Controller.ensemble([ControllerConfig.from_params({'mode': 'wave', 'wave.correction': c})
+                             for c in ('momentum', 'leak')])
