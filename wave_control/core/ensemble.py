@@ -240,6 +240,11 @@ class ScalarOps:
         return all(map(math.isfinite, values))
 
     @staticmethod
+    def largest(value: Any) -> Any:
+        """Return ``value`` (the largest of one run's is itself)."""
+        return value
+
+    @staticmethod
     def rows(array: NDArray[np.float64], start: int, stop: int) -> NDArray[np.float64]:
         """Return a copy of elements ``start:stop`` of a vector."""
         return array[start:stop].copy()
@@ -300,7 +305,7 @@ class BatchOps:
     @staticmethod
     def finite(*values: Any) -> Any:
         """
-        Return ``True`` when every member's ``values`` are all finite, else the mask of M.
+        Return ``True`` when every member's ``values`` (arrays of M) are finite, else the mask.
 
         One reduction of their sum decides the common case: a sum is finite only if every
         term is (an overflow only costs the elementwise test, which gives the same answer).
@@ -308,12 +313,14 @@ class BatchOps:
         total = values[0]
         for value in values[1:]:
             total = total + value
-        if math.isfinite(np.add.reduce(total, axis=None)):
+        if math.isfinite(np.add.reduce(total)):
             return True
         mask = np.isfinite(values[0])
         for value in values[1:]:
             mask &= np.isfinite(value)
         return True if mask.all() else mask
+
+    largest = staticmethod(np.maximum.reduce)  # the largest member's value
 
     @staticmethod
     def rows(array: NDArray[np.float64], start: int, stop: int) -> NDArray[np.float64]:

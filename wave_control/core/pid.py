@@ -89,6 +89,7 @@ class Pid:
         self._last_error: float | None = None
         self.command = zero
         self.terms = (zero, zero, zero)  # the last sample's (p, i, d) terms, their sum unclamped
+        self._zero_integral = not self._any_integral  # stays 0 while no member integrates
 
     def set_gains(self, gains: PidGains) -> None:
         """Take new gains from the next sample on; the integral term is kept (bumpless)."""
@@ -107,6 +108,8 @@ class Pid:
         # No member integrates (i = 0): the integral term stays where set_gains clipped it.
         self._any_integral = not all_true(g.i == 0.0)
         self._alpha_dt: float | None = None  # the derivative filter's α, for this dt
+        self._zero_integral = (not self._any_integral and hasattr(self, 'integral_term')
+                               and all_true(self.integral_term == 0.0))
 
     def _zero(self) -> float:
         """Return 0 (every member's) with zero terms: no step, the state untouched."""
@@ -165,7 +168,8 @@ class Pid:
             else:
                 self.integral_term = candidate
             self.integral_term = xp.clip(self.integral_term, g.i_min, g.i_max)
-        unsaturated = p_term + self.integral_term + d_term
+        unsaturated = (p_term + d_term if self._zero_integral  # p + 0 + d, one call fewer
+                       else p_term + self.integral_term + d_term)
         command = xp.clip(unsaturated, g.u_min, g.u_max)
         if g.antiwindup == 'back_calculation' and self._any_integral:
             tracked = xp.clip(

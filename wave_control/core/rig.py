@@ -321,6 +321,7 @@ class Rig:
         self._active_position_limit = v(lambda c: c.position_limit_rad
                                         if c.position_limit_rad > 0.0 else math.inf)
         self._negative_torque_limit = -self._torque_limit
+        self._tightest_position_limit = float(np.min(self._active_position_limit))
         self._torque_constant = v(lambda c: c.nominal_torque_constant_n_m_a)
         self._current_limit = v(lambda c: c.current_limit_a)
         self._negative_current_limit = -self._current_limit
@@ -398,7 +399,11 @@ class Rig:
                    else xp.where(finite, torque_command_n_m, 0.0))
         if self._any_position_limit:
             angle = self._work[0]
-            outside = xp.absolute(angle) > self._active_position_limit  # inf where off
+            # Within the tightest member's limit: nobody is outside (two calls, not three).
+            if xp.largest(xp.absolute(angle)) > self._tightest_position_limit:
+                outside = xp.absolute(angle) > self._active_position_limit  # inf where off
+            else:
+                outside = False
             if xp.any_true(outside):
                 torque = xp.clip(command, self._negative_torque_limit, limit_torque)
                 outward = angle * self._work[self.config.n + 1] > 0.0
