@@ -281,7 +281,9 @@ class Controller:
         The members may differ in gains, limits, torque constant, crank, chain, wave and
         inner-loop parameters and in the shaper's modes; the mode, target mass, anti-windup,
         derivative source, wave correction and shaper kind are one for all. Mode ``hold`` and
-        the start-up impulse run one controller at a time (ValueError here).
+        the start-up impulse run one controller at a time (ValueError here). A member whose
+        inputs are not finite gets 0 and keeps its PID and wave state, as one controller does;
+        its shaper, though, still takes that sample's reference (one ring for all members).
         """
         first = configs[0]
         for name in ('rate_hz', 'mode', 'target_mass', 'pid_antiwindup', 'pid_derivative_on',
