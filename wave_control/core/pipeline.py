@@ -116,6 +116,15 @@ def step_reference(steps: Sequence[tuple[float, float]]) -> Callable[[float], fl
     return reference
 
 
+def step_reference_values(steps: Sequence[tuple[float, float]],
+                          times_s: np.ndarray) -> np.ndarray:
+    """Return :func:`step_reference` at every one of ``times_s`` [s] at once (the same rule)."""
+    values = np.zeros(len(times_s))
+    for at, x in sorted(steps):
+        values[times_s + 1e-12 >= at] = x
+    return values
+
+
 def run_closed_loop(rig: Rig, count: int, *, observer: TorqueObserver,
                     estimator: PositionEstimator, controller: Controller,
                     reference: Callable[[float], float], feedback: str = 'estimate',
@@ -202,20 +211,21 @@ def run_closed_loop_ensemble(rig: Rig, count: int, *, observer: TorqueObserver,
     compensation and load changes run one run at a time (:func:`run_closed_loop`).
     """
     members, n = reference_m.shape[0], rig.config.n
-    truth_m = np.zeros((count, members, n))
-    estimate_m = np.zeros((count, members, n))
+    truth_m = np.zeros((count, n, members))  # members last: a sample's rows are contiguous
+    estimate_m = np.zeros((count, n, members))
     commands = np.zeros((count, members))
     encoder = np.asarray(encoder_feedback, dtype=bool)[:, None]
     any_encoder, all_encoder = bool(encoder.any()), bool(encoder.all())
     period_ns = rig.config.period_ns
+    references = np.ascontiguousarray(reference_m.T)  # one contiguous row of M a sample
     for k in range(count):
         motor, truth = rig.sample()
         tau_hat = observer.update(motor.effort_n_m, motor.velocity_rad_s)
         t = k * period_ns * 1e-9  # as a node computes it from the stamp
         positions, velocities, _ = estimator.update(motor.effort_n_m, motor.position_rad,
                                                     tau_hat)
-        estimate_m[k] = positions
-        truth_m[k] = truth.positions_m
+        estimate_m[k] = positions.T
+        truth_m[k] = truth.positions_m.T
         if all_encoder:
             positions, velocities = truth.positions_m, truth.velocities_m_s
         elif any_encoder:
@@ -223,8 +233,8 @@ def run_closed_loop_ensemble(rig: Rig, count: int, *, observer: TorqueObserver,
             velocities = np.where(encoder, truth.velocities_m_s, velocities)
         torque = controller.update(ControlInput(t, motor.position_rad, motor.velocity_rad_s,
                                                 tau_hat, positions, velocities,
-                                                reference_m[:, k]))
+                                                references[k]))
         commands[k] = torque
         rig.advance(torque)
-    return EnsembleRecord(np.arange(count) * period_ns * 1e-9, truth_m.transpose(1, 0, 2),
-                          estimate_m.transpose(1, 0, 2), reference_m, commands.T)
+    return EnsembleRecord(np.arange(count) * period_ns * 1e-9, truth_m.transpose(2, 0, 1),
+                          estimate_m.transpose(2, 0, 1), reference_m, commands.T)
