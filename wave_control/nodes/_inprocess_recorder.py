@@ -5,18 +5,19 @@ Recording inside ``composed`` (``composed --record``): the same bag, written by 
 
 A node named ``bag_recorder`` with the recorder's parameters (``NODE_SPECS['bag_recorder']``) that
 subscribes nothing the process already has: every contract topic that a node of this process
-publishes is *tapped* on the :class:`~wave_control.nodes._local_bus.LocalBus` — the tap
-serialises the message (CDR, as DDS would carry it) and appends it, with its receive time, to a
-local list, which is all the control loop does for the recording. When a delivery round of the
-bus ends (the driver's sample has gone round the control path and its command is in), and from
-a timer every :data:`SEND_PERIOD_S`, the list goes as one batch down a pipe to the writer
-process (:mod:`~wave_control.io.bag_writer_process`) with a non-blocking write: the loop never
-waits for the writer or the disk, and the writer's pure-Python mcap code runs under its own
-interpreter lock. The writer cuts the JointState padding, counts stamp gaps, flushes every
-``flush_period_s`` and closes the bag with the same custom metadata as ``bag_recorder``; when
-the pipe ends — this process closed it, or died — it closes the bag. Topics no node of this
-process publishes (``controller/reference``, from the experiment) come in over DDS as raw
-messages into the same list.
+publishes is *tapped* on the :class:`~wave_control.nodes._local_bus.LocalBus` — the tap serialises
+the message (CDR, as DDS would carry it; JointState and Float64MultiArray with the encoders of
+:mod:`~wave_control.io.cdr`, 1-2 µs, not rclpy's 8-20 µs) and appends it, with its receive time, to
+a local list, which is all the control loop does for the recording. When a delivery round of the
+bus ends (the driver's sample has gone round the control path and its command is in), and from a
+timer every :data:`SEND_PERIOD_S`, the list goes as one batch down a pipe to the writer process
+(:mod:`~wave_control.io.bag_writer_process`) with a non-blocking write: the loop never waits for
+the writer or the disk, and the writer's pure-Python mcap code runs under its own interpreter lock.
+The writer cuts the JointState padding, counts stamp gaps, flushes every ``flush_period_s`` and
+closes the bag with the same custom metadata as ``bag_recorder``; when the pipe ends — this process
+closed it, or died — it closes the bag. Topics no node of this process publishes
+(``controller/reference``, from the experiment) come in over DDS as raw messages into the same
+list.
 
 Receive times come from the node's clock (``use_sim_time`` is followed; on the system clock
 ``time.time_ns`` is read directly, the same time and cheaper). If the writer dies or fails,
@@ -25,12 +26,14 @@ Receive times come from the node's clock (``use_sim_time`` is followed; on the s
 
 from __future__ import annotations
 
+from collections.abc import Callable
 import time
 from typing import Any
 
 from rclpy.serialization import serialize_message
 
 from wave_control.io.bag_writer_process import joint_state_cdr_size, WriterClient
+from wave_control.io.cdr import encoder_for
 from wave_control.io.recording import RecordingError
 from wave_control.io.topics import DIAGNOSTICS
 from wave_control.nodes import _qos as qos
@@ -68,6 +71,8 @@ class InProcessRecorderNode(BusNode):
         self.done = False
         self._recording = False  # until the writer runs; again False once it is gone
         self._batch: list[tuple[int, bytes, int]] = []
+        self._tap_ns = 0  # time spent in the taps [ns], and the messages they took
+        self._tapped = 0
         self._last_send_ns = 0
         self._reported = ''
         topics: list[dict[str, Any]] = []
@@ -86,7 +91,7 @@ class InProcessRecorderNode(BusNode):
                            'padded': msgtype == JOINT_STATE,
                            'stamped': msgtype in _STAMPED and resolved != DIAGNOSTICS})
             if resolved in local or resolved == DIAGNOSTICS:
-                bus.add_tap(resolved, lambda msg, i=index: self._tap(i, msg))
+                bus.add_tap(resolved, self._tap_for(index, msgtype))
             else:  # published elsewhere (the experiment's reference): over DDS, raw
                 subscriptions.append((msgtype, topic, index))
         self._topics = [t['name'] for t in topics]
@@ -113,9 +118,26 @@ class InProcessRecorderNode(BusNode):
         self.get_logger().info(f'recording {sorted(self._topics)} to {self._writer.path} '
                                f'(in-process, writer process {self._writer.pid})')
 
-    def _tap(self, index: int, msg: Any) -> None:
-        if self._recording:
-            self._batch.append((index, serialize_message(msg), self._now()))
+    def _tap_for(self, index: int, msgtype: str) -> Callable[[Any], None]:
+        """
+        Return the tap of one topic: its message's CDR and receive time onto the batch.
+
+        JointState and Float64MultiArray through :func:`~wave_control.io.cdr.encoder_for`
+        (1-2 µs a message), anything else (``/diagnostics``, 1 Hz a node) through rclpy. The
+        time the taps take is summed (``tap_us`` on ``/diagnostics``: what recording costs
+        the control path).
+        """
+        encode = encoder_for(msgtype) or serialize_message
+        clock = time.perf_counter_ns
+
+        def tap(msg: Any) -> None:
+            if self._recording:
+                start = clock()
+                self._batch.append((index, encode(msg), self._now()))
+                self._tap_ns += clock() - start
+                self._tapped += 1
+
+        return tap
 
     def _record(self, index: int, raw: bytes) -> None:
         if self._recording:
@@ -160,7 +182,10 @@ class InProcessRecorderNode(BusNode):
             why = status.get('error') or self._writer.error
             self.get_logger().error(f'closing {self._writer.path} failed: {why}')
             return
-        self.get_logger().info(f'closed {self._writer.path}: {counts}')
+        self.get_logger().info(
+            f'closed {self._writer.path}: {counts}; the taps took '
+            f'{self._tap_ns / max(self._tapped, 1) * 1e-3:.2f} µs a message '
+            f'({self._tapped} messages)')
 
     def _publish_diagnostics(self) -> None:
         writer = self._writer
@@ -175,6 +200,7 @@ class InProcessRecorderNode(BusNode):
         values['batches'] = writer.batches
         values['pipe_full'] = writer.pipe_full
         values['dropped'] = writer.dropped
+        values['tap_us'] = round(self._tap_ns / max(self._tapped, 1) * 1e-3, 2)
         error = writer.poll()
         if error:
             if error != self._reported:
