@@ -7,10 +7,11 @@ A node named ``bag_recorder`` with the recorder's parameters (``NODE_SPECS['bag_
 subscribes nothing the process already has: every contract topic that a node of this process
 publishes is *tapped* on the :class:`~wave_control.nodes._local_bus.LocalBus` — the tap serialises
 the message (CDR, as DDS would carry it; JointState and Float64MultiArray with the encoders of
-:mod:`~wave_control.io.cdr`, 1-2 µs, not rclpy's 8-20 µs) and appends it, with its receive time, to
-a local list, which is all the control loop does for the recording. When a delivery round of the
-bus ends (the driver's sample has gone round the control path and its command is in), and from a
-timer every :data:`SEND_PERIOD_S`, the list goes as one batch down a pipe to the writer process
+:mod:`~wave_control.io.cdr`: 7-9 µs a message in a loaded ``composed``, rclpy's
+``serialize_message`` 31 µs) and appends it, with its receive time, to a local list, which is all
+the control loop does for the recording. When a delivery round of the bus ends (the driver's sample
+has gone round the control path and its command is in), and from a timer every
+:data:`SEND_PERIOD_S`, the list goes as one batch down a pipe to the writer process
 (:mod:`~wave_control.io.bag_writer_process`) with a non-blocking write: the loop never waits for
 the writer or the disk, and the writer's pure-Python mcap code runs under its own interpreter lock.
 The writer cuts the JointState padding, counts stamp gaps, flushes every ``flush_period_s`` and
@@ -123,7 +124,8 @@ class InProcessRecorderNode(BusNode):
         Return the tap of one topic: its message's CDR and receive time onto the batch.
 
         JointState and Float64MultiArray through :func:`~wave_control.io.cdr.encoder_for`
-        (1-2 µs a message), anything else (``/diagnostics``, 1 Hz a node) through rclpy. The
+        (1.4-2.4 µs a message in a loop of its own), anything else (``/diagnostics``, 1 Hz a
+        node) through rclpy. The
         time the taps take is summed (``tap_us`` on ``/diagnostics``: what recording costs
         the control path).
         """
