@@ -125,9 +125,8 @@ class InProcessRecorderNode(BusNode):
 
         JointState and Float64MultiArray through :func:`~wave_control.io.cdr.encoder_for`
         (1.4-2.4 µs a message in a loop of its own), anything else (``/diagnostics``, 1 Hz a
-        node) through rclpy. The
-        time the taps take is summed (``tap_us`` on ``/diagnostics``: what recording costs
-        the control path).
+        node) through rclpy. The time the taps take is summed (``tap_us`` on
+        ``/diagnostics``: what recording costs the control path).
         """
         encode = encoder_for(msgtype) or serialize_message
         clock = time.perf_counter_ns
