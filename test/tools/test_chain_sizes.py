@@ -78,11 +78,10 @@ def _cli(*args: str) -> subprocess.CompletedProcess:
 @pytest.mark.parametrize('n', GRAPH_SIZES)
 def test_the_lockstep_experiment_equals_simulate_on_any_chain(tmp_path: Path, n: int):
     """
-    Wave control on six masses: the graph at the far end of the sizes (PID on three is
-    test_experiment's).
+    Run wave control on six masses: the graph at the far end of the sizes.
 
-    Sizes 1-6 are closed in the core test above; a graph of each (16-19 s apiece) would take
-    the suite over its time.
+    PID on three is test_experiment's. Sizes 1-6 are closed in the core test above; a graph
+    of each (16-19 s apiece) would take the suite over its time.
     """
     path, rig = _chain(tmp_path, n)
     mode = 'pid' if n % 2 else 'wave'
