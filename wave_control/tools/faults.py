@@ -318,6 +318,14 @@ class FaultCampaign:
                 detail = f'driver: {stale:.0f} samples at zero torque while {node} was dead'
                 self.graph.start(node, self.params[node])
             flowing = self._wait_commands(30.0)
+            if not flowing and node != 'motor_driver':
+                # Fast DDS 2.14 can leave a participant restarted after a SIGKILL deaf for good
+                # (README, "Fast DDS"; seen once in CI with the controller): as a supervisor
+                # would, restart it once more, and say so.
+                self.graph.kill(node)
+                self.graph.start(node, self.params[node])
+                flowing = self._wait_commands(30.0)
+                detail += '; deaf after its restart (no command in 30 s), restarted again'
             detail += '; commands flow again after the restart' if flowing else \
                 '; commands did NOT resume after the restart'
             self._row('node death', f'SIGKILL {node}', ok and flowing, detail, start)
