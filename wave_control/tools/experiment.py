@@ -313,8 +313,14 @@ class Conductor(ToolNode):
                                   f'missing from the bag (samples {missing[:5]} ...; '
                                   f'{len(rows)} there, the last on disk at {latest} ns)')
         if len(rows) < 0.9 * expected:
-            raise ExperimentError(f'the recorder has only {len(rows)} of {expected} '
-                                  'impulse-test samples (see logs/bag_recorder.log)')
+            # realtime degrades, it does not fail: identified from what there is, and said so;
+            # too few to identify from is a real reason to stop
+            text = (f'the recorder has only {len(rows)} of {expected} impulse-test samples '
+                    '(see logs/bag_recorder.log)')
+            if len(rows) < 0.5 * expected:
+                raise ExperimentError(text)
+            print(f'wave-control experiment: warning: {text}; identified from those',
+                  file=sys.stderr)
         return np.array([value for _, value in rows])
 
     def start_trigger(self, service: str) -> Any:
