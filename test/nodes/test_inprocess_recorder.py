@@ -28,6 +28,14 @@ def context():
     context.try_shutdown()
 
 
+def _publish_motor_samples(publisher, count: int) -> None:
+    """Publish ``count`` motor samples stamped 0, 1, 2, ... ms."""
+    for k in range(count):
+        msg = JointState(name=['motor_joint'], position=[0.001 * k])
+        msg.header.stamp.nanosec = k * 1_000_000
+        publisher.publish(msg)
+
+
 @pytest.mark.parametrize('use_sim_time', [True, False])
 def test_receive_times_follow_the_nodes_clock(context, tmp_path, use_sim_time):
     bus = LocalBus(['motor/joint_states'])
@@ -41,10 +49,7 @@ def test_receive_times_follow_the_nodes_clock(context, tmp_path, use_sim_time):
         sim_ns = 42_000_000_000
         recorder.get_clock().set_ros_time_override(Time(nanoseconds=sim_ns))  # as /clock would
         before_ns = time.time_ns()
-        for k in range(5):
-            msg = JointState(name=['motor_joint'], position=[0.001 * k])
-            msg.header.stamp.nanosec = k * 1_000_000
-            publisher.publish(msg)
+        _publish_motor_samples(publisher, 5)
         recorder.close()
     finally:
         recorder.destroy_node()
@@ -70,10 +75,7 @@ def test_split_size_is_followed_and_topic_regex_refused(context, tmp_path):
         Parameter('topics', value='motor/joint_states'),
         Parameter('split_size_mb', value=0.0002)])  # 210 bytes: a few samples a file
     try:
-        for k in range(20):
-            msg = JointState(name=['motor_joint'], position=[0.001 * k])
-            msg.header.stamp.nanosec = k * 1_000_000
-            publisher.publish(msg)
+        _publish_motor_samples(publisher, 20)
         recorder.close()
     finally:
         recorder.destroy_node()
