@@ -225,16 +225,19 @@ def test_full_graph_in_realtime_at_500_hz_through_pdos(start_node, probe):
     node = start_node('motor_driver', _canopen(**{
         'rate_hz': rate, 'duration_s': duration, 'start_min_subscribers': 3,
         'start_settle_s': 1.5, 'canopen.encoder_node_id': 2, 'diagnostics_period_s': 1.0,
-        # A stale command or a late heartbeat latches the drive: allow for scheduling hiccups.
-        'command_timeout_periods': 50, 'canopen.heartbeat_timeout_s': 0.5}))
+        # A stale command or a late heartbeat latches the drive: allow for scheduling hiccups
+        # (CI once saw no command for 0.1 s on a 2-core machine, and the drive latched).
+        'command_timeout_periods': 250, 'canopen.heartbeat_timeout_s': 1.0}))
     rates: list[float] = []
 
     def note() -> bool:
         if driver.status is not None and driver.value('rate_hz'):
             rates.append(float(driver.value('rate_hz')))
-        return node.process.poll() is not None
+        latched = driver.value('fault') not in ('', 'none')
+        return node.process.poll() is not None or latched  # a latched drive waits for ~/reset
 
     assert probe.spin_until(note, 60.0), node.output()
+    assert driver.value('fault') == 'none', node.output()
     probe.spin_for(0.5)
     stamps = sorted(positions)
     t = (np.array(stamps) - stamps[0]) * 1e-9
