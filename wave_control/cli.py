@@ -226,7 +226,7 @@ def _bench(args: argparse.Namespace) -> int:
                       realtime_priority=args.realtime_priority, runs=args.runs,
                       recorder=args.recorder, with_live=args.with_live,
                       graphs=tuple(args.graphs.split(',')), backend=args.backend,
-                      ensemble=args.ensemble,
+                      ensemble=args.ensemble, observe=args.observe,
                       live_topics=tuple(t if t.startswith('/') else f'/{t}' for t in
                                         args.live_topics.split(',') if t))))
     print(f'wrote {args.out}/bench.json')
@@ -408,6 +408,10 @@ def build_parser() -> argparse.ArgumentParser:
     ben.add_argument('--live-topics', default='', metavar='T1,T2',
                      help='with --with-live: the client subscribes to these topics only '
                      '(default: every one live serves)')
+    ben.add_argument('--observe', choices=('bench', 'driver'), default='bench',
+                     help="bench: the bench subscribes to the motor samples and commands (its "
+                     "own latency; on-time from the stamps); driver: it subscribes to nothing "
+                     "and reads the driver's own counts at exit (no one watching over DDS)")
     ben.set_defaults(run=_bench)
     sok = commands.add_parser('soak', help='composed in real time, recording, for a long run: '
                               "RSS, CPU and the driver's figures over time")

@@ -192,12 +192,20 @@ def test_a_nan_command_gives_zero_torque_at_once(start_node, probe):
     # A margin for late commands on a busy machine: the only zero torque is then the NaN's.
     node = start_node('motor_driver', _canopen(**{'rate_hz': 500.0,
                                                   'plant.sensors.current_noise_a': 0.0,
-                                                  'command_timeout_periods': 50}))
+                                                  'command_timeout_periods': 250}))
     assert probe.spin_until(lambda: len(driver.samples) > 200, 30.0), node.output()
     driver.answer = None  # the next sample is answered with NaN, the later ones with 0.1
     probe.spin_until(lambda: False, 0.0)
     stamp = driver.samples[-1][0]
     driver.command(float('nan'), stamp)
+
+    def nan_applied_or_20_samples() -> bool:
+        after = [effort for s, effort in driver.samples if s > stamp]
+        return 0.0 in after or len(after) >= 20
+
+    # Nothing else is sent until a sample shows the NaN's zero (or 20 went by, 40 ms): on a busy
+    # machine an answer sent right after the NaN could replace it before the driver's next tick.
+    probe.spin_until(nan_applied_or_20_samples, 5.0)
     driver.answer = 0.1
     assert probe.spin_until(lambda: driver.value('rejected_nan') == '1', 5.0)
     probe.spin_for(0.2)

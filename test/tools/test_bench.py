@@ -5,6 +5,7 @@
 from __future__ import annotations
 
 import json
+import re
 import subprocess
 import sys
 
@@ -25,6 +26,21 @@ def test_bench_runs_and_reports(tmp_path):
     assert figures['batch_samples_per_s'] > 0 and figures['per_sample_cost_us'] > 0
     assert figures['wakeup_cpu_us'] > 0 and len(figures['runs']) == 1
     assert 'µs/sample' in result.stdout and 'at the driver' in result.stdout
+
+
+def test_observing_at_the_driver_reads_its_own_counts(tmp_path):
+    result = subprocess.run([sys.executable, '-m', 'wave_control', 'bench', '--duration', '3',
+                             '--rates', '500', '--graphs', 'composed', '--observe', 'driver',
+                             '--out', str(tmp_path)], capture_output=True, text=True,
+                            timeout=300, check=False)
+    assert result.returncode == 0, result.stdout + result.stderr
+    row = json.loads((tmp_path / 'bench.json').read_text())['graph'][0]
+    log = (tmp_path / 'composed_500' / 'composed.log').read_text()
+    counts = re.search(r'published (\d+) samples; (\d+) ticks late, (\d+) periods skipped', log)
+    assert counts, log  # the driver's own count at exit, read instead of the bench's stamps
+    assert row['observe'] == 'driver' and row['samples'] == int(counts[1]) > 0
+    assert row['missed_cycles'] == int(counts[3])
+    assert row['latency_p50_s'] is None and row['driver_latency_p50_s'] is not None
 
 
 def test_several_runs_report_medians_and_ranges():

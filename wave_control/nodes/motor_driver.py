@@ -621,7 +621,9 @@ class MotorDriverNode(BusNode, LifecycleNode):
             self.backend = None
         if self._gids is not None:
             self._gids.close()
-        self.get_logger().info(f"published {self.counters['samples']} samples")
+        self.get_logger().info(
+            f"published {self.counters['samples']} samples; {self.counters['late_ticks']} "
+            f"ticks late, {self.counters['overrun_cycles']} periods skipped")
         run = self._run_latencies
         if run.count:
             self.get_logger().info(

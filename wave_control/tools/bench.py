@@ -45,11 +45,14 @@ NODES = ('torque_observer', 'position_estimator', 'controller', 'motor_driver')
 DRIVER_LATENCY = re.compile(r'latency at the driver: p50 (?P<p50>[\d.]+) ms, '
                             r'p99 (?P<p99>[\d.]+) ms, max (?P<max>[\d.]+) ms')
 """The driver's own summary line at exit (motor_driver's close)."""
+DRIVER_TICKS = re.compile(r'published (?P<samples>\d+) samples; (?P<late>\d+) ticks late, '
+                          r'(?P<skipped>\d+) periods skipped')
+"""The driver's own count of samples, late ticks and skipped periods at exit."""
 
 
 def write_graph_params(out: Path, *, rate_hz: float, duration_s: float,
                        realtime_priority: int = 0, recorder: str = 'none',
-                       backend: str = 'sim') -> Path:
+                       backend: str = 'sim', observe: str = 'bench') -> Path:
     """
     Write the parameter file of a realtime graph run into ``out``; returns its path.
 
@@ -60,7 +63,9 @@ def write_graph_params(out: Path, *, rate_hz: float, duration_s: float,
     pipeline_priority = {'realtime_priority': realtime_priority}
     params = {
         'motor_driver': {'mode': 'realtime', 'rate_hz': rate_hz, 'duration_s': duration_s,
-                         'start_min_subscribers': 3 + (recorder != 'none'),
+                         # observer, estimator (+ recorder) (+ the bench, observe='bench')
+                         'start_min_subscribers': 2 + (recorder != 'none')
+                         + (observe == 'bench'),
                          'realtime_priority': realtime_priority + 1 if realtime_priority else 0},
         'torque_observer': {'rate_hz': rate_hz, **pipeline_priority},
         'position_estimator': {'rate_hz': rate_hz, 'all_methods': False, **pipeline_priority},
@@ -88,9 +93,15 @@ def write_graph_params(out: Path, *, rate_hz: float, duration_s: float,
 def graph_run(*, composed: bool, rate_hz: float, duration_s: float, out: Path,
               realtime_priority: int = 0, recorder: str = 'none',
               with_live: bool = False, backend: str = 'sim',
-              live_topics: tuple[str, ...] = ()) -> dict[str, Any]:
+              live_topics: tuple[str, ...] = (), observe: str = 'bench') -> dict[str, Any]:
     """
     One run of the live graph; returns its loop figures.
+
+    ``observe``: ``bench`` — the bench subscribes to the motor samples and the commands (its
+    own latency figures, and on-time from the samples' stamps); ``driver`` — it subscribes to
+    nothing and takes the samples, late ticks and skipped periods from the driver's own count
+    at exit (then ``composed`` publishes nothing over DDS but its diagnostics, as on a rig with
+    no one watching; the "at the bench" columns stay empty).
 
     ``with_live``: ``wave-control live`` runs beside the graph, with a WebSocket client (a
     thread of the bench) subscribed to every topic it serves (``live_topics``: to those only).
@@ -112,7 +123,7 @@ def graph_run(*, composed: bool, rate_hz: float, duration_s: float, out: Path,
     env = {**os.environ, **private_domain()}
     params_file = write_graph_params(out, rate_hz=rate_hz, duration_s=duration_s,
                                      realtime_priority=realtime_priority,
-                                     recorder=recorder, backend=backend)
+                                     recorder=recorder, backend=backend, observe=observe)
     tool = ToolNode('wave_control_bench')
     node, spinner = tool.node, tool.executor
     refused = make_realtime(realtime_priority)
@@ -121,15 +132,15 @@ def graph_run(*, composed: bool, rate_hz: float, duration_s: float, out: Path,
     stamps: list[int] = []
     latencies: list[float] = []
     qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
-    node.create_subscription(JointState, MOTOR_STATES, lambda m: stamps.append(
-        m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec), qos)
 
     def on_command(msg: Float64MultiArray) -> None:
         if msg.layout.dim and msg.layout.dim[0].label.startswith('stamp='):
             latencies.append(node.get_clock().now().nanoseconds - int(msg.layout.dim[0].label[6:]))
 
-    commands = node.create_subscription(Float64MultiArray, EFFORT_COMMAND, on_command,
-                                        qos)
+    if observe == 'bench':
+        node.create_subscription(JointState, MOTOR_STATES, lambda m: stamps.append(
+            m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec), qos)
+        node.create_subscription(Float64MultiArray, EFFORT_COMMAND, on_command, qos)
     processes: dict[str, subprocess.Popen] = {}
     names = ('composed',) if composed else NODES
     if recorder == 'process':
@@ -161,8 +172,9 @@ def graph_run(*, composed: bool, rate_hz: float, duration_s: float, out: Path,
                 # the consumers up and heard before the driver starts
                 wait_until = time.monotonic() + 30.0
                 while time.monotonic() < wait_until and (
-                        commands.get_publisher_count() == 0
-                        or node.count_subscribers(absolute(MOTOR_STATES)) < 3):
+                        node.count_publishers(absolute(EFFORT_COMMAND)) == 0
+                        or node.count_subscribers(absolute(MOTOR_STATES))
+                        < 2 + (observe == 'bench')):
                     spinner.spin_once(timeout_sec=0.05)
                 time.sleep(0.5)
         driver = processes['composed' if composed else 'motor_driver']
@@ -193,6 +205,15 @@ def graph_run(*, composed: bool, rate_hz: float, duration_s: float, out: Path,
     lat = np.asarray(latencies) * 1e-9
     span = (s[-1] - s[0]) * 1e-9 if len(s) > 1 else float('nan')
     late = steps > 1.5 * period_ns
+    samples, rate_got = len(s), (len(s) - 1) / span if len(s) > 1 else None
+    on_time = float(np.mean(~late)) if len(steps) else None
+    missed = int(np.sum(np.round(steps[late] / period_ns) - 1))
+    ticks = DRIVER_TICKS.search(driver_log)
+    if observe == 'driver' and ticks:
+        samples, skipped = int(ticks['samples']), int(ticks['skipped'])
+        rate_got = rate_hz * samples / (samples + skipped) if samples else None
+        on_time = 1.0 - int(ticks['late']) / max(samples - 1, 1) if samples > 1 else None
+        missed = skipped
     return {
         'mode': ('composed' if composed else f'{len(NODES)} processes')
         + ('' if backend == 'sim' else f' {backend}'),
@@ -201,10 +222,11 @@ def graph_run(*, composed: bool, rate_hz: float, duration_s: float, out: Path,
         'requested_hz': rate_hz,
         'scheduler': f'SCHED_FIFO {realtime_priority}' if realtime_priority and not refused
         else 'SCHED_OTHER',
-        'samples': len(s),
-        'rate_hz': (len(s) - 1) / span if len(s) > 1 else None,
-        'on_time_fraction': float(np.mean(~late)) if len(steps) else None,
-        'missed_cycles': int(np.sum(np.round(steps[late] / period_ns) - 1)),
+        'observe': observe,
+        'samples': samples,
+        'rate_hz': rate_got,
+        'on_time_fraction': on_time,
+        'missed_cycles': missed,
         'latency_p50_s': float(np.percentile(lat, 50)) if len(lat) else None,
         'latency_p99_s': float(np.percentile(lat, 99)) if len(lat) else None,
         'latency_max_s': float(np.max(lat)) if len(lat) else None,
@@ -349,7 +371,7 @@ def bench(*, duration_s: float, rates: list[float], out: Path, realtime_priority
           runs: int = 1, recorder: str = 'none', with_live: bool = False,
           graphs: tuple[str, ...] = ('processes', 'composed'),
           backend: str = 'sim', ensemble: int = 0,
-          live_topics: tuple[str, ...] = ()) -> dict[str, Any]:
+          live_topics: tuple[str, ...] = (), observe: str = 'bench') -> dict[str, Any]:
     """
     All the figures, medians over ``runs`` runs; also written to ``out/bench.json``.
 
@@ -368,7 +390,8 @@ def bench(*, duration_s: float, rates: list[float], out: Path, realtime_priority
                                                   duration_s=duration_s, out=folder,
                                                   realtime_priority=realtime_priority,
                                                   recorder=recorder, with_live=with_live,
-                                                  backend=backend, live_topics=live_topics))
+                                                  backend=backend, live_topics=live_topics,
+                                                  observe=observe))
         results['batch_samples_per_s'] = batch_throughput()
         if ensemble > 0:
             results['ensemble'] = ensemble_throughput(ensemble)
