@@ -73,6 +73,7 @@ setup(
         # wave-control sweep --workers/--scheduler: chunks on a dask.distributed cluster.
         'sweep': ['dask>=2024.1', 'distributed>=2024.1'],
         'test': [
+            'pytest-xdist>=3.5',  # scripts/test.sh runs the suite on one worker per core
             'foxglove-sdk>=0.30',
             'websockets>=13',
             'canopen>=2.3',

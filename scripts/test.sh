@@ -11,8 +11,16 @@ export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 export MPLBACKEND=Agg
 echo "ruff check ..."
 ruff check .
+# One pytest-xdist worker per core (at most 4; WAVE_CONTROL_TEST_WORKERS=1 runs in one process),
+# whole files per worker, so a module's fixtures are made once.
+workers=${WAVE_CONTROL_TEST_WORKERS:-$(nproc)}
+[ "$workers" -gt 4 ] && workers=4
+parallel=()
+if [ "$workers" -gt 1 ] && python -c 'import xdist' 2>/dev/null; then
+  parallel=(-n "$workers" --dist loadfile)
+fi
 set +e
-python -m pytest -q -p no:cacheprovider "$@"
+python -m pytest -q -p no:cacheprovider "${parallel[@]}" "$@"
 code=$?
 set -e
 if [ "$code" -eq 5 ]; then

@@ -22,10 +22,15 @@ import yaml
 
 from wave_control.tools._ros import ToolNode
 
-# Never the user's own domain: the run's (scripts/test.sh sets it) or one from our PID.
+# Never the user's own domain: the run's (scripts/test.sh sets it) or one from our PID. Each
+# pytest-xdist worker (gw0, gw1, ...) takes two domains of its own from there: one for the nodes
+# its tests start, one for the tools (experiment, faults, ...) that make a private domain.
 os.environ['WAVE_CONTROL_TEST_DOMAIN'] = os.environ.get(
     'WAVE_CONTROL_TEST_DOMAIN', str(1 + os.getpid() % 100))
-os.environ['ROS_DOMAIN_ID'] = os.environ['WAVE_CONTROL_TEST_DOMAIN']
+_WORKER = int(os.environ.get('PYTEST_XDIST_WORKER', 'gw0').removeprefix('gw') or 0)
+_FIRST = int(os.environ['WAVE_CONTROL_TEST_DOMAIN']) - 1 + 2 * _WORKER
+os.environ['ROS_DOMAIN_ID'] = str(1 + _FIRST % 100)
+os.environ['WAVE_CONTROL_TOOL_DOMAIN'] = str(1 + (_FIRST + 1) % 100)
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 os.environ.setdefault('RCUTILS_COLORIZED_OUTPUT', '0')
 
@@ -164,3 +169,29 @@ def probe() -> Iterator[Probe]:
     p = Probe(f'probe_{os.getpid()}')
     yield p
     p.close()
+
+
+# The files that take a minute or more here, longest first: pytest-xdist (``--dist loadfile``)
+# hands whole files to its workers in collection order, so these start first and no long file is
+# left to run alone at the end.
+SLOW_FILES = (
+    'test/tools/test_faults.py',
+    'test/tools/test_hosts.py',
+    'test/tools/test_experiment.py',
+    'test/tools/test_bench.py',
+    'test/nodes/test_motor_driver_canopen.py',
+    'test/tools/test_reidentify_phase.py',
+    'test/tools/test_live.py',
+    'test/core/estimators/test_mismatch.py',
+    'test/tools/test_chain_sizes.py',
+)
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """Run the slow files first; every file keeps its own order of tests."""
+    rank = {name: index for index, name in enumerate(SLOW_FILES)}
+
+    def place(item: pytest.Item) -> int:
+        return rank.get(Path(str(item.fspath)).resolve().relative_to(REPO).as_posix(), len(rank))
+
+    items.sort(key=place)

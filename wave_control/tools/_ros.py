@@ -15,10 +15,13 @@ def private_domain(**extra: str) -> dict[str, str]:
     """
     Put this process on a random private ROS domain (1-100) with localhost-only discovery.
 
-    Returns the variables set (``extra`` ones too), to hand to the processes a tool starts.
+    ``WAVE_CONTROL_TOOL_DOMAIN``, if set, names the domain instead (the test suite gives each
+    of its parallel workers one, so that two tools never draw the same). Returns the variables
+    set (``extra`` ones too), to hand to the processes a tool starts.
     """
-    network = {'ROS_DOMAIN_ID': str(random.Random(os.getpid() ^ time.time_ns()).randint(1, 100)),
-               'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST', **extra}
+    domain = os.environ.get('WAVE_CONTROL_TOOL_DOMAIN') or str(
+        random.Random(os.getpid() ^ time.time_ns()).randint(1, 100))
+    network = {'ROS_DOMAIN_ID': domain, 'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST', **extra}
     os.environ.update(network)
     return network
 
