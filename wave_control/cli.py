@@ -409,8 +409,8 @@ def build_parser() -> argparse.ArgumentParser:
                      help='with --with-live: the client subscribes to these topics only '
                      '(default: every one live serves)')
     ben.add_argument('--observe', choices=('bench', 'driver'), default='bench',
-                     help="bench: the bench subscribes to the motor samples and commands (its "
-                     "own latency; on-time from the stamps); driver: it subscribes to nothing "
+                     help='bench: the bench subscribes to the motor samples and commands (its '
+                     'own latency; on-time from the stamps); driver: it subscribes to nothing '
                      "and reads the driver's own counts at exit (no one watching over DDS)")
     ben.set_defaults(run=_bench)
     sok = commands.add_parser('soak', help='composed in real time, recording, for a long run: '
