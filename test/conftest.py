@@ -9,6 +9,7 @@ The environment is set before anything imports rclpy, so parallel runs never see
 from __future__ import annotations
 
 from collections.abc import Callable, Iterator
+import fcntl
 import os
 from pathlib import Path
 import signal
@@ -195,3 +196,22 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
         return rank.get(Path(str(item.fspath)).resolve().relative_to(REPO).as_posix(), len(rank))
 
     items.sort(key=place)
+
+
+@pytest.fixture(autouse=True)
+def _cpu_share(request: pytest.FixtureRequest,
+               tmp_path_factory: pytest.TempPathFactory) -> Iterator[None]:
+    """
+    Under pytest-xdist, run a test marked ``exclusive`` with no other worker's test beside it.
+
+    Every other test holds a shared lock on one file of the run, an exclusive test the
+    exclusive lock: tests with tight real-time deadlines (a 20 ms heartbeat timeout, a 500 Hz
+    drive on the wall clock) then have the cores to themselves, as in a one-process run.
+    """
+    if 'PYTEST_XDIST_WORKER' not in os.environ:
+        yield
+        return
+    exclusive = request.node.get_closest_marker('exclusive') is not None
+    with open(tmp_path_factory.getbasetemp().parent / 'cpu_share.lock', 'a') as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX if exclusive else fcntl.LOCK_SH)
+        yield

@@ -26,6 +26,9 @@ from wave_control.io.scenario import scenario_from_mapping
 from wave_control.io.topics import stamp_label
 from wave_control.tools.simulate import run_closed
 
+# The emulated drive runs on the wall clock with tight deadlines (heartbeats, SYNCs): alone.
+pytestmark = pytest.mark.exclusive
+
 _CHANNELS = itertools.count()
 
 
@@ -177,7 +180,10 @@ def test_a_drive_fault_zeroes_torque_and_needs_a_reset(start_node, probe, fault)
     assert driver.status.level == b'\x02'  # ERROR
     probe.spin_for(0.3)  # commands keep coming: no re-enable without a reset
     assert float(driver.value('emulator_torque_n_m')) == 0.0
-    answer = driver.call(Trigger, '/motor_driver/reset', Trigger.Request())
+    try:
+        answer = driver.call(Trigger, '/motor_driver/reset', Trigger.Request())
+    except AssertionError as exc:  # seen once under two pytest workers: say what the node did
+        raise AssertionError(f'{exc}\n{node.output()}') from exc
     if fault == 'heartbeat':
         assert not answer.success and 'no heartbeat' in answer.message
         return

@@ -302,6 +302,8 @@ class FaultCampaign:
     def node_deaths(self) -> None:
         """SIGKILL each node in turn mid-run, then restart it."""
         for node in ('motor_driver', 'torque_observer', 'position_estimator', 'controller'):
+            if node != 'motor_driver':  # the count to compare with: the restarted driver's own
+                self.probe.fresh(('motor_driver',), 1)
             start = self.probe.window_reset()
             stale_before = self.probe.value('motor_driver', 'stale_command_samples')
             self.graph.kill(node)
