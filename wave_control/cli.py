@@ -222,13 +222,18 @@ def _bench(args: argparse.Namespace) -> int:
         print(f'wrote {args.out}/experiment.json')
         return 0
     rates = [float(r) for r in args.rates.split(',')]
+    lives = tuple(v for v in args.live.split(',') if v)
+    unknown = set(lives) - {'none', 'dds', 'inprocess'}
+    if unknown:
+        raise SystemExit(f'bench: --live takes none, dds, inprocess (not {sorted(unknown)})')
     print(table(bench(duration_s=args.duration, rates=rates, out=Path(args.out),
                       realtime_priority=args.realtime_priority, runs=args.runs,
                       recorder=args.recorder, with_live=args.with_live,
                       graphs=tuple(args.graphs.split(',')), backend=args.backend,
                       ensemble=args.ensemble,
                       live_topics=tuple(t if t.startswith('/') else f'/{t}' for t in
-                                        args.live_topics.split(',') if t))))
+                                        args.live_topics.split(',') if t),
+                      lives=lives)))
     print(f'wrote {args.out}/bench.json')
     return 0
 
@@ -404,10 +409,14 @@ def build_parser() -> argparse.ArgumentParser:
                      help='instead: run this experiment in realtime and in lockstep and print '
                      'their loop, CPU, step and estimation figures side by side')
     ben.add_argument('--with-live', action='store_true',
-                     help='run `live` and a WebSocket client beside the graph')
+                     help='run `live` and a WebSocket client beside the graph (= --live dds)')
+    ben.add_argument('--live', default='', metavar='none,dds,inprocess',
+                     help='each graph once per Foxglove server, a WebSocket client watching: '
+                     'none; dds: `wave-control live` beside the graph; inprocess: composed\'s '
+                     'writer process (bag_recorder live_port; composed only)')
     ben.add_argument('--live-topics', default='', metavar='T1,T2',
-                     help='with --with-live: the client subscribes to these topics only '
-                     '(default: every one live serves)')
+                     help='with --live/--with-live: the client subscribes to these topics only '
+                     '(default: every one served)')
     ben.set_defaults(run=_bench)
     sok = commands.add_parser('soak', help='composed in real time, recording, for a long run: '
                               "RSS, CPU and the driver's figures over time")

@@ -7,10 +7,12 @@ from __future__ import annotations
 import json
 import os
 import signal
+import struct
 import subprocess
 import sys
 import time
 
+import numpy as np
 import pytest
 import yaml
 
@@ -151,3 +153,47 @@ def _running(pid: int) -> bool:
             return stream.read().rsplit(')', 1)[1].split()[0] != 'Z'
     except OSError:
         return False
+
+
+def test_the_writer_serves_foxglove_without_a_bag():
+    """
+    ``live`` and no ``output``: a foxglove.sdk.v1 client gets the records, decimated; no bag.
+
+    The records carry rclpy's padding (4 bytes too many); what is served is cut to the message.
+    """
+    pytest.importorskip('foxglove')
+    websockets = pytest.importorskip('websockets.sync.client')
+    client = WriterClient({**_config(''), 'live': {'host': '127.0.0.1', 'port': 0,
+                                                    'rate_hz': 100.0}})
+    assert client.path is None and client.live_url.startswith('ws://127.0.0.1:')
+    got: dict[int, float] = {}
+    k = 0
+    with websockets.connect(client.live_url, subprotocols=['foxglove.sdk.v1'],
+                            open_timeout=20) as socket:
+        deadline = time.monotonic() + 60.0
+        while len(got) < 20 and time.monotonic() < deadline:
+            try:
+                frame = socket.recv(timeout=0.01)
+            except TimeoutError:
+                frame = None
+            if isinstance(frame, str):
+                message = json.loads(frame)
+                if message['op'] == 'advertise':
+                    socket.send(json.dumps({'op': 'subscribe', 'subscriptions': [
+                        {'id': 7, 'channelId': c['id']} for c in message['channels']
+                        if c['topic'] == MOTOR]}))
+            elif frame is not None and frame[0] == 0x01:
+                sid, log_time = struct.unpack_from('<IQ', frame, 1)
+                msg = TYPESTORE.deserialize_cdr(bytes(frame[13:]), 'sensor_msgs/msg/JointState')
+                stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+                assert sid == 7 and log_time == stamp
+                got[stamp] = msg.position[0]
+            client.send([(0, _sample(k + i) + bytes(4), 0) for i in range(10)])
+            k += 10
+    status = client.close()
+    assert status['closed'] == '' and not status['error']
+    assert status['counts'] == {} and len(got) >= 20, (k, got)  # nothing written
+    stamps = sorted(got)
+    assert min(np.diff(stamps)) >= 10_000_000  # 100 Hz of the 1 kHz records
+    assert all(got[s] == 0.001 * (s // 1_000_000) for s in stamps)
+    assert status['live_sent'][MOTOR] >= len(got)

@@ -207,3 +207,63 @@ def test_live_graph_values_equal_the_batch_run(start_node, probe, tmp_path: Path
             assert list(got[stamps[0]].name) == list(STATE_NAMES)
             np.testing.assert_allclose(values, batch.controller_state[index], rtol=0,
                                        atol=1e-12)
+
+
+def test_composed_serves_live_from_its_writer_process(start_node, probe, tmp_path: Path):
+    """
+    ``composed --record`` with ``live_port``: the writer process serves what it records.
+
+    A client subscribes to two topics; the driver (lockstep) starts only once the probe also
+    subscribes, after that. What the client decodes is the bag's message of the same stamp,
+    at most 100 Hz a topic, logged at its stamp; the graph's DDS side has no ``live`` node.
+    """
+    from sensor_msgs.msg import JointState
+
+    document = {
+        # observer, estimator, the recorder's tap and the probe
+        '/**/motor_driver': {'ros__parameters': {
+            'mode': 'lockstep', 'duration_s': 1.5, 'start_min_subscribers': 4}},
+        '/**/controller': {'ros__parameters': {'reference_m': 0.05}},
+        '/**/bag_recorder': {'ros__parameters': {'output': str(tmp_path / 'bag'),
+                                                 'live_port': 0}},
+    }
+    params = tmp_path / 'composed_live.yaml'
+    params.write_text(yaml.safe_dump(document))
+    composed = start_node('composed', None, '--params-file', str(params), executable=[
+        sys.executable, '-m', 'wave_control.nodes.composed', '--record'])
+    port = None
+    deadline = time.monotonic() + 60
+    while port is None and time.monotonic() < deadline:
+        found = re.search(r'live: serving \d+ topics on ws://127\.0\.0\.1:(\d+)',
+                          composed.output())
+        port = int(found.group(1)) if found else None
+        assert composed.process.poll() is None, composed.output()
+        time.sleep(0.1)
+    assert port is not None, composed.output()
+    client = Client(port)
+    try:
+        assert client.poll(lambda: bool(client.subscriptions), 30.0), client.channels
+        client.poll(lambda: False, 0.5)  # the server has taken the subscription
+        probe.node.create_subscription(JointState, 'motor/joint_states', lambda m: None, 10)
+        while composed.process.poll() is None and time.monotonic() < deadline + 120:
+            client.poll(lambda: False, 0.1)
+            probe.spin_for(0.02)
+        assert composed.wait(10.0) == 0, composed.output()
+        client.poll(lambda: False, 0.5)
+    finally:
+        client.close()
+    assert 'live: forwarded' in composed.output()
+    assert not [i for t in WANTED for i in probe.node.get_subscriptions_info_by_topic(t)
+                if i.node_name == 'live']
+    bag = read_bag(tmp_path / 'bag')
+    for topic in WANTED:
+        got = client.messages[topic]
+        assert len(got) >= 10, (topic, len(got), composed.output())
+        stamps = np.array(sorted(got))
+        assert np.all(np.diff(stamps) >= 10_000_000)  # decimated to 100 Hz by the stamps
+        series = bag[topic]
+        rows = np.searchsorted(series.stamp_ns, stamps)
+        np.testing.assert_array_equal(series.stamp_ns[rows], stamps)
+        np.testing.assert_array_equal(np.array([got[s].position for s in stamps]),
+                                      series.position[rows])
+        assert list(got[stamps[0]].name) == series.names

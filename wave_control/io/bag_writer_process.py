@@ -18,11 +18,19 @@ at most what it had not yet handed over (about one batch). SIGINT and SIGTERM ar
 a Ctrl-C that reaches the whole process group must not end the writer before its parent has
 handed it the last batch.
 
+With ``live`` in the configuration (``composed``'s ``live_port``) the writer also serves the
+records to Foxglove (:class:`LiveFeed`, the server of ``wave-control live``,
+:mod:`~wave_control.io.foxglove_server`): the control process pays nothing more than for the
+recording, the server and its decimation run here. With an empty ``output`` it writes no bag
+and only serves.
+
 Protocol on the writer's stdin: frames of a little-endian u32 length then the payload. The
 first frame is the JSON configuration (:meth:`WriterClient.start`); every later one a batch
 of records ``<HqI`` (topic index, receive time [ns], length) + CDR bytes. On stdout the writer
-answers with JSON lines: ``{"ready": bag}`` or ``{"error": ...}`` once it has opened the bag,
-then its counts, gaps and error, if any, at most every :data:`STATUS_PERIOD_S` and at close.
+answers with JSON lines: ``{"ready": bag}`` (``bag`` '' if none; ``"live": "ws://HOST:PORT"``
+if it serves) or ``{"error": ...}`` once it has opened the bag, then its counts, gaps and
+error, if any (``live_sent``: the messages forwarded), at most every :data:`STATUS_PERIOD_S`
+and at close.
 """
 
 from __future__ import annotations
@@ -177,6 +185,58 @@ class BagWriter:
             self.error = self.error or f'closing {self.writer.path} failed: {exc}'
 
 
+class LiveFeed:
+    """
+    The writer's Foxglove server (``live_port``): the records of the topics a client watches.
+
+    Every topic of the configuration is advertised; a record goes to the
+    :class:`~wave_control.io.foxglove_server.Forwarder` (its stamp, at most ``rate_hz`` a
+    topic) only while some client is subscribed to its topic. JointState padding is cut
+    off the messages forwarded only. While an unstamped (Float64MultiArray) topic is watched,
+    every sample's stamp advances the server's clock, which is that topic's log time and
+    decimation time (the records come in the order they were published: a command is logged
+    at the stamp of the sample it answers).
+    """
+
+    def __init__(self, live: dict[str, Any], topics: list[dict[str, Any]]) -> None:
+        from wave_control.io.foxglove_server import Demand, Forwarder, Server
+
+        self.demand = Demand()
+        self.server = Server(str(live['host']), int(live['port']), listener=self.demand)
+        self.forwarder = Forwarder(self.server, float(live['rate_hz']),
+                                   by_clock=any(t['stamped'] for t in topics))
+        self.topics = topics
+        for topic in topics:
+            self.server.channel(topic['name'], topic['type'])
+
+    def feed(self, records: list[tuple[int, bytes, int]]) -> None:
+        """Forward what a client watches of one batch."""
+        from wave_control.io.foxglove_server import header_stamp_ns, STAMPED
+
+        wanted = self.demand.topics()
+        if not wanted:
+            return
+        topics, forward, server = self.topics, self.forwarder.forward, self.server
+        watched = [t['name'] in wanted for t in topics]
+        clocked = any(w and t['type'] not in STAMPED for w, t in zip(watched, topics,
+                                                                       strict=True))
+        for index, raw, _ in records:
+            topic = topics[index]
+            if watched[index]:
+                forward(topic['name'], topic['type'], raw,
+                        trim=joint_state_cdr_size if topic['padded'] else None)
+            elif clocked and topic['stamped']:
+                server.clock_ns = max(server.clock_ns, header_stamp_ns(raw))
+
+    def status(self) -> dict[str, Any]:
+        """Return where it serves and the messages forwarded per topic."""
+        return {'live': self.server.url, 'live_sent': dict(self.forwarder.counts)}
+
+    def stop(self) -> None:
+        """Stop serving."""
+        self.server.stop()
+
+
 class _Frames:
     """Split a byte stream into frames."""
 
@@ -229,14 +289,33 @@ def main() -> int:
             config, early = json.loads(payloads[0]), payloads[1:]
     from wave_control.io.recording import RecordingError
 
+    live = bag = None
     try:
-        bag = BagWriter(config)
-    except (OSError, RecordingError) as exc:
-        _say({'error': str(exc)}, wait=True)
+        if config.get('live'):
+            live = LiveFeed(config['live'], config['topics'])
+        if config['output']:
+            bag = BagWriter(config)
+    except (OSError, RecordingError, RuntimeError, ImportError) as exc:
+        what = 'the live server (live_port)' if config.get('live') and live is None else 'the bag'
+        _say({'error': f'{what}: {exc}'}, wait=True)
+        if live is not None:
+            live.stop()
         return 2
-    _say({'ready': str(bag.writer.path)})
+
+    def status() -> dict[str, Any]:
+        out = bag.status() if bag else {'counts': {}, 'gaps': {}, 'error': ''}
+        return {**out, **(live.status() if live else {})}
+
+    def take(payload: bytes) -> None:
+        records = decode_records(payload)
+        if live is not None:
+            live.feed(records)
+        if bag is not None:
+            bag.write(records)
+
+    _say({'ready': str(bag.writer.path) if bag else '', **status()})
     for payload in early:
-        bag.write(decode_records(payload))
+        take(payload)
     last_status, last_error = time.monotonic(), ''
     while True:
         ready, _, _ = select.select([fd], [], [], POLL_S)
@@ -245,15 +324,20 @@ def main() -> int:
             if not chunk:  # the parent closed the pipe, or died
                 break
             for payload in frames.feed(chunk):
-                bag.write(decode_records(payload))
+                take(payload)
             time.sleep(GATHER_S)
-        bag.flush_if_due()
+        if bag is not None:
+            bag.flush_if_due()
         now = time.monotonic()
-        if now - last_status >= STATUS_PERIOD_S or bag.error != last_error:
-            _say(bag.status())
-            last_status, last_error = now, bag.error
-    bag.close()
-    _say({**bag.status(), 'closed': str(bag.writer.path)}, wait=True)
+        error = bag.error if bag else ''
+        if now - last_status >= STATUS_PERIOD_S or error != last_error:
+            _say(status())
+            last_status, last_error = now, error
+    if bag is not None:
+        bag.close()
+    if live is not None:
+        live.stop()
+    _say({**status(), 'closed': str(bag.writer.path) if bag else ''}, wait=True)
     return 0
 
 
@@ -297,7 +381,10 @@ class WriterClient:
             self.process.wait()
             raise RuntimeError(self.status.get('error') or
                                f'the bag writer exited with code {self.process.returncode}')
-        self.path = Path(self.status['ready'])
+        self.path = Path(self.status['ready']) if self.status['ready'] else None
+        """The bag's folder; None if the writer only serves live (no ``output``)."""
+        self.live_url: str = self.status.get('live', '')
+        """``ws://HOST:PORT`` of the writer's Foxglove server; '' if it serves none."""
         os.set_blocking(self._in, False)
         os.set_blocking(self._out, False)
 

@@ -21,6 +21,11 @@ pipe ends — this process closed it, or died — it closes the bag. Topics no n
 process publishes (``controller/reference``, from the experiment) come in over DDS as raw
 messages into the same list.
 
+``live_port`` >= 0 (0: a free port, logged): the writer process also serves the records to
+Foxglove (``foxglove.sdk.v1``, the server and decimation of ``wave-control live``, at most
+``live_rate_hz`` a topic, only the topics some client watches); the control loop pays only the
+taps. ``output`` may then be empty: nothing is written, the taps and the pipe still run.
+
 Receive times come from the node's clock (``use_sim_time`` is followed; on the system clock
 ``time.time_ns`` is read directly, the same time and cheaper). If the writer dies or fails,
 ``/diagnostics`` says ERROR at once and the process goes on controlling, recording nothing more.
@@ -64,8 +69,10 @@ class InProcessRecorderNode(BusNode):
     def __init__(self, *, bus: LocalBus, **kwargs: Any) -> None:
         super().__init__('bag_recorder', bus=bus, **kwargs)
         self.values = declare(self, NODE_SPECS['bag_recorder'])
-        if not self.values['output']:
-            raise RecordingError("parameter 'output' is required: the bag folder to create")
+        live = self.values['live_port'] >= 0
+        if not self.values['output'] and not live:
+            raise RecordingError("parameter 'output' is required: the bag folder to create "
+                                 '(or live_port, to serve Foxglove without a bag)')
         if self.values['topic_regex']:
             raise RecordingError('the in-process recorder does not follow topic_regex: use the '
                                  'bag_recorder node')
@@ -104,7 +111,9 @@ class InProcessRecorderNode(BusNode):
                 'split_size_mb': self.values['split_size_mb'],
                 'split_duration_s': self.values['split_duration_s'],
                 'gap_ns': 1.5e9 / self.values['rate_hz'], 'topics': topics,
-                'metadata': {'wave_control.writer': 'composed --record'}})
+                'metadata': {'wave_control.writer': 'composed --record'},
+                'live': {'host': self.values['live_host'], 'port': self.values['live_port'],
+                         'rate_hz': self.values['live_rate_hz']} if live else None})
         except (OSError, RuntimeError, TimeoutError) as exc:
             raise RecordingError(str(exc)) from exc
         self._now = time.time_ns
@@ -118,8 +127,15 @@ class InProcessRecorderNode(BusNode):
         self.create_timer(1.0, self._publish_diagnostics)
         self.create_timer(SEND_PERIOD_S, self._tick)
         self._follow_clock()
-        self.get_logger().info(f'recording {sorted(self._topics)} to {self._writer.path} '
-                               f'(in-process, writer process {self._writer.pid})')
+        if self._writer.path is not None:
+            self.get_logger().info(f'recording {sorted(self._topics)} to {self._writer.path} '
+                                   f'(in-process, writer process {self._writer.pid})')
+        if live:
+            self.get_logger().info(
+                f'live: serving {len(self._topics)} topics on {self._writer.live_url} '
+                f"(foxglove.sdk.v1, writer process {self._writer.pid}), at most "
+                f"{self.values['live_rate_hz']:g} Hz a topic"
+                + ('' if self._writer.path else '; no bag'))
 
     def _tap_for(self, index: int, msgtype: str) -> Callable[[Any], None]:
         """
@@ -185,8 +201,10 @@ class InProcessRecorderNode(BusNode):
             why = status.get('error') or self._writer.error
             self.get_logger().error(f'closing {self._writer.path} failed: {why}')
             return
+        if self._writer.live_url:
+            self.get_logger().info(f"live: forwarded {status.get('live_sent', {})}")
         self.get_logger().info(
-            f'closed {self._writer.path}: {counts}; the taps took '
+            f"closed {self._writer.path or '(no bag)'}: {counts}; the taps took "
             f'{self._tap_ns / max(self._tapped, 1) * 1e-3:.2f} µs a message '
             f'({self._tapped} messages)')
 
@@ -196,7 +214,9 @@ class InProcessRecorderNode(BusNode):
         values: dict[str, object] = {f'messages {k}': v
                                      for k, v in status.get('counts', {}).items()}
         values.update({f'gaps {k}': v for k, v in status.get('gaps', {}).items()})
-        values['bag'] = str(writer.path)
+        values['bag'] = str(writer.path or '')
+        if writer.live_url:
+            values['live'] = writer.live_url
         values['writer_pid'] = writer.pid
         values['queued'] = len(self._batch)
         values['pending_bytes'] = writer.pending_bytes
@@ -213,5 +233,6 @@ class InProcessRecorderNode(BusNode):
         elif writer.dropped:
             level, text = WARN, f'the writer is behind: {writer.dropped} messages dropped'
         else:
-            level, text = OK, 'recording (in-process, writer process)'
+            level, text = OK, ('recording (in-process, writer process)' if writer.path
+                               else 'serving live, no bag (in-process, writer process)')
         self._diagnostics.publish(level, text, values)

@@ -107,6 +107,10 @@ class BagRecorderNode(Node):
         self.values = declare(self, NODE_SPECS['bag_recorder'])
         if not self.values['output']:
             raise RecordingError("parameter 'output' is required: the bag folder to create")
+        if self.values['live_port'] >= 0:
+            raise RecordingError("parameter 'live_port' is for composed --record (the writer "
+                                 'process serves Foxglove); beside this node run wave-control '
+                                 'live')
         self.done = False
         self._writer = SafeBagWriter(self.values['output'], storage=self.values['storage'],
                                      compression=self.values['compression'],

@@ -13,7 +13,9 @@ tools; messages other processes publish on those topics are not read.
 ``bag_recorder`` with the recorder's parameters that is handed every message the process
 publishes and passes them in batches to a writer process of its own
 (:mod:`~wave_control.nodes._inprocess_recorder`); the bag is the one ``bag_recorder`` would
-write.
+write. Its parameter ``live_port`` (>= 0) makes that writer process serve the recorded topics
+to Foxglove as ``wave-control live`` does, off the control path (with ``output`` empty it
+writes no bag and only serves).
 
 The driver is a lifecycle node: ``composed`` configures and activates it itself once every
 node of the process exists (``autostart`` true, the default); with ``autostart: false`` it

@@ -128,6 +128,15 @@ RECORDER_PARAMS: tuple[ParamSpec, ...] = (
               description='expected sample rate: a stamp step over 1.5 periods is a gap'),
     ParamSpec(name='queue_depth', default=1000, low=1, high=1000000,
               description='subscription history depth (reliable)'),
+    ParamSpec(name='live_port', default=-1, low=-1, high=65535,
+              description='composed --record only: serve the recorded topics to Foxglove '
+                          '(WebSocket) from the writer process on this port (0 = a free one, '
+                          'logged; -1 = off); with an empty output no bag is written'),
+    ParamSpec(name='live_rate_hz', default=100.0, unit='Hz', low=0.0, high=100000.0,
+              description='live_port: at most this many messages a second a topic, by their '
+                          'stamps (0 = every one)'),
+    ParamSpec(name='live_host', default='127.0.0.1',
+              description='live_port: the address to serve on (0.0.0.0: every interface)'),
 )
 
 

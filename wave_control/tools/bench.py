@@ -49,18 +49,21 @@ DRIVER_LATENCY = re.compile(r'latency at the driver: p50 (?P<p50>[\d.]+) ms, '
 
 def write_graph_params(out: Path, *, rate_hz: float, duration_s: float,
                        realtime_priority: int = 0, recorder: str = 'none',
-                       backend: str = 'sim') -> Path:
+                       backend: str = 'sim', live_inprocess: bool = False) -> Path:
     """
     Write the parameter file of a realtime graph run into ``out``; returns its path.
 
     The driver in ``realtime`` at ``rate_hz`` [Hz] for ``duration_s`` [s], the pipeline at the
     same rate; ``recorder`` other than ``none``: the recorder's parameters too, its bag
-    ``out/bag`` (removed first). See :func:`graph_run` for the arguments.
+    ``out/bag`` (removed first); ``live_inprocess``: the in-process recorder serves Foxglove
+    (``live_port`` 0: a free port; with ``recorder`` ``none`` it writes no bag). See
+    :func:`graph_run` for the arguments.
     """
     pipeline_priority = {'realtime_priority': realtime_priority}
+    tapped = recorder != 'none' or live_inprocess
     params = {
         'motor_driver': {'mode': 'realtime', 'rate_hz': rate_hz, 'duration_s': duration_s,
-                         'start_min_subscribers': 3 + (recorder != 'none'),
+                         'start_min_subscribers': 3 + tapped,
                          'realtime_priority': realtime_priority + 1 if realtime_priority else 0},
         'torque_observer': {'rate_hz': rate_hz, **pipeline_priority},
         'position_estimator': {'rate_hz': rate_hz, 'all_methods': False, **pipeline_priority},
@@ -77,6 +80,9 @@ def write_graph_params(out: Path, *, rate_hz: float, duration_s: float,
 
         shutil.rmtree(out / 'bag', ignore_errors=True)
         params['bag_recorder'] = {'output': str(out / 'bag'), 'rate_hz': rate_hz}
+    if live_inprocess:
+        params['bag_recorder'] = {'output': '', 'rate_hz': rate_hz,
+                                  **params.get('bag_recorder', {}), 'live_port': 0}
     document: dict[str, Any] = {}
     for node, values in params.items():
         document.update(ros_parameter_file(node, values))
@@ -87,13 +93,15 @@ def write_graph_params(out: Path, *, rate_hz: float, duration_s: float,
 
 def graph_run(*, composed: bool, rate_hz: float, duration_s: float, out: Path,
               realtime_priority: int = 0, recorder: str = 'none',
-              with_live: bool = False, backend: str = 'sim',
+              live: str = 'none', backend: str = 'sim',
               live_topics: tuple[str, ...] = ()) -> dict[str, Any]:
     """
     One run of the live graph; returns its loop figures.
 
-    ``with_live``: ``wave-control live`` runs beside the graph, with a WebSocket client (a
-    thread of the bench) subscribed to every topic it serves (``live_topics``: to those only).
+    ``live``: ``none``; ``dds``: ``wave-control live`` runs beside the graph; ``inprocess``
+    (composed only): the writer process of ``composed --record`` serves Foxglove
+    (``live_port``). Either way a WebSocket client (a thread of the bench) subscribes to every
+    topic served (``live_topics``: to those only) and counts what it gets.
 
     ``realtime_priority`` > 0: every node (and the bench's own listener) on SCHED_FIFO at
     that priority, the driver one above it so its clock preempts the pipeline.
@@ -105,6 +113,8 @@ def graph_run(*, composed: bool, rate_hz: float, duration_s: float, out: Path,
     """
     if recorder == 'inprocess' and not composed:
         recorder = 'process'
+    if live == 'inprocess' and not composed:
+        raise ValueError('live inprocess needs the composed graph')
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Float64MultiArray
@@ -112,7 +122,8 @@ def graph_run(*, composed: bool, rate_hz: float, duration_s: float, out: Path,
     env = {**os.environ, **private_domain()}
     params_file = write_graph_params(out, rate_hz=rate_hz, duration_s=duration_s,
                                      realtime_priority=realtime_priority,
-                                     recorder=recorder, backend=backend)
+                                     recorder=recorder, backend=backend,
+                                     live_inprocess=live == 'inprocess')
     tool = ToolNode('wave_control_bench')
     node, spinner = tool.node, tool.executor
     refused = make_realtime(realtime_priority)
@@ -138,11 +149,12 @@ def graph_run(*, composed: bool, rate_hz: float, duration_s: float, out: Path,
     watched: dict[str, int] = {}
     stop_watch = threading.Event()
     try:
-        if with_live:
+        if live == 'dds':
             processes['live'] = _start_live(out, env, stop_watch, watched, live_topics)
         for name in names:
             log = open(out / f'{name}.log', 'wb')  # noqa: SIM115 - closed with the process
-            extra = ['--record'] if name == 'composed' and recorder == 'inprocess' else []
+            extra = ['--record'] if name == 'composed' and (
+                recorder == 'inprocess' or live == 'inprocess') else []
             # the lifecycle driver waits unconfigured; configured and activated below
             managed = ['-p', 'autostart:=false'] if name == 'motor_driver' else []
             processes[name] = subprocess.Popen(
@@ -157,6 +169,9 @@ def graph_run(*, composed: bool, rate_hz: float, duration_s: float, out: Path,
                 while time.monotonic() < wait_until and \
                         node.count_publishers(DIAGNOSTICS) == 0:
                     spinner.spin_once(timeout_sec=0.05)
+            if name == 'composed' and live == 'inprocess':
+                _watch_log(out / 'composed.log', processes[name], stop_watch, watched,
+                           live_topics)
             if not composed and name == 'controller':
                 # the consumers up and heard before the driver starts
                 wait_until = time.monotonic() + 30.0
@@ -197,6 +212,7 @@ def graph_run(*, composed: bool, rate_hz: float, duration_s: float, out: Path,
         'mode': ('composed' if composed else f'{len(NODES)} processes')
         + ('' if backend == 'sim' else f' {backend}'),
         'recorder': recorder,
+        'live': live,
         'backend': backend,
         'requested_hz': rate_hz,
         'scheduler': f'SCHED_FIFO {realtime_priority}' if realtime_priority and not refused
@@ -213,28 +229,35 @@ def graph_run(*, composed: bool, rate_hz: float, duration_s: float, out: Path,
         'driver_latency_p99_s': float(at_driver['p99']) * 1e-3 if at_driver else None,
         'driver_latency_max_s': float(at_driver['max']) * 1e-3 if at_driver else None,
         'cpu_fraction': {k: v / duration_s for k, v in cpu.items()},
-        **({'live_messages': dict(watched)} if with_live else {}),
+        **({'live_messages': dict(watched)} if live != 'none' else {}),
     }
 
 
 def _start_live(out: Path, env: dict[str, str], stop: threading.Event,
                 counts: dict[str, int], topics: tuple[str, ...] = ()) -> subprocess.Popen:
     """``wave-control live`` on a free port, and a client thread counting what it serves."""
-    from wave_control.tools.live import watch
-
     log_path = out / 'live.log'
     log = open(log_path, 'wb')  # noqa: SIM115 - closed with the process
     process = subprocess.Popen([sys.executable, '-m', 'wave_control', 'live', '--port', '0'],
                                env=env, stdout=log, stderr=subprocess.STDOUT)
+    _watch_log(log_path, process, stop, counts, topics)
+    return process
+
+
+def _watch_log(log_path: Path, process: subprocess.Popen, stop: threading.Event,
+               counts: dict[str, int], topics: tuple[str, ...] = ()) -> None:
+    """Once ``process`` logs its ``ws://`` address: a client thread counting what it serves."""
+    from wave_control.tools.live import watch
+
     deadline = time.monotonic() + 60.0
-    while time.monotonic() < deadline:
+    while time.monotonic() < deadline and process.poll() is None:
         found = re.search(r'ws://[\d.]+:(\d+)', log_path.read_text(errors='replace'))
         if found:
             threading.Thread(target=watch, args=(int(found.group(1)), stop, counts),
                              kwargs={'topics': topics}, daemon=True).start()
-            return process
-        time.sleep(0.1)
-    raise RuntimeError(f'live did not start: {log_path.read_text(errors="replace")}')
+            return
+        time.sleep(0.05)
+    raise RuntimeError(f'no live server in {log_path}: {log_path.read_text(errors="replace")}')
 
 
 def batch_throughput(seconds: float = 5.0) -> float:
@@ -349,25 +372,32 @@ def bench(*, duration_s: float, rates: list[float], out: Path, realtime_priority
           runs: int = 1, recorder: str = 'none', with_live: bool = False,
           graphs: tuple[str, ...] = ('processes', 'composed'),
           backend: str = 'sim', ensemble: int = 0,
-          live_topics: tuple[str, ...] = ()) -> dict[str, Any]:
+          live_topics: tuple[str, ...] = (), lives: tuple[str, ...] = ()) -> dict[str, Any]:
     """
     All the figures, medians over ``runs`` runs; also written to ``out/bench.json``.
+
+    ``lives``: every graph configuration once per Foxglove server (``none``, ``dds``,
+    ``inprocess``; the last on ``composed`` only), one after the other within each run;
+    empty: ``dds`` if ``with_live``, else ``none``.
 
     The JSON keeps every run under ``runs``; ``graph`` and the scalar figures are medians.
     ``ensemble`` > 0: also the throughput of an ensemble of that many members
     (:func:`ensemble_throughput`), measured in the same run as the single run's.
     """
+    lives = lives or (('dds',) if with_live else ('none',))
     every: list[dict[str, Any]] = []
     for run in range(runs):
         results: dict[str, Any] = {'graph': []}
         for composed in [g == 'composed' for g in ('processes', 'composed') if g in graphs]:
-            for rate in rates:
+            for rate, live in ((r, v) for r in rates for v in lives
+                               if composed or v != 'inprocess'):
                 folder = out / (f'run{run + 1}' if runs > 1 else '') / (
-                    f"{'composed' if composed else 'processes'}_{rate:g}")
+                    f"{'composed' if composed else 'processes'}_{rate:g}"
+                    + ('' if live == 'none' else f'_live_{live}'))
                 results['graph'].append(graph_run(composed=composed, rate_hz=rate,
                                                   duration_s=duration_s, out=folder,
                                                   realtime_priority=realtime_priority,
-                                                  recorder=recorder, with_live=with_live,
+                                                  recorder=recorder, live=live,
                                                   backend=backend, live_topics=live_topics))
         results['batch_samples_per_s'] = batch_throughput()
         if ensemble > 0:
@@ -399,15 +429,20 @@ def table(results: dict[str, Any]) -> str:
     def ms(value: float | None) -> str:
         return '—' if value is None else f'{value * 1e3:.3f}'
 
-    lines = [f"{'':<12} {'':<13} {'':>8} {'':>8} {'':>8} {'':>7} "
+    def label(row: dict[str, Any]) -> str:
+        live = row.get('live', 'none')
+        return row['mode'] + ('' if live == 'none' else f' live {live}')
+
+    w = max([12, *(len(label(row)) for row in results['graph'])])
+    lines = [f"{'':<{w}} {'':<13} {'':>8} {'':>8} {'':>8} {'':>7} "
              f"{'at the bench':^26} {'at the driver':^26}",
-             f"{'mode':<12} {'scheduler':<13} {'Hz asked':>8} {'Hz got':>8} {'on time':>8} "
+             f"{'mode':<{w}} {'scheduler':<13} {'Hz asked':>8} {'Hz got':>8} {'on time':>8} "
              f"{'missed':>7} {'p50 ms':>8} {'p99 ms':>8} {'max ms':>8} "
              f"{'p50 ms':>8} {'p99 ms':>8} {'max ms':>8}  cpu"]
     runs = len(results.get('runs', ())) or 1
     for row in results['graph']:
         cpu = ', '.join(f'{k} {v or 0:.0%}' for k, v in row['cpu_fraction'].items())
-        lines.append(f"{row['mode']:<12} {row['scheduler']:<13} {row['requested_hz']:>8.0f} "
+        lines.append(f"{label(row):<{w}} {row['scheduler']:<13} {row['requested_hz']:>8.0f} "
                      f"{(row['rate_hz'] or 0):>8.1f} {(row['on_time_fraction'] or 0):>8.3%} "
                      f"{row['missed_cycles']:>7.0f} {ms(row['latency_p50_s']):>8} "
                      f"{ms(row['latency_p99_s']):>8} {ms(row['latency_max_s']):>8} "
@@ -422,7 +457,7 @@ def table(results: dict[str, Any]) -> str:
                       for key, where in (('latency_p99_s', 'at the bench'),
                                          ('driver_latency_p99_s', 'at the driver'))
                       if key in spread]
-            lines.append(f"{'':<12} range over {runs} runs: {', '.join(parts)}")
+            lines.append(f"{'':<{w}} range over {runs} runs: {', '.join(parts)}")
     if runs > 1:
         lines.append(f'medians of {runs} runs')
     lines.append(f"batch closed loop: {results['batch_samples_per_s']:.3g} samples/s; online "

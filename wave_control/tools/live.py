@@ -20,7 +20,10 @@ seek). The replay starts when the first client subscribes (``--no-wait``: at onc
 end the server stays up (Foxglove can seek back) until SIGINT.
 
 Log times are the messages' stamps (the samples' clock; an unstamped message gets the latest
-stamp seen), so Foxglove's plots line up with the bag's ``header.stamp``.
+stamp seen), so Foxglove's plots line up with the bag's ``header.stamp``. The server, the
+decimation and the demand tracking are :mod:`wave_control.io.foxglove_server`'s, shared with
+``composed``'s writer process, which serves the same channels without DDS (``bag_recorder``
+parameter ``live_port``: every watched topic then costs the control loop nothing more).
 """
 
 from __future__ import annotations
@@ -33,33 +36,21 @@ import threading
 import time
 from typing import Any
 
-from wave_control.io.bag import TYPESTORE
-from wave_control.io.topics import (
-    CONTROLLER_STATE,
-    DIAGNOSTICS,
-    EFFORT_COMMAND,
-    ENCODER_STATES,
-    ESTIMATOR_STATES,
-    MODAL_TORQUES,
-    MOTOR_STATES,
-    OBSERVER_STATES,
-    REFERENCE,
+from wave_control.io.foxglove_server import (
+    Decimator,
+    Demand,
+    Forwarder,
+    header_stamp_ns,
+    Server,
+    STAMPED,
+    TOPICS,
 )
+from wave_control.io.topics import DIAGNOSTICS
+
+__all__ = ['TOPICS', 'Decimator', 'Demand', 'LiveOptions', 'Server', 'live', 'replay_bag',
+           'serve_graph', 'watch']
 
 QUEUE_DEPTH = 5
-BACKLOG = 20_000  # messages queued per client before the oldest are dropped (a slow client)
-TOPICS: dict[str, str] = {
-    MOTOR_STATES: 'sensor_msgs/msg/JointState',
-    EFFORT_COMMAND: 'std_msgs/msg/Float64MultiArray',
-    ENCODER_STATES: 'sensor_msgs/msg/JointState',
-    OBSERVER_STATES: 'sensor_msgs/msg/JointState',
-    ESTIMATOR_STATES: 'sensor_msgs/msg/JointState',
-    MODAL_TORQUES: 'std_msgs/msg/Float64MultiArray',
-    REFERENCE: 'std_msgs/msg/Float64MultiArray',
-    CONTROLLER_STATE: 'sensor_msgs/msg/JointState',
-    DIAGNOSTICS: 'diagnostic_msgs/msg/DiagnosticArray',
-}
-STAMPED = {'sensor_msgs/msg/JointState', 'diagnostic_msgs/msg/DiagnosticArray'}
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -78,126 +69,20 @@ class LiveOptions:
     topics: tuple[str, ...] = ()  # live: only these (names of TOPICS); empty = all
 
 
-def header_stamp_ns(cdr: bytes) -> int:
-    """``header.stamp`` [ns] of a CDR message whose first field is a std_msgs/Header."""
-    sec, nanosec = struct.unpack_from('<iI' if cdr[1] == 1 else '>iI', cdr, 4)
-    return sec * 1_000_000_000 + nanosec
-
-
-class Decimator:
-    """
-    At most ``rate_hz`` messages a second per topic, by the messages' own time [ns].
-
-    A message is kept when a period has passed since the last one kept on its topic, or when
-    its time goes backwards (a restarted clock: a new lockstep run, a seek).
-    """
-
-    def __init__(self, rate_hz: float) -> None:
-        self.period_ns = round(1e9 / rate_hz) if rate_hz > 0 else 0
-        self._last: dict[str, int] = {}
-
-    def keep(self, topic: str, time_ns: int) -> bool:
-        """Whether to forward the message of ``topic`` at ``time_ns``."""
-        last = self._last.get(topic)
-        if last is not None and last <= time_ns < last + self.period_ns:
-            return False
-        self._last[topic] = time_ns
-        return True
-
-    def reset(self) -> None:
-        """Forget the last kept times (after a seek)."""
-        self._last.clear()
-
-
-class Server:
-    """A foxglove-sdk WebSocket server with one CDR channel per topic."""
-
-    def __init__(self, options: LiveOptions, *, playback: tuple[int, int] | None = None,
-                 listener: Any = None) -> None:
-        import foxglove
-        from foxglove.websocket import Capability
-
-        self._foxglove = foxglove
-        self.channels: dict[str, Any] = {}
-        capabilities = [Capability.Time]
-        self.server = foxglove.start_server(
-            name='wave_control', host=options.host, port=options.port,
-            capabilities=capabilities, server_listener=listener,
-            supported_encodings=['cdr'], playback_time_range=playback,
-            message_backlog_size=BACKLOG)
-        self.clock_ns = 0
-
-    @property
-    def port(self) -> int:
-        """Return the port the server listens on."""
-        return self.server.port
-
-    def channel(self, topic: str, msgtype: str) -> Any:
-        """Return the channel of ``topic`` (created on first use)."""
-        channel = self.channels.get(topic)
-        if channel is None:
-            text = TYPESTORE.generate_msgdef(msgtype, ros_version=2)[0]
-            schema = self._foxglove.Schema(name=msgtype, encoding='ros2msg',
-                                           data=text.encode('utf-8'))
-            channel = self._foxglove.Channel(topic, schema=schema, message_encoding='cdr')
-            self.channels[topic] = channel
-        return channel
-
-    def log(self, topic: str, msgtype: str, cdr: bytes, time_ns: int) -> None:
-        """Send one CDR message, logged at ``time_ns``."""
-        self.channel(topic, msgtype).log(cdr, log_time=max(0, time_ns))
-
-    def stop(self) -> None:
-        """Stop serving."""
-        self.server.stop()
-
-
 def _absolute(topic: str, namespace: str) -> str:
     from wave_control.io.topics import absolute
 
     return absolute(topic, namespace)
 
 
-class Demand:
-    """
-    Which topics some Foxglove client is subscribed to (a ``foxglove.websocket.ServerListener``).
-
-    The server calls it from its own thread; ``serve_graph`` reads :meth:`topics` in its loop
-    and subscribes to the graph only for those.
-    """
-
-    def __init__(self) -> None:
-        self._lock = threading.Lock()
-        self._clients: dict[str, set[int]] = {}
-
-    def on_subscribe(self, client: Any, channel: Any) -> None:
-        with self._lock:
-            self._clients.setdefault(channel.topic, set()).add(client.id)
-
-    def on_unsubscribe(self, client: Any, channel: Any) -> None:
-        with self._lock:
-            clients = self._clients.get(channel.topic)
-            if clients is not None:
-                clients.discard(client.id)
-                if not clients:
-                    del self._clients[channel.topic]
-
-    def topics(self) -> set[str]:
-        """Return the topics at least one client is subscribed to."""
-        with self._lock:
-            return set(self._clients)
-
-
 class _Feed:
-    """One graph topic that a client watches: its subscription and how to forward it."""
+    """One graph topic that a client watches: its subscription, forwarded by ``forwarder``."""
 
-    def __init__(self, node: Any, topic: str, msgtype: str, server: Server,
-                 decimator: Decimator, counts: dict[str, int], polled: bool) -> None:
+    def __init__(self, node: Any, topic: str, msgtype: str, forwarder: Forwarder,
+                 polled: bool) -> None:
         from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-        self.topic, self.msgtype, self.server = topic, msgtype, server
-        self.decimator, self.counts = decimator, counts
-        self.stamped = msgtype in STAMPED
+        self.topic, self.msgtype, self.forwarder = topic, msgtype, forwarder
         # polled: KEEP_LAST 1, the newest sample taken at the poll rate (DDS overwrites the
         # rest without Python seeing them); /diagnostics (a few a second, from several nodes)
         # keeps a queue and is drained
@@ -210,18 +95,7 @@ class _Feed:
 
     def forward(self, cdr: bytes) -> None:
         """Log one CDR message if the decimation keeps it."""
-        server = self.server
-        if self.stamped:
-            stamp = header_stamp_ns(cdr)
-            if not self.topic.endswith(DIAGNOSTICS):
-                server.clock_ns = max(server.clock_ns, stamp)
-            kept = self.decimator.keep(self.topic, stamp)
-        else:
-            stamp = server.clock_ns
-            kept = self.decimator.keep(self.topic, time.monotonic_ns())
-        if kept:
-            server.log(self.topic, self.msgtype, cdr, stamp)
-            self.counts[self.topic] = self.counts.get(self.topic, 0) + 1
+        self.forwarder.forward(self.topic, self.msgtype, cdr)
 
     def poll(self) -> None:
         """Take what DDS holds for this topic (the newest sample, or the queue) and forward it."""
@@ -246,8 +120,8 @@ def serve_graph(options: LiveOptions, *, ready: Any = None) -> int:
     import rclpy
 
     demand = Demand()
-    server = Server(options, listener=demand)
-    decimator = Decimator(options.rate_hz)
+    server = Server(options.host, options.port, listener=demand)
+    forwarder = Forwarder(server, options.rate_hz)
     context = rclpy.Context()
     rclpy.init(context=context)
     node = rclpy.create_node('live', context=context, start_parameter_services=False)
@@ -258,7 +132,6 @@ def serve_graph(options: LiveOptions, *, ready: Any = None) -> int:
 
         executor = make_executor(context)
         executor.add_node(node)
-    counts: dict[str, int] = {}
     chosen = {name: TOPICS[name] for name in options.topics} if options.topics else TOPICS
     types: dict[str, str] = {}
     for name, msgtype in chosen.items():
@@ -279,8 +152,7 @@ def serve_graph(options: LiveOptions, *, ready: Any = None) -> int:
             for topic in set(feeds) - wanted:
                 node.destroy_subscription(feeds.pop(topic).subscription)
             for topic in wanted - set(feeds):
-                feeds[topic] = _Feed(node, topic, types[topic], server, decimator, counts,
-                                     polled)
+                feeds[topic] = _Feed(node, topic, types[topic], forwarder, polled)
             if executor is not None:
                 executor.spin_once(timeout_sec=tick_s)
                 continue
@@ -297,7 +169,8 @@ def serve_graph(options: LiveOptions, *, ready: Any = None) -> int:
         node.destroy_node()
         if context.ok():
             rclpy.shutdown(context=context)
-    print('live: forwarded ' + ', '.join(f'{t} {n}' for t, n in sorted(counts.items())),
+    print('live: forwarded ' + ', '.join(f'{t} {n}' for t, n in
+                                         sorted(forwarder.counts.items())),
           flush=True)
     return 0
 
@@ -369,7 +242,7 @@ def replay_bag(options: LiveOptions, *, ready: Any = None) -> int:
     bag = Path(options.bag or '')
     first, last, served = _bag_span(bag)
     playback = _Playback(options)
-    server = Server(options, playback=(first, last), listener=playback)
+    server = Server(options.host, options.port, playback=(first, last), listener=playback)
     for topic, msgtype in served.items():
         server.channel(topic, msgtype)
     decimator = Decimator(options.rate_hz)
