@@ -412,8 +412,8 @@ def build_parser() -> argparse.ArgumentParser:
                      help='run `live` and a WebSocket client beside the graph (= --live dds)')
     ben.add_argument('--live', default='', metavar='none,dds,inprocess',
                      help='each graph once per Foxglove server, a WebSocket client watching: '
-                     'none; dds: `wave-control live` beside the graph; inprocess: composed\'s '
-                     'writer process (bag_recorder live_port; composed only)')
+                     'none; dds: `wave-control live` beside the graph; inprocess: the '
+                     'writer process of composed (bag_recorder live_port; composed only)')
     ben.add_argument('--live-topics', default='', metavar='T1,T2',
                      help='with --live/--with-live: the client subscribes to these topics only '
                      '(default: every one served)')

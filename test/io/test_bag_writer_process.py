@@ -163,8 +163,8 @@ def test_the_writer_serves_foxglove_without_a_bag():
     """
     pytest.importorskip('foxglove')
     websockets = pytest.importorskip('websockets.sync.client')
-    client = WriterClient({**_config(''), 'live': {'host': '127.0.0.1', 'port': 0,
-                                                    'rate_hz': 100.0}})
+    live = {'host': '127.0.0.1', 'port': 0, 'rate_hz': 100.0}
+    client = WriterClient({**_config(''), 'live': live})
     assert client.path is None and client.live_url.startswith('ws://127.0.0.1:')
     got: dict[int, float] = {}
     k = 0

@@ -218,8 +218,7 @@ class LiveFeed:
             return
         topics, forward, server = self.topics, self.forwarder.forward, self.server
         watched = [t['name'] in wanted for t in topics]
-        clocked = any(w and t['type'] not in STAMPED for w, t in zip(watched, topics,
-                                                                       strict=True))
+        clocked = any(watched[i] and t['type'] not in STAMPED for i, t in enumerate(topics))
         for index, raw, _ in records:
             topic = topics[index]
             if watched[index]:

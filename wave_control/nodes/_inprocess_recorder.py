@@ -133,7 +133,7 @@ class InProcessRecorderNode(BusNode):
         if live:
             self.get_logger().info(
                 f'live: serving {len(self._topics)} topics on {self._writer.live_url} '
-                f"(foxglove.sdk.v1, writer process {self._writer.pid}), at most "
+                f'(foxglove.sdk.v1, writer process {self._writer.pid}), at most '
                 f"{self.values['live_rate_hz']:g} Hz a topic"
                 + ('' if self._writer.path else '; no bag'))
 
