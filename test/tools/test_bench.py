@@ -9,7 +9,10 @@ import re
 import subprocess
 import sys
 
+import pytest
 
+
+@pytest.mark.exclusive  # real time on the wall clock: alone
 def test_bench_runs_and_reports(tmp_path):
     result = subprocess.run([sys.executable, '-m', 'wave_control', 'bench', '--duration', '4',
                              '--rates', '1000', '--out', str(tmp_path)], capture_output=True,
@@ -28,6 +31,7 @@ def test_bench_runs_and_reports(tmp_path):
     assert 'µs/sample' in result.stdout and 'at the driver' in result.stdout
 
 
+@pytest.mark.exclusive  # real time on the wall clock: alone
 def test_observing_at_the_driver_reads_its_own_counts(tmp_path):
     result = subprocess.run([sys.executable, '-m', 'wave_control', 'bench', '--duration', '3',
                              '--rates', '500', '--graphs', 'composed', '--observe', 'driver',
@@ -65,6 +69,7 @@ TINY = {  # a hold phase, identification and a short step: every phase kind, a f
 }
 
 
+@pytest.mark.exclusive  # real time on the wall clock: alone
 def test_bench_experiment_sets_realtime_beside_lockstep(tmp_path):
     """
     Run ``bench --experiment``: realtime (composed, in-process recorder) beside lockstep.
@@ -92,6 +97,7 @@ def test_bench_experiment_sets_realtime_beside_lockstep(tmp_path):
         assert line in result.stdout, line
 
 
+@pytest.mark.exclusive  # real time on the wall clock: alone
 def test_experiment_repeat_counts_the_runs_that_complete(tmp_path):
     import yaml
 

@@ -175,6 +175,7 @@ def test_compare_reports_runs_side_by_side(runs, tmp_path):
     assert page.count('short recommended') == 2 and 'data:image/png;base64,' in page
 
 
+@pytest.mark.exclusive  # real time on the wall clock: alone
 def test_realtime_experiment_runs_on_the_wall_clock(tmp_path):
     """
     Run the realtime mode: the same graph on the wall clock, the loop measured.

@@ -9,9 +9,12 @@ import json
 import subprocess
 import sys
 
+import pytest
+
 from wave_control.tools.soak import summarize
 
 
+@pytest.mark.exclusive  # real time on the wall clock: alone
 def test_soak_samples_the_graph_and_writes_its_files(tmp_path):
     result = subprocess.run([sys.executable, '-m', 'wave_control', 'soak', '--duration', '8',
                              '--interval', '1', '--warmup', '2', '--out', str(tmp_path)],
