@@ -175,6 +175,32 @@ def test_compare_reports_runs_side_by_side(runs, tmp_path):
     assert page.count('short recommended') == 2 and 'data:image/png;base64,' in page
 
 
+def test_a_realtime_impulse_record_fills_the_periods_without_a_sample(tmp_path):
+    from wave_control.io.bag import joint_state
+    from wave_control.io.recording import SafeBagWriter
+    from wave_control.tools.experiment import Conductor
+
+    period, origin = 1_000_000, 5_000_000_000
+    kept = [k for k in range(300) if k % 4 != 1]  # a quarter of the periods skipped (under load)
+    writer = SafeBagWriter(tmp_path / 'bag', flush_period_s=3600.0)
+    writer.add_topic('/observer/joint_states', 'sensor_msgs/msg/JointState')
+    for k in kept:  # the stamps of a realtime driver: wall clock, a little after each tick
+        message = joint_state(origin + k * period + 20_000, ['motor_joint'], [0.0], [0.0],
+                              [0.01 * k])
+        writer.write('/observer/joint_states',
+                     bytes(TYPESTORE.serialize_cdr(message, message.__msgtype__)), k * period)
+    writer.flush()
+    conductor = Conductor(period)
+    try:
+        conductor.driver = {'first_stamp_ns': str(origin), 'overrun_cycles': '75'}
+        tau = conductor.impulse_record(tmp_path / 'bag', 0.2995, exact=False, timeout_s=0.0)
+    finally:
+        conductor.close()
+    # one value a period on the uniform grid the fit assumes, not the samples run together
+    assert len(tau) == 300
+    assert tau == pytest.approx(0.01 * np.clip(np.arange(300) - 0.02, 0, None), abs=1e-12)
+
+
 @pytest.mark.exclusive  # real time on the wall clock: alone
 def test_realtime_experiment_runs_on_the_wall_clock(tmp_path):
     """

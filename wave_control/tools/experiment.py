@@ -315,12 +315,20 @@ class Conductor(ToolNode):
         if len(rows) < 0.9 * expected:
             # realtime degrades, it does not fail: identified from what there is, and said so;
             # too few to identify from is a real reason to stop
-            text = (f'the recorder has only {len(rows)} of {expected} impulse-test samples '
-                    '(see logs/bag_recorder.log)')
+            skipped = int(self.driver.get('overrun_cycles', 0))
+            text = (f'only {len(rows)} of the {expected} impulse-test periods have a sample in '
+                    f'the bag (the driver has skipped {skipped} periods so far, late ticks '
+                    'under load; the rest the recorder lost: see logs/bag_recorder.log)')
             if len(rows) < 0.5 * expected:
                 raise ExperimentError(text)
-            print(f'wave-control experiment: warning: {text}; identified from those',
-                  file=sys.stderr)
+            print(f'wave-control experiment: warning: {text}; the missing periods '
+                  'interpolated and identified from those', file=sys.stderr)
+        if not exact and 1 < len(rows) < expected:
+            # the fit needs one value a period: a period without a sample (a skipped tick,
+            # a lost message) is filled in linearly from its neighbours
+            stamps = np.array([r[0] for r in rows], dtype=float)
+            values = np.array([r[1] for r in rows])
+            return np.interp(np.arange(expected) * float(self.period_ns), stamps, values)
         return np.array([value for _, value in rows])
 
     def start_trigger(self, service: str) -> Any:
