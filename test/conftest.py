@@ -9,6 +9,7 @@ The environment is set before anything imports rclpy, so parallel runs never see
 from __future__ import annotations
 
 from collections.abc import Callable, Iterator
+import contextlib
 import fcntl
 import os
 from pathlib import Path
@@ -198,6 +199,17 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
     items.sort(key=place)
 
 
+@contextlib.contextmanager
+def _cpu_lock(tmp_path_factory: pytest.TempPathFactory, *, exclusive: bool) -> Iterator[None]:
+    """Hold the run's CPU lock, shared or exclusive, under pytest-xdist (else nothing)."""
+    if 'PYTEST_XDIST_WORKER' not in os.environ:
+        yield
+        return
+    with open(tmp_path_factory.getbasetemp().parent / 'cpu_share.lock', 'a') as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX if exclusive else fcntl.LOCK_SH)
+        yield
+
+
 @pytest.fixture(autouse=True)
 def _cpu_share(request: pytest.FixtureRequest,
                tmp_path_factory: pytest.TempPathFactory) -> Iterator[None]:
@@ -208,10 +220,13 @@ def _cpu_share(request: pytest.FixtureRequest,
     exclusive lock: tests with tight real-time deadlines (a 20 ms heartbeat timeout, a 500 Hz
     drive on the wall clock) then have the cores to themselves, as in a one-process run.
     """
-    if 'PYTEST_XDIST_WORKER' not in os.environ:
-        yield
-        return
     exclusive = request.node.get_closest_marker('exclusive') is not None
-    with open(tmp_path_factory.getbasetemp().parent / 'cpu_share.lock', 'a') as lock:
-        fcntl.flock(lock, fcntl.LOCK_EX if exclusive else fcntl.LOCK_SH)
+    with _cpu_lock(tmp_path_factory, exclusive=exclusive):
+        yield
+
+
+@pytest.fixture(scope='module')
+def cpu_share_module(tmp_path_factory: pytest.TempPathFactory) -> Iterator[None]:
+    """Hold the shared lock over a whole module (a module fixture's heavy set-up counts too)."""
+    with _cpu_lock(tmp_path_factory, exclusive=False):
         yield

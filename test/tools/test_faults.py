@@ -18,7 +18,7 @@ CATEGORIES = {'node death': 5, 'rogue input': 45, 'lifecycle': 2, 'bad configura
 
 
 @pytest.fixture(scope='module')
-def campaign(tmp_path_factory):
+def campaign(tmp_path_factory, cpu_share_module):
     out = tmp_path_factory.mktemp('faults')
     result = run_faults(out, rate_hz=RATE_HZ)
     print('\n' + format_table(result))
