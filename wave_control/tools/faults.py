@@ -314,6 +314,10 @@ class FaultCampaign:
                 self.graph.processes.pop('motor_driver')
                 self._start_driver()
             else:
+                # what a dead node must cause: the driver zeroes the stale command. Waited for
+                # (a busy probe reads /diagnostics late), not judged from a fixed window.
+                self.probe.spin_until(lambda before=stale_before: self.probe.value(
+                    'motor_driver', 'stale_command_samples') > before, 20.0)
                 self.probe.fresh(('motor_driver',), 2)
                 stale = self.probe.value('motor_driver', 'stale_command_samples') - stale_before
                 ok = stale > 0
