@@ -78,6 +78,7 @@ def test_lockstep_experiment_across_hosts_equals_the_local_one(tmp_path):
     assert metrics['hosts']['link_crossed']['tx_packets'] >= len(motor.stamp_ns)
 
 
+@pytest.mark.exclusive  # real time on the wall clock: alone
 def test_a_short_link_outage_gives_zero_torque_and_the_loop_resumes(tmp_path):
     result = _cli('hosts', 'link-faults', '--down', '0.1', '--out', str(tmp_path))
     assert result.returncode == 0, result.stdout + result.stderr
