@@ -151,11 +151,7 @@ def test_full_graph_closes_the_loop_through_pdos_like_the_sim_backend(start_node
 
 @pytest.mark.parametrize('fault', [
     'emcy',
-    pytest.param('heartbeat', marks=pytest.mark.xfail(
-        strict=False, reason='open bug: after a lost heartbeat the driver sometimes (2 of 7 '
-        'suite runs, 2026-12-17) logs the fault, then answers nothing, ~/reset included; the '
-        'drive is at zero torque (README, "Known problems")')),
-    'drop_out', 'fault'])
+    'heartbeat', 'drop_out', 'fault'])
 def test_a_drive_fault_zeroes_torque_and_needs_a_reset(start_node, probe, fault):
     rate = 500.0
     driver = _Driver(probe, answer=0.1)
@@ -174,6 +170,10 @@ def test_a_drive_fault_zeroes_torque_and_needs_a_reset(start_node, probe, fault)
         probe.spin_until(lambda: driver.value('lifecycle_state') == 'active', 10.0)
         driver.samples.clear()
     assert len(driver.samples) > 200, node.output()
+    # A reset with nothing latched succeeds; the failed one after a lost heartbeat must not
+    # kill the driver (it did: rclpy refused a second log severity from one line).
+    ready = driver.call(Trigger, '/motor_driver/reset', Trigger.Request())
+    assert ready.success, f'{ready.message}\n{node.output()}'
     driver.inject(fault)
     assert probe.spin_until(lambda: driver.value('fault') not in ('', 'none') and
                             int(driver.value('emulator_cycles_to_zero_torque')) > 0, 5.0), \
@@ -192,6 +192,8 @@ def test_a_drive_fault_zeroes_torque_and_needs_a_reset(start_node, probe, fault)
         raise AssertionError(f'{exc}\n{node.output()}') from exc
     if fault == 'heartbeat':
         assert not answer.success and 'no heartbeat' in answer.message
+        probe.spin_for(0.3)
+        assert node.process.poll() is None, node.output()
         return
     assert answer.success, answer.message
     assert probe.spin_until(lambda: driver.value('fault') == 'none' and

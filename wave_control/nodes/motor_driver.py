@@ -390,8 +390,13 @@ class MotorDriverNode(BusNode, LifecycleNode):
                 response.message += f'; not active again: {self._error_text}'
             else:
                 response.message += '; configured and active again'
-        log = self.get_logger().info if response.success else self.get_logger().error
-        log(f'reset: {response.message}')
+        # One call site per severity: rclpy refuses a second severity from the same line
+        # (ValueError out of the service callback: the driver process died on a failed reset
+        # after a successful one).
+        if response.success:
+            self.get_logger().info(f'reset: {response.message}')
+        else:
+            self.get_logger().error(f'reset: {response.message}')
         return response
 
     # ----------------------------------------------------------------- commands
