@@ -4,6 +4,7 @@
 
 from __future__ import annotations
 
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 import pytest
 from rclpy.serialization import deserialize_message, serialize_message
 from sensor_msgs.msg import JointState
@@ -11,10 +12,16 @@ from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
 from wave_control.io.bag import TYPESTORE
 from wave_control.io.bag_writer_process import joint_state_cdr_size
-from wave_control.io.cdr import encoder_for, float64_multi_array_cdr, JointStateCdr
+from wave_control.io.cdr import (
+    diagnostic_array_cdr,
+    encoder_for,
+    float64_multi_array_cdr,
+    JointStateCdr,
+)
 
 JOINT_STATE = 'sensor_msgs/msg/JointState'
 FLOAT64_ARRAY = 'std_msgs/msg/Float64MultiArray'
+DIAGNOSTIC_ARRAY = 'diagnostic_msgs/msg/DiagnosticArray'
 
 
 def _joint_state(names, position=(), velocity=(), effort=(), frame_id='', sec=12,
@@ -55,6 +62,25 @@ MULTI_ARRAYS = [
 ]
 
 
+def _diagnostic_array(statuses, frame_id='') -> DiagnosticArray:
+    msg = DiagnosticArray(status=[
+        DiagnosticStatus(level=bytes([level]), name=name, message=message, hardware_id=hardware,
+                         values=[KeyValue(key=k, value=v) for k, v in values])
+        for level, name, message, hardware, values in statuses])
+    msg.header.frame_id = frame_id
+    msg.header.stamp.sec, msg.header.stamp.nanosec = 1_797_514_594, 561_022_494
+    return msg
+
+
+DIAGNOSTIC_ARRAYS = [
+    _diagnostic_array([(0, 'wave_control/motor_driver', 'running', 'sim',
+                        [('samples', '30000'), ('rate_hz', '999.8'), ('é', '')])]),
+    _diagnostic_array([]),
+    _diagnostic_array([(2, 'a', '', '', []), (1, 'bc', 'def', 'g', [('', 'x'), ('yz', '')])],
+                      frame_id='abc'),
+]
+
+
 @pytest.mark.parametrize('msg', JOINT_STATES)
 def test_joint_state_cdr_deserialises_equal_to_rclpys(msg):
     ours = JointStateCdr()(msg)
@@ -77,6 +103,14 @@ def test_float64_multi_array_cdr_deserialises_equal_to_rclpys(msg):
     assert bytes(TYPESTORE.serialize_cdr(decoded, FLOAT64_ARRAY)) == ours
 
 
+@pytest.mark.parametrize('msg', DIAGNOSTIC_ARRAYS)
+def test_diagnostic_array_cdr_deserialises_equal_to_rclpys(msg):
+    ours = diagnostic_array_cdr(msg)
+    assert deserialize_message(ours, DiagnosticArray) == msg
+    decoded = TYPESTORE.deserialize_cdr(ours, DIAGNOSTIC_ARRAY)
+    assert bytes(TYPESTORE.serialize_cdr(decoded, DIAGNOSTIC_ARRAY)) == ours
+
+
 def test_one_encoder_follows_a_publisher_whose_layout_changes():
     """A publisher that reuses its message: the kept layout goes when names or lengths change."""
     encode = encoder_for(JOINT_STATE)
@@ -94,5 +128,6 @@ def test_one_encoder_follows_a_publisher_whose_layout_changes():
 
 
 def test_other_types_have_no_encoder():
-    assert encoder_for('diagnostic_msgs/msg/DiagnosticArray') is None
+    assert encoder_for('diagnostic_msgs/msg/DiagnosticStatus') is None
+    assert encoder_for(DIAGNOSTIC_ARRAY) is diagnostic_array_cdr
     assert encoder_for(FLOAT64_ARRAY) is float64_multi_array_cdr

@@ -101,3 +101,46 @@ def test_dds_is_skipped_while_no_reader_is_matched_there():
     dds.readers = 1
     pub.publish('y')
     assert seen == ['x', 'y'] and dds.sent == ['y']
+
+
+class _Clock:
+    """A monotonic clock the test moves by hand (no wall-clock window)."""
+
+    def __init__(self) -> None:
+        self.now = 100.0
+
+    def __call__(self) -> float:
+        return self.now
+
+
+def test_chores_wait_for_the_end_of_a_round_one_a_round(monkeypatch):
+    from wave_control.nodes import _local_bus
+
+    clock = _Clock()
+    monkeypatch.setattr(_local_bus.time, 'monotonic', clock)
+    bus, node = LocalBus(['a']), _Node()
+    bus.bind(node)
+    a = bus.add_publisher('/a', _Publisher())
+    events: list[str] = []
+    bus.add_subscriber('/a', lambda msg: events.append(f'sample {msg}'))
+    bus.chore(lambda: events.append('idle chore'))  # no loop yet: at once
+    assert events == ['idle chore']
+    a.publish(1)  # the loop runs
+
+    def first() -> None:
+        events.append('first')
+        bus.then(lambda: events.append('first, second half'))
+
+    second = (lambda: events.append('second'))
+    bus.chore(first)
+    bus.chore(second)
+    bus.chore(second)  # still waiting from its last period: not twice
+    assert events == ['idle chore', 'sample 1']
+    for sample in (2, 3, 4, 5):
+        a.publish(sample)
+    assert events == ['idle chore', 'sample 1', 'sample 2', 'first', 'sample 3',
+                      'first, second half', 'sample 4', 'second', 'sample 5']
+    assert bus.chores_run == 4
+    clock.now += 1.0  # the loop stopped: a chore, and the rest of it, run at once
+    bus.chore(first)
+    assert events[-2:] == ['first', 'first, second half']

@@ -1,7 +1,7 @@
 # Copyright 2026 wave_control maintainers
 # SPDX-License-Identifier: Apache-2.0
 """
-CDR (little endian, as DDS and rosbag2 carry it) of the two message types the loop records.
+CDR (little endian, as DDS and rosbag2 carry it) of the message types the loop records.
 
 ``rclpy.serialization.serialize_message`` costs 13-20 µs a message on this machine (it
 converts the whole Python message to its C struct first), rosbags' ``serialize_cdr`` 18-27
@@ -9,7 +9,8 @@ converts the whole Python message to its C struct first), rosbags' ``serialize_c
 path, so it uses these encoders instead: the parts of a message that do not change from one
 sample to the next (frame id, joint names, sequence lengths and the alignment they imply) are
 encoded once and kept; a message is then its stamp, those bytes and its arrays'
-``tobytes()`` — 1-2 µs. The bytes are the exact CDR of the message without rclpy's trailing
+``tobytes()`` — 1-2 µs (``/diagnostics``, 1 Hz a node, is laid out afresh each time).
+The bytes are the exact CDR of the message without rclpy's trailing
 alignment padding (which rosbags refuses, see
 :func:`~wave_control.io.bag_writer_process.joint_state_cdr_size`), with zero padding bytes as
 rosbags writes them. ``test/io/test_cdr.py`` checks them against rclpy and rosbags.
@@ -116,6 +117,29 @@ def float64_multi_array_cdr(msg: Any) -> bytes:
     return bytes(out)
 
 
+def diagnostic_array_cdr(msg: Any) -> bytes:
+    """Return the CDR of ``msg`` (an rclpy ``diagnostic_msgs/msg/DiagnosticArray``)."""
+    header = msg.header
+    out = bytearray(_HEAD.pack(ENCAPSULATION, header.stamp.sec, header.stamp.nanosec))
+    _string(out, header.frame_id)
+    out += _PAD[-len(out) % 4]  # the 4-byte encapsulation: body and buffer agree mod 4
+    out += _U32.pack(len(msg.status))
+    for status in msg.status:
+        level = status.level
+        out += level if isinstance(level, bytes) else bytes([level])
+        for text in (status.name, status.message, status.hardware_id):
+            out += _PAD[-len(out) % 4]
+            _string(out, text)
+        out += _PAD[-len(out) % 4]
+        out += _U32.pack(len(status.values))
+        for item in status.values:
+            out += _PAD[-len(out) % 4]
+            _string(out, item.key)
+            out += _PAD[-len(out) % 4]
+            _string(out, item.value)
+    return bytes(out)
+
+
 def encoder_for(msgtype: str) -> Callable[[Any], bytes] | None:
     """
     Return a CDR encoder for messages of ``msgtype`` (``pkg/msg/Type``), ``None`` if none.
@@ -129,4 +153,6 @@ def encoder_for(msgtype: str) -> Callable[[Any], bytes] | None:
         return JointStateCdr()
     if msgtype == 'std_msgs/msg/Float64MultiArray':
         return float64_multi_array_cdr
+    if msgtype == 'diagnostic_msgs/msg/DiagnosticArray':
+        return diagnostic_array_cdr
     return None

@@ -32,6 +32,7 @@ class Diagnostics:
         self._pub = qos.publisher(node, DiagnosticArray, DIAGNOSTICS, 10)
         self._name = f'wave_control{node.get_fully_qualified_name()}'
         self._hardware_id = hardware_id
+        self._bus = getattr(node, '_bus', None)  # composed: publish at the next round
 
     def publish(self, level: int, message: str, values: Mapping[str, object]) -> None:
         """Publish one status with key/values."""
@@ -45,4 +46,8 @@ class Diagnostics:
         )
         array = DiagnosticArray(status=[status])
         array.header.stamp = self._node.get_clock().now().to_msg()
-        self._pub.publish(array)
+        if self._bus is not None and self._bus.in_chore:
+            # The message now, its publish (DDS, the recorder's tap) in the next round's slack.
+            self._bus.then(lambda: self._pub.publish(array))
+        else:
+            self._pub.publish(array)

@@ -124,7 +124,7 @@ class InProcessRecorderNode(BusNode):
                              self.values['queue_depth'], raw=True)
         bus.add_idle(self._send_due)
         self._diagnostics = Diagnostics(self)
-        self.create_timer(1.0, self._publish_diagnostics)
+        self.create_chore_timer(1.0, self._publish_diagnostics)
         self.create_timer(SEND_PERIOD_S, self._tick)
         self._follow_clock()
         if self._writer.path is not None:

@@ -25,9 +25,14 @@ from __future__ import annotations
 
 from collections import defaultdict, deque
 from collections.abc import Callable, Iterable
+import math
+import time
 from typing import Any
 
 from rclpy.node import Node
+
+CHORE_IDLE_S = 0.05
+"""No delivery round for this long [s]: the loop is not running, chores run at once."""
 
 
 class LocalPublisher:
@@ -96,7 +101,11 @@ class LocalBus:
         self._wake: Any = None
         self._taps: dict[str, list[Callable[[Any], None]]] = defaultdict(list)
         self._idle: list[Callable[[], None]] = []
+        self._chores: deque[Callable[[], None]] = deque()
+        self._last_round = -math.inf
         self.delivered = 0
+        self.chores_run = 0
+        self.in_chore = False
 
     def carries(self, topic: str) -> bool:
         """Tell whether ``topic`` (as a node names it) goes over this bus."""
@@ -144,6 +153,51 @@ class LocalBus:
         """
         self._idle.append(callback)
 
+    def chore(self, job: Callable[[], None]) -> None:
+        """
+        Run ``job`` (a node's periodic housekeeping: ``/diagnostics``) where the loop has slack.
+
+        While delivery rounds are going on (the control loop runs), jobs wait for the end of a
+        round, one a round, in the time left of that period: a job of a few tenths of a
+        millisecond then delays no tick, where a 1 Hz timer that fired just before a 1 kHz tick
+        made it late (the driver's skipped periods came once a second per node, 0.5-1.7 ms
+        each). With no round in the last :data:`CHORE_IDLE_S` (no loop, or a lockstep run
+        paused) it runs at once, after any that still wait.
+        """
+        if job in self._chores:
+            return  # still waiting from its last period
+        if not self.looping():
+            self._chores.append(job)
+            self._run_chores(len(self._chores))
+            return
+        self._chores.append(job)
+
+    def then(self, step: Callable[[], None]) -> None:
+        """
+        Run ``step``, the rest of a chore, at the end of the next round (first in line).
+
+        So one chore can be cut in two (a node's ``/diagnostics``: the values and message
+        now, the publish at the next round); at once when the loop is not running.
+        """
+        if self.looping():
+            self._chores.appendleft(step)
+        else:
+            step()
+
+    def looping(self) -> bool:
+        """Tell whether a delivery round ended in the last :data:`CHORE_IDLE_S`."""
+        return time.monotonic() - self._last_round <= CHORE_IDLE_S
+
+    def _run_chores(self, count: int) -> None:
+        for _ in range(count):
+            job = self._chores.popleft()
+            self.in_chore = True
+            try:
+                job()
+            finally:
+                self.in_chore = False
+            self.chores_run += 1
+
     def published_topics(self) -> set[str]:
         """Topics (resolved names) that some in-process node publishes."""
         return set(self._names)
@@ -182,6 +236,9 @@ class LocalBus:
             self._draining = False
         for callback in self._idle:
             callback()
+        self._last_round = time.monotonic()
+        if self._chores:
+            self._run_chores(1)
 
     def _deliver_deferred(self) -> None:
         self._wake.cancel()
@@ -217,6 +274,18 @@ class BusNode(Node):
             return self._bus.add_publisher(self.resolve_topic_name(topic), publisher)
         # DDS only, skipped when unheard
         return self._bus.add_dds_publisher(self.resolve_topic_name(topic), publisher)
+
+    def create_chore_timer(self, period_s: float, callback: Callable[[], None]) -> Any:
+        """
+        Create a timer for periodic housekeeping (``/diagnostics``) every ``period_s`` [s].
+
+        With a bus the callback runs where the control loop has slack (:meth:`LocalBus.chore`);
+        without one it is a plain timer.
+        """
+        if self._bus is None:
+            return self.create_timer(period_s, callback)
+        bus = self._bus
+        return self.create_timer(period_s, lambda: bus.chore(callback))
 
     def create_subscription(self, msg_type, topic, callback, qos_profile, **kwargs):
         if self._bus is not None and self._bus.carries(topic):

@@ -125,7 +125,7 @@ class ControllerNode(BusNode):
         self._error_text = ''
         self._seen = (0, 0)  # (observer samples, commands) at the last diagnostics
         guard_changes(self, NODE_SPECS['controller'], self._prepare)
-        self.create_timer(values['diagnostics_period_s'], self._publish_diagnostics)
+        self.create_chore_timer(values['diagnostics_period_s'], self._publish_diagnostics)
         self.get_logger().info(f'mode {config.mode}, target mass_{config.target_mass}, '
                                f'{config.n} masses ({self._chain.source})')
 

@@ -45,7 +45,6 @@ from __future__ import annotations
 
 from collections import OrderedDict
 from collections.abc import Callable, Mapping
-import itertools
 import time
 from typing import Any
 
@@ -161,7 +160,8 @@ class MotorDriverNode(BusNode, LifecycleNode):
         self._latencies: list[float] = []
         self._run_latencies = LatencyHistogram()  # the whole run's, summarised at close
         self._published_wall: OrderedDict[int, float] = OrderedDict()  # stamp → published at
-        self._tick_times: list[float] = []
+        # tick to tick since the last diagnostics: sum [s], count, largest |jitter| [s]
+        self._intervals = [0.0, 0, 0.0]
         self._last_sample_wall = 0.0
         self._sample_stamp_ns = 0
         self._started = False
@@ -193,7 +193,7 @@ class MotorDriverNode(BusNode, LifecycleNode):
         self._diagnostics = Diagnostics(self, hardware_id=values['backend'])
         self.create_service(Trigger, '~/reset', self._on_reset)
         guard_changes(self, specs, self._prepare)
-        self.create_timer(values['diagnostics_period_s'], self._publish_diagnostics)
+        self.create_chore_timer(values['diagnostics_period_s'], self._publish_diagnostics)
         if self.mode == 'realtime':
             self._timer = self.create_timer(config.period_s, self._on_tick)
         else:
@@ -550,9 +550,13 @@ class MotorDriverNode(BusNode, LifecycleNode):
         if not self._started and not self._ready_to_start(self.start_min_subscribers):
             return
         now = self._now()
-        self._tick_times.append(now)
         if self._last_tick is not None:
-            periods = (now - self._last_tick) / self.period_ns * 1e9
+            interval = now - self._last_tick
+            window = self._intervals
+            window[0] += interval
+            window[1] += 1
+            window[2] = max(window[2], abs(interval - self.period_ns * 1e-9))
+            periods = interval / self.period_ns * 1e9
             if periods > 1.5:  # this cycle started late: round(periods) - 1 were skipped
                 self.counters['late_ticks'] += 1
                 self.counters['overrun_cycles'] += round(periods) - 1
@@ -676,14 +680,11 @@ class MotorDriverNode(BusNode, LifecycleNode):
         values['torque_applied_recent_max_n_m'], values['held_recent_max_periods'] = \
             self._window_max
         self._window_max = [0.0, 0]
-        ticks = self._tick_times
-        if len(ticks) > 1:
-            intervals = [b - a for a, b in itertools.pairwise(ticks)]
-            mean = sum(intervals) / len(intervals)
-            values['rate_hz'] = 1.0 / mean if mean > 0 else 0.0
-            values['jitter_max_s'] = max(abs(i - self.rig_config.period_s)
-                                         for i in intervals)
-            self._tick_times = ticks[-1:]
+        total, count, jitter_max = self._intervals
+        if count:  # summed per tick: nothing here grows with the rate
+            values['rate_hz'] = count / total if total > 0 else 0.0
+            values['jitter_max_s'] = jitter_max
+            self._intervals = [0.0, 0, 0.0]
         if self._latencies:
             ordered = sorted(self._latencies)
             values['latency_p50_s'] = ordered[len(ordered) // 2]

@@ -84,7 +84,7 @@ class PositionEstimatorNode(BusNode):
             label=','.join(self.estimator.labels), size=bands, stride=bands)]
         self._diagnostics = Diagnostics(self)
         guard_changes(self, NODE_SPECS['position_estimator'], self._prepare)
-        self.create_timer(values['diagnostics_period_s'], self._publish_diagnostics)
+        self.create_chore_timer(values['diagnostics_period_s'], self._publish_diagnostics)
         self.get_logger().info(
             f'method {config.method}, masses {list(config.masses_kg)} kg, modes '
             f'{[round(w, 3) for w in config.frequencies_rad_s]} rad/s')

@@ -56,7 +56,7 @@ class TorqueObserverNode(BusNode):
         self._out = JointState(name=[MOTOR_JOINT])
         self._diagnostics = Diagnostics(self)
         guard_changes(self, NODE_SPECS['torque_observer'], self._prepare)
-        self.create_timer(values['diagnostics_period_s'], self._publish_diagnostics)
+        self.create_chore_timer(values['diagnostics_period_s'], self._publish_diagnostics)
 
     def _prepare(self, changes: Mapping[str, Any]) -> Callable[[], None]:
         values = dict(self._values)
