@@ -131,7 +131,9 @@ def test_chores_wait_for_the_end_of_a_round_one_a_round(monkeypatch):
         events.append('first')
         bus.then(lambda: events.append('first, second half'))
 
-    second = (lambda: events.append('second'))
+    def second() -> None:
+        events.append('second')
+
     bus.chore(first)
     bus.chore(second)
     bus.chore(second)  # still waiting from its last period: not twice

@@ -194,11 +194,15 @@ def test_a_realtime_impulse_record_fills_the_periods_without_a_sample(tmp_path):
     try:
         conductor.driver = {'first_stamp_ns': str(origin), 'overrun_cycles': '75'}
         tau = conductor.impulse_record(tmp_path / 'bag', 0.2995, exact=False, timeout_s=0.0)
+        # the simulated rig advanced one period a tick: its samples, one period apart, as they are
+        together = conductor.impulse_record(tmp_path / 'bag', 0.2995, exact=False, timeout_s=0.0,
+                                            fill_gaps=False)
     finally:
         conductor.close()
     # one value a period on the uniform grid the fit assumes, not the samples run together
     assert len(tau) == 300
     assert tau == pytest.approx(0.01 * np.clip(np.arange(300) - 0.02, 0, None), abs=1e-12)
+    assert together.tolist() == [0.01 * k for k in kept]
 
 
 @pytest.mark.exclusive  # real time on the wall clock: alone

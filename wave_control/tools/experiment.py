@@ -277,12 +277,15 @@ class Conductor(ToolNode):
             raise ExperimentError(f'the drive faulted: {self.driver_message}')
 
     def impulse_record(self, bag: Path, until_s: float, *, exact: bool,
-                       timeout_s: float = 10.0) -> np.ndarray:
+                       timeout_s: float = 10.0, fill_gaps: bool = True) -> np.ndarray:
         """
         τ̂ of the samples stamped before ``until_s``, read from the bag being written.
 
         Waits (up to ``timeout_s``) until the recorder has the last of them on disk. With
-        ``exact``, every sample must be there.
+        ``exact``, every sample must be there. In realtime a period without a sample is filled
+        in from its neighbours (``fill_gaps``: a real rig went on through it); the simulated rig
+        advances one period a tick, so its samples are one period of its time apart whatever
+        their wall-clock stamps, and are kept as they are (``fill_gaps=False``).
         """
         from wave_control.io.bag import TYPESTORE
         from wave_control.io.recording import read_so_far
@@ -321,9 +324,10 @@ class Conductor(ToolNode):
                     'under load; the rest the recorder lost: see logs/bag_recorder.log)')
             if len(rows) < 0.5 * expected:
                 raise ExperimentError(text)
-            print(f'wave-control experiment: warning: {text}; the missing periods '
-                  'interpolated and identified from those', file=sys.stderr)
-        if not exact and 1 < len(rows) < expected:
+            what = ('the missing periods interpolated and identified from those' if fill_gaps
+                    else 'identified from those (the simulated rig: one period a tick)')
+            print(f'wave-control experiment: warning: {text}; {what}', file=sys.stderr)
+        if fill_gaps and not exact and 1 < len(rows) < expected:
             # the fit needs one value a period: a period without a sample (a skipped tick,
             # a lost message) is filled in linearly from its neighbours
             stamps = np.array([r[0] for r in rows], dtype=float)
@@ -464,8 +468,9 @@ def apply_event(event: Event, conductor: Conductor, config: ExperimentConfig, ou
         conductor.finish_trigger(IDENTIFY_SERVICE, future)
         return 're-identified, estimator and controller reloaded'
     if event.kind == 'identify':
+        simulated = config.node_params('motor_driver').get('backend', 'sim') == 'sim'
         tau = conductor.impulse_record(out / 'bag', event.time_s,
-                                       exact=config.mode == 'lockstep')
+                                       exact=config.mode == 'lockstep', fill_gaps=not simulated)
         model = config.model_values()
         estimator = EstimatorConfig.from_values(model['position_estimator'])
         result = impulse_identification(config, tau, event, model['position_estimator'])
