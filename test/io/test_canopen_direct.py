@@ -23,6 +23,9 @@ def test_emulated_drive_closes_the_cycle(interface):
     values = resolve(CANOPEN_PARAMS, {'canopen.interface': interface, 'canopen.emulate': True,
                                       'canopen.channel': f'test_{interface}'})
     backend = CanopenBackend(RigConfig.from_params({}), values)  # configured, not enabled
+    # No deadline here (not real time): wait for the drive's TPDOs as lockstep does. With the
+    # realtime 0.8 periods, a busy machine missed 19 of 200 on the virtual bus's threads.
+    backend.sync_timeout_s = 0.1
     try:
         backend.enable()  # what the driver's activate does
         assert backend.sample() is not None
@@ -32,7 +35,7 @@ def test_emulated_drive_closes_the_cycle(interface):
             sample = backend.sample()
             if sample is not None:
                 samples.append(sample[0])
-        assert len(samples) >= 190  # the virtual bus may miss a SYNC deadline under load
+        assert len(samples) >= 190  # a SYNC answered after 0.1 s: a stalled machine
         if interface == 'direct':
             assert len(samples) == 200  # answered before send returns: never late
         # it turns (at 0.05 N m the motor reaches its terminal speed within a few periods)

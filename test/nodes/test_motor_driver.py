@@ -111,50 +111,59 @@ def test_lost_commands_give_zero_torque_within_the_timeout(start_node, probe):
     """
     Answer every sample with 0.1 N m, stop: the driver holds it at most 3 periods, then zero.
 
-    Counted by the driver in its own ticks (``held_without_command_max_periods``); seen from
-    outside, the torque goes to zero and stays there. How many samples after the last command
-    was *sent* still show it is printed, not asserted: a command delivered late on a busy
-    machine is held from when it arrives (the driver's count covers that).
+    Counted by the driver in its own ticks (``held_without_command_max_periods``). Seen from
+    outside: once the driver has judged every command sent (its own counts on
+    ``/diagnostics``), the samples stamped more than 4 periods later are at zero torque. A
+    command delivered late on a busy machine is held from when it arrives, so no window after
+    the last *send* is asserted (one failed under load: a command arrived ~50 periods late).
     """
-    import time
-
+    period_ns = 1_000_000
     samples: list[tuple[int, float]] = []
     held_periods: list[int] = []
-    state = {'answering': True, 'last_sent_ns': 0}
-    pub = probe.node.create_publisher(Float64MultiArray, 'motor/effort_command', 10)
+    judged: list[tuple[int, int]] = []  # (stamp of a driver status, commands it has judged)
+    state = {'answering': True, 'sent': 0}
+    pub = probe.node.create_publisher(Float64MultiArray, 'motor/effort_command', 1000)
 
     def answer(msg: JointState) -> None:
         samples.append((_stamp_ns(msg), msg.effort[0]))
         if state['answering']:
             pub.publish(_command(0.1, _stamp_ns(msg)))
-            state['last_sent_ns'] = time.time_ns()
+            state['sent'] += 1
 
     def on_diagnostics(msg: DiagnosticArray) -> None:
         for status in msg.status:
             if status.name.endswith('motor_driver'):
                 values = {kv.key: kv.value for kv in status.values}
                 held_periods.append(int(values['held_without_command_max_periods']))
+                count = int(values['commands']) + sum(
+                    int(v) for k, v in values.items()
+                    if k.startswith('rejected_') and k not in ('rejected_nan', 'rejected_inf'))
+                judged.append((_stamp_ns(msg), count))
 
-    probe.node.create_subscription(JointState, 'motor/joint_states', answer, 10)
+    probe.node.create_subscription(JointState, 'motor/joint_states', answer, 1000)
     probe.node.create_subscription(DiagnosticArray, '/diagnostics', on_diagnostics, 100)
+    # no soft position limit: the only torque is a command's (the coasting motor never brakes)
     driver = start_node('motor_driver', {'plant.sensors.current_noise_a': 0.0,
                                          'command_timeout_periods': 3,
+                                         'drive.position_limit_rad': 0.0,
                                          'diagnostics_period_s': 0.1})
     assert probe.spin_until(lambda: sum(e == pytest.approx(0.1) for _, e in samples) > 200,
                             30.0), driver.output()
     state['answering'] = False
     stopped = len(samples)
-    # 150 samples (not a wall-clock time: a busy machine publishes fewer per second); much
-    # longer, and the coasting motor reaches drive.position_limit_rad, where the drive brakes.
-    assert probe.spin_until(lambda: len(samples) > stopped + 150, 30.0), driver.output()
-    after = [e for stamp, e in samples[stopped:] if stamp > state['last_sent_ns']]
-    held = next(k for k, e in enumerate(after) if e == 0.0)
-    print(f'\nsamples still at 0.1 N m after the last command was sent: {held}; held by the '
-          f'driver: {max(held_periods)} periods')
+    assert probe.spin_until(lambda: judged and judged[-1][1] >= state['sent'], 30.0), \
+        f"{judged[-1:]} of {state['sent']} commands judged\n{driver.output()}"
+    all_in = next(stamp for stamp, count in judged if count >= state['sent'])
+
+    def final() -> list[float]:
+        return [e for stamp, e in samples if stamp > all_in + 4 * period_ns]
+
+    assert probe.spin_until(lambda: len(final()) >= 100, 30.0), driver.output()
+    held = next(k for k, (_, e) in enumerate(samples[stopped:]) if e == 0.0)
+    print(f'\nsamples still at 0.1 N m after the stop: {held}; held by the driver: '
+          f'{max(held_periods)} periods')
     assert held_periods and max(held_periods) <= 3
-    # A command sent before the stop but delivered late is applied from when it arrives (and
-    # held at most 3 periods again, in the driver's count above); after that, zero for good.
-    assert len(after) > 100 and all(e == 0.0 for e in after[-100:])
+    assert all(e == 0.0 for e in final())
 
 
 def _set_parameter(probe, name: str, value: ParameterValue):
