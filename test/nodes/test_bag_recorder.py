@@ -9,6 +9,7 @@ import signal
 import time
 
 import numpy as np
+import pytest
 from sensor_msgs.msg import JointState
 import yaml
 
@@ -28,6 +29,10 @@ def _published(driver) -> int:
     return int(found[-1])
 
 
+# The separate recorder writes (and compresses, and splits) in its receive thread: a stall of
+# more than the driver's 1000 samples of history loses samples. Beside another worker and a busy
+# core it lost 600 of 3000 once (the zstd split test, 2026-12-17): these two run alone.
+@pytest.mark.exclusive
 def test_fifteen_seconds_at_full_rate_lose_nothing(start_node, probe, tmp_path):
     bag = tmp_path / 'bag'
     recorder = start_node('bag_recorder', {'output': str(bag),
@@ -108,6 +113,7 @@ def test_unwritable_target_is_a_clear_error(start_node, tmp_path):
     assert 'cannot create' in output
 
 
+@pytest.mark.exclusive
 def test_zstd_split_and_topic_regex(start_node, probe, tmp_path):
     """Compressed mcap split by size into files of one bag, topics chosen by regex."""
     output = tmp_path / 'bag'
@@ -128,7 +134,8 @@ def test_zstd_split_and_topic_regex(start_node, probe, tmp_path):
     assert sorted(p.name for p in output.iterdir()) == sorted([*names, 'metadata.yaml'])
     assert sum(f['message_count'] for f in info['files']) == info['message_count']
     topics = read_bag(output)
-    assert len(np.unique(topics['/motor/joint_states'].stamp_ns)) == _published(driver)
+    assert len(np.unique(topics['/motor/joint_states'].stamp_ns)) == _published(driver), \
+        recorder.output()
     assert '/encoders/joint_states' in topics
     assert _offered_qos(output)['/encoders/joint_states']
     parts = [output / names[0]]

@@ -32,10 +32,15 @@ def _stamp(msg: JointState) -> int:
 
 
 def _reader_reliability(probe, topic: str, node_name: str) -> ReliabilityPolicy:
-    infos = [i for i in probe.node.get_subscriptions_info_by_topic(topic)
-             if i.node_name == node_name]
-    assert infos, f'{node_name} has no reader on {topic}'
-    return infos[0].qos_profile.reliability
+    """Return the reliability of ``node_name``'s reader, once discovery has brought it."""
+    def readers() -> list:
+        return [i for i in probe.node.get_subscriptions_info_by_topic(topic)
+                if i.node_name == node_name]
+
+    # A node's status can arrive before its other endpoints are discovered (a busy machine).
+    assert probe.spin_until(lambda: bool(readers()), 20.0), \
+        f'{node_name} has no reader on {topic}'
+    return readers()[0].qos_profile.reliability
 
 
 def test_a_best_effort_publisher_that_starts_later_is_matched_and_heard(start_node, probe):
