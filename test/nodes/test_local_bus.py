@@ -146,3 +146,10 @@ def test_chores_wait_for_the_end_of_a_round_one_a_round(monkeypatch):
     clock.now += 1.0  # the loop stopped: a chore, and the rest of it, run at once
     bus.chore(first)
     assert events[-2:] == ['first', 'first, second half']
+    a.publish(6)  # a round, then the loop stops with two chores still waiting
+    bus.chore(first)
+    bus.chore(second)
+    clock.now += 1.0
+    bus.chore(second)  # the next request runs every waiting chore (none is lost to a pause)
+    assert events[-4:] == ['sample 6', 'first', 'first, second half', 'second']
+    assert not bus._chores

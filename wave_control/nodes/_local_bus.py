@@ -164,13 +164,13 @@ class LocalBus:
         each). With no round in the last :data:`CHORE_IDLE_S` (no loop, or a lockstep run
         paused) it runs at once, after any that still wait.
         """
-        if job in self._chores:
-            return  # still waiting from its last period
-        if not self.looping():
-            self._chores.append(job)
+        if not self.looping():  # every chore still waiting (rounds stopped), then this one
+            if job not in self._chores:
+                self._chores.append(job)
             self._run_chores(len(self._chores))
             return
-        self._chores.append(job)
+        if job not in self._chores:  # else still waiting from its last period
+            self._chores.append(job)
 
     def then(self, step: Callable[[], None]) -> None:
         """
