@@ -149,9 +149,7 @@ def test_full_graph_closes_the_loop_through_pdos_like_the_sim_backend(start_node
     assert got['settling_time_s'] == pytest.approx(expected['settling_time_s'], rel=0.05)
 
 
-@pytest.mark.parametrize('fault', [
-    'emcy',
-    'heartbeat', 'drop_out', 'fault'])
+@pytest.mark.parametrize('fault', ['emcy', 'heartbeat', 'drop_out', 'fault'])
 def test_a_drive_fault_zeroes_torque_and_needs_a_reset(start_node, probe, fault):
     rate = 500.0
     driver = _Driver(probe, answer=0.1)
