@@ -158,7 +158,10 @@ def test_a_drive_fault_zeroes_torque_and_needs_a_reset(start_node, probe, fault)
     timeout = 0.02 if fault == 'heartbeat' else 0.5
     node = start_node('motor_driver', _canopen(**{
         'rate_hz': rate, 'plant.sensors.current_noise_a': 0.0, 'canopen.heartbeat_period_ms': 5,
-        'canopen.heartbeat_timeout_s': timeout}))
+        'canopen.heartbeat_timeout_s': timeout,
+        # The reset below re-enables the drive over SDO in the driver's loop: a margin, so
+        # that no stale command latches before the fault under test.
+        'command_timeout_periods': 250}))
     for _ in range(3):  # a heartbeat seen late by a busy process latches before the fault
         assert probe.spin_until(lambda: len(driver.samples) > 200 or driver.value(
             'lifecycle_state') == 'unconfigured', 30.0), node.output()
@@ -172,6 +175,8 @@ def test_a_drive_fault_zeroes_torque_and_needs_a_reset(start_node, probe, fault)
     # kill the driver (it did: rclpy refused a second log severity from one line).
     ready = driver.call(Trigger, '/motor_driver/reset', Trigger.Request())
     assert ready.success, f'{ready.message}\n{node.output()}'
+    driver.samples.clear()
+    assert probe.spin_until(lambda: len(driver.samples) > 20, 10.0), node.output()
     driver.inject(fault)
     assert probe.spin_until(lambda: driver.value('fault') not in ('', 'none') and
                             int(driver.value('emulator_cycles_to_zero_torque')) > 0, 5.0), \
