@@ -193,3 +193,48 @@ def test_the_controller_warns_when_the_estimators_chain_model_differs(start_node
         '_message']
     assert statuses['controller']['_level'] == b'\x01'  # WARN
     assert 'chain model differs' in controller.output()
+
+
+def test_a_change_waits_for_its_sample_while_apply_at_s_is_set(start_node, probe):
+    from rcl_interfaces.msg import ParameterType, ParameterValue
+
+    states: list[JointState] = []
+    probe.node.create_subscription(JointState, 'controller/state', states.append, 100)
+    observer_pub = probe.node.create_publisher(JointState, 'observer/joint_states', 100)
+    estimate_pub = probe.node.create_publisher(JointState, 'estimator/joint_states', 100)
+    node = start_node('controller', {'mode': 'pid', 'rate_hz': 1000.0})
+    assert probe.parameter_client('controller') is not None, node.output()
+    assert probe.spin_until(lambda: estimate_pub.get_subscription_count() > 0
+                            and observer_pub.get_subscription_count() > 0, 20.0)
+    number = ParameterType.PARAMETER_DOUBLE
+
+    def set_one(name: str, value: float | str):
+        if isinstance(value, str):
+            parameter = ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=value)
+        else:
+            parameter = ParameterValue(type=number, double_value=value)
+        return probe.set_parameter('controller', name, parameter)
+
+    # one parameter at a time, as `ros2 param set` does: the time first, then the value
+    assert set_one('apply_at_s', 0.010).successful
+    assert set_one('reference_m', 0.05).successful
+    refused = set_one('pid.antiwindup', 'magic')  # checked when set, not when due
+    assert not refused.successful and "parameter 'pid.antiwindup'" in refused.reason
+    assert set_one('apply_at_s', 0.0).successful
+    names = ['mass_1', 'mass_2', 'mass_3']
+    for k in range(1, 21):  # the first sample answered at 1 ms: due at 11 ms
+        stamp = k * 1_000_000
+        observer_pub.publish(_state(stamp, ['motor_joint'], [0.0], [0.0], [0.0]))
+        estimate_pub.publish(_state(stamp, names, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]))
+        probe.spin_for(0.005)
+    assert probe.spin_until(lambda: len(states) >= 20, 10.0), node.output()
+    column = STATE_NAMES.index('reference_m')
+    by_stamp = {s.header.stamp.nanosec // 1_000_000: s.position[column] for s in states}
+    assert [by_stamp[k] for k in range(1, 11)] == [0.0] * 10, by_stamp
+    assert [by_stamp[k] for k in range(11, 21)] == [0.05] * 10, by_stamp
+    assert "['reference_m'] scheduled for t = 0.01 s" in node.output()
+    assert set_one('reference_m', 0.02).successful  # apply_at_s 0: at once
+    observer_pub.publish(_state(21_000_000, ['motor_joint'], [0.0], [0.0], [0.0]))
+    estimate_pub.publish(_state(21_000_000, names, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]))
+    assert probe.spin_until(lambda: len(states) >= 21, 10.0), node.output()
+    assert states[-1].position[column] == 0.02

@@ -245,3 +245,29 @@ def test_realtime_experiment_runs_on_the_wall_clock(tmp_path):
     # skipped (counted): how many were skipped is the machine's, not asserted.
     recorded = metrics['recording']['messages']['/motor/joint_states']
     assert recorded == len(stamps) and recorded + loop['missed_cycles'] >= 1990
+    # The reference was handed to the controller ahead: it took it on the first sample at
+    # least 0.5 s (less half a period) after the first, whenever the conductor heard the mark.
+    state = read_bag(tmp_path / 'rt' / 'bag')['/controller/state']
+    column = state.position[:, state.names.index('reference_m')]
+    jump = int(state.stamp_ns[np.flatnonzero(column == 0.01)[0]])
+    due = np.sort(stamps)[np.sort(stamps) - stamps.min() >= 499_500_000][0]
+    assert jump == due, (jump - stamps.min()) * 1e-9
+    step = metrics['step']
+    assert step['settling_time_s'] is None or 'settling_time_s' in step['rig_clock']
+
+
+def test_a_reference_is_timed_at_the_sample_the_controller_applied_it():
+    from wave_control.io.bag import JointSeries
+    from wave_control.tools.analyze import applied_reference_times
+
+    stamps = np.arange(1, 101, dtype=np.int64) * 10_000_000  # 10 ms a sample
+    reference = np.zeros(100)
+    reference[30:] = 0.05  # applied on the sample at 0.31 s
+    reference[60:] = 0.02  # and 0.61 s
+    position = np.zeros((100, 2))
+    position[:, 1] = reference
+    state = JointSeries(names=['estimate_m', 'reference_m'], stamp_ns=stamps,
+                        position=position, velocity=position * 0, effort=position * 0)
+    # recorded 40 ms and 0 ms late; a third never applied keeps its time
+    recorded = [(0.35, 0.05), (0.61, 0.02), (0.8, 0.07)]
+    assert applied_reference_times(recorded, state) == [(0.31, 0.05), (0.61, 0.02), (0.8, 0.07)]

@@ -15,7 +15,9 @@ estimator stays in the loop. It never subscribes to ``encoders/…``.
 Non-finite estimates or samples → zero torque and an ERROR (counted); a bad reference is
 rejected (non-finite, wrong length or outside ``reference_m``'s range) and the last
 good one kept. ``mode``, ``target_mass``, gains and shaping change at
-run time (bumpless: the PID integral and the wave state are kept).
+run time (bumpless: the PID integral and the wave state are kept); while ``apply_at_s`` > 0 a
+change waits for the first sample that long after the first one answered (a realtime
+experiment schedules its modes and references so, on the sample lockstep applies them to).
 
 The chain model (masses for the wave's momentum, the crank, the chain the impedance and the
 shaper's modes are derived from) comes from ``chain_file``, like the estimator's; the
@@ -102,8 +104,12 @@ class ControllerNode(BusNode):
         self._hold_needs_estimate = values['hold_needs_estimate']
         n = config.n
         self._pairs = StampPairer(values['pairing_window'])
-        self.counters = dict.fromkeys(('commands', 'zero_torque_nonfinite', 'rejected_reference'),
-                                      0)
+        self.counters = dict.fromkeys(('commands', 'zero_torque_nonfinite', 'rejected_reference',
+                                       'scheduled_applied', 'scheduled_refused'), 0)
+        self._rate_hz = values['rate_hz']
+        self._apply_at_s = values['apply_at_s']
+        self._origin_ns: int | None = None  # the first sample answered: apply_at_s counts from it
+        self._scheduled: list[tuple[int, dict[str, Any]]] = []  # (due [ns], changes), in order
         gap = values['max_gap_s']
         self._observer_in = JointInput(self, OBSERVER_STATES, [MOTOR_JOINT], max_gap_s=gap,
                                        on_reset=self._reset, reset_on_gap=False)
@@ -130,6 +136,51 @@ class ControllerNode(BusNode):
                                f'{config.n} masses ({self._chain.source})')
 
     def _prepare(self, changes: Mapping[str, Any]) -> Callable[[], None]:
+        """
+        Check run-time changes; return their effect (now, or at ``apply_at_s``).
+
+        While ``apply_at_s`` > 0 a change is checked now and kept: it takes effect on the first
+        motor sample at least that long [s] after the first one this node answered, checked
+        again then against the values of that moment. ``apply_at_s`` itself is set at once
+        (``ros2 param set`` sets one parameter at a time: set it first, then the values).
+        """
+        at_s = float(changes.get('apply_at_s', self._apply_at_s))
+        changes = {k: v for k, v in changes.items() if k != 'apply_at_s'}
+        effect = self._effect(changes) if changes else None
+        period_ns = round(1e9 / self._rate_hz)
+        at_ns = math.ceil(at_s * 1e9 / period_ns - 1e-9) * period_ns
+
+        def apply() -> None:
+            self._apply_at_s = at_s
+            if effect is None:
+                return
+            if at_s <= 0.0:
+                effect()
+                return
+            self._scheduled.append((at_ns, changes))
+            self._scheduled.sort(key=lambda item: item[0])
+            self.get_logger().info(f'{sorted(changes)} scheduled for t = {at_ns * 1e-9:g} s')
+
+        return apply
+
+    def _apply_scheduled(self, stamp: int) -> None:
+        """Apply the scheduled changes that are due at the sample stamped ``stamp`` [ns]."""
+        if self._origin_ns is None:
+            self._origin_ns = stamp
+        elapsed = stamp - self._origin_ns
+        half_period = round(5e8 / self._rate_hz)
+        while self._scheduled and elapsed >= self._scheduled[0][0] - half_period:
+            at_ns, changes = self._scheduled.pop(0)
+            try:
+                self._effect(changes)()
+            except (ParameterError, OSError, ValueError) as exc:  # never out of the loop
+                self.counters['scheduled_refused'] += 1
+                self.get_logger().error(f'change scheduled for t = {at_ns * 1e-9:g} s '
+                                        f'refused then: {exc}')
+                continue
+            self.counters['scheduled_applied'] += 1
+
+    def _effect(self, changes: Mapping[str, Any]) -> Callable[[], None]:
         """Check run-time changes (a new ``chain_file`` is loaded here); return their effect."""
         values, config, source = changed_config(
             self, values=self._values, changes=changes, names=_CONTROLLER_NAMES,
@@ -205,6 +256,8 @@ class ControllerNode(BusNode):
         row = self._observer_in.accept(msg)
         if row is None:
             return
+        if self._scheduled and not self._hold_needs_estimate:
+            self._apply_scheduled(stamp_ns(msg))  # a mode due now decides the path below
         if self.controller.config.mode == 'hold' and not self._hold_needs_estimate:
             n = len(self._estimator_in.expected)
             self._answer(stamp_ns(msg), row[0], ([0.0] * n, [0.0] * n))
@@ -227,6 +280,7 @@ class ControllerNode(BusNode):
 
     def _answer(self, stamp: int, observed: tuple[float, float, float],
                 estimate: tuple[list[float], list[float]]) -> None:
+        self._apply_scheduled(stamp)
         positions, velocities = estimate
         torque_from_controller = False
         if not all(math.isfinite(v) for v in (*positions, *velocities)):
@@ -263,6 +317,7 @@ class ControllerNode(BusNode):
     def _publish_diagnostics(self) -> None:
         values: dict[str, object] = dict(self.counters)
         values['unpaired_dropped'] = self._pairs.dropped
+        values['scheduled_pending'] = len(self._scheduled)
         values.update({f'observer_{k}': v for k, v in self._observer_in.counters.items()})
         values.update({f'estimator_{k}': v for k, v in self._estimator_in.counters.items()})
         values['mode'] = self.controller.config.mode

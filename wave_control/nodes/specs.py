@@ -99,6 +99,11 @@ CONTROLLER_NODE_PARAMS: tuple[ParamSpec, ...] = (
               description='deprecated: the chain model gives the number of masses (0 = from '
                           'the chain; another value must agree with it)'),
     REFERENCE_SPEC,
+    ParamSpec(name='apply_at_s', default=0.0, unit='s', low=0.0, high=1.0e6, runtime=True,
+              description='the other values of a run-time change that sets this take effect on '
+                          'the first motor sample this long after the first one answered (a '
+                          'realtime experiment schedules its modes and references so); 0 = at '
+                          'once'),
     ParamSpec(name='hold_needs_estimate', default=True,
               description='in mode hold also wait for the estimate (keeps the estimator in '
                           'the lockstep loop); false: answer the observer alone'),

@@ -100,12 +100,56 @@ def reference_time_s(log_time_ns: int, clock: JointSeries) -> float:
     return float(clock.stamp_ns[by_arrival[index]]) * 1e-9
 
 
+def applied_reference_times(steps: list[tuple[float, float]], state: JointSeries,
+                            ) -> list[tuple[float, float]]:
+    """
+    Each recorded reference ``(time [s], value [m])`` at the sample the controller applied it.
+
+    A reference is recorded when its message reaches the recorder. A realtime experiment
+    hands the controller its references ahead (``apply_at_s``) and publishes them for the
+    recording once the driver's mark reaches the conductor, 5-60 ms later here. On
+    ``controller/state`` the reference jumps to the value on the sample that applied it: the
+    last such jump after the previous reference and not after the recorded time is taken. In
+    lockstep that is the recorded sample itself; a shaped reference reaches its value later
+    and keeps the recorded time.
+    """
+    column = state.position[:, state.names.index('reference_m')]
+    stamps = state.time_s
+    jumped = np.flatnonzero(np.diff(column) != 0.0) + 1
+    applied: list[tuple[float, float]] = []
+    for time_s, value in steps:
+        after = applied[-1][0] if applied else -np.inf
+        hits = [k for k in jumped if after < stamps[k] <= time_s + 1e-12
+                and abs(column[k] - value) <= 1e-12 * max(1.0, abs(value))]
+        applied.append((float(stamps[hits[-1]]) if hits else time_s, value))
+    return applied
+
+
+def _rig_clock_step(encoders: JointSeries, column: int, window: np.ndarray, step_time_s: float,
+                    final_m: float, period_s: float, mass: str) -> dict[str, Any]:
+    """Step metrics with the k-th encoder sample at ``k * period_s`` (the rig's own clock)."""
+    order = np.argsort(encoders.stamp_ns[window], kind='stable')
+    stamps = encoders.time_s[window][order]
+    rig_time = np.arange(len(stamps)) * period_s
+    start = min(int(np.searchsorted(stamps, step_time_s - 1e-12)), len(stamps) - 1)
+    step = step_metrics(rig_time, encoders.position[window, column][order],
+                        step_time_s=float(rig_time[start]), initial_m=0.0, final_m=final_m,
+                        mass=mass)
+    return {k: step[k] for k in ('overshoot_percent', 'settling_time_s', 'rise_time_s',
+                                 'steady_state_error_m') if k in step}
+
+
 def analyze(bag: Path | str, out_dir: Path | str, *, rig_params: str = 'motor_driver.yaml',
             mass: str | None = None, namespace: str = '/',
             identification: str | None = None, observer_params: str = 'torque_observer.yaml',
-            bode: bool | None = None, chain_files: tuple[str, ...] = ()) -> dict[str, Any]:
+            bode: bool | None = None, chain_files: tuple[str, ...] = (),
+            rig_period_s: float | None = None) -> dict[str, Any]:
     """
     Compute the metrics, write figures and the report; returns the metrics.
+
+    ``rig_period_s``: the simulated rig's period [s] in a realtime run. That rig advances one
+    period a tick, so a skipped tick stretches its response on the wall-clock stamps; the step
+    is then also measured on its own clock (the encoder samples counted), as ``step.rig_clock``.
 
     ``chain_files``: identified chains (``identify --fit chain`` output) to set against the
     true chain when the bag knows it (``simulate``'s metadata, or a ``plant_truth.json``
@@ -163,6 +207,9 @@ def analyze(bag: Path | str, out_dir: Path | str, *, rig_params: str = 'motor_dr
         clock = motor if motor is not None else encoders
         steps = [(reference_time_s(t, clock), float(d[0]))
                  for t, d in zip(reference.log_time_ns, reference.data, strict=True) if len(d)]
+        state = topics.get(absolute(CONTROLLER_STATE, namespace))
+        if isinstance(state, JointSeries) and 'reference_m' in state.names:
+            steps = applied_reference_times(steps, state)
         nonzero = [s for s in steps if s[1] != 0.0]
         target = mass or custom.get('wave_control.target_mass') or encoders.names[-1]
         if nonzero and target in encoders.names:
@@ -174,6 +221,9 @@ def analyze(bag: Path | str, out_dir: Path | str, *, rig_params: str = 'motor_dr
                                            encoders.position[window, column],
                                            step_time_s=step_time, initial_m=0.0,
                                            final_m=final, mass=target)
+            if rig_period_s is not None and metrics['step'].get('settling_time_s') is not None:
+                metrics['step']['rig_clock'] = _rig_clock_step(
+                    encoders, column, window, step_time, final, rig_period_s, target)
             est_column = estimator.names.index(target) if estimator is not None else None
             figures['step'] = plots.step_response(encoders, estimator, target, est_column,
                                                   steps, metrics['step'], out / 'step.png')

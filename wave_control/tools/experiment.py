@@ -16,16 +16,19 @@ The conductor never counts messages itself: where the run is comes from the driv
 realtime), the impulse test's τ̂ from the bag as the recorder wrote it. In ``lockstep`` the
 driver pauses at every event time (its ``pause_at_s``), the event is applied through
 parameter services, and the run goes on: the result is the same as ``simulate`` of the same
-file. In ``realtime`` the driver says when it passed an event time (``mark_at_s``) and the
-event is applied then; the run is not repeatable, and how far it degraded (cycles late,
-late commands, latency at the driver) is reported beside the metrics. A run fails only for a
-reason: a node died, the drive faulted, the driver stopped advancing, or the recorder's bag
-lacks the impulse test.
+file. In ``realtime`` the controller is given its mode and reference changes before the
+driver starts, each due on its sample (:func:`schedule_on_controller`); the driver says when it
+passed an event time (``mark_at_s``) and the other events are applied then, an identification
+in the background (:class:`Identifications`); the run is not repeatable, and how far it
+degraded (cycles late, late commands, latency at the driver) is reported beside the metrics.
+A run fails only for a reason: a node died, the drive faulted, the driver stopped advancing,
+or the recorder's bag lacks the impulse test.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
+from concurrent.futures import Future, ThreadPoolExecutor
 import math
 import os
 from pathlib import Path
@@ -277,7 +280,8 @@ class Conductor(ToolNode):
             raise ExperimentError(f'the drive faulted: {self.driver_message}')
 
     def impulse_record(self, bag: Path, until_s: float, *, exact: bool,
-                       timeout_s: float = 10.0, fill_gaps: bool = True) -> np.ndarray:
+                       timeout_s: float = 10.0, fill_gaps: bool = True,
+                       wait: Callable[[float], None] | None = None) -> np.ndarray:
         """
         τ̂ of the samples stamped before ``until_s``, read from the bag being written.
 
@@ -285,7 +289,9 @@ class Conductor(ToolNode):
         ``exact``, every sample must be there. In realtime a period without a sample is filled
         in from its neighbours (``fill_gaps``: a real rig went on through it); the simulated rig
         advances one period a tick, so its samples are one period of its time apart whatever
-        their wall-clock stamps, and are kept as they are (``fill_gaps=False``).
+        their wall-clock stamps, and are kept as they are (``fill_gaps=False``). ``wait``
+        (default: spin this node) passes the time between reads; another thread gives
+        ``time.sleep``.
         """
         from wave_control.io.bag import TYPESTORE
         from wave_control.io.recording import read_so_far
@@ -308,7 +314,7 @@ class Conductor(ToolNode):
             last_needed = (expected - 1) * self.period_ns if exact else until
             if latest >= last_needed or time.monotonic() > deadline:
                 break
-            self.spin(0.1)
+            (wait or self.spin)(0.1)
         rows.sort()
         if exact and [r[0] for r in rows] != [k * self.period_ns for k in range(expected)]:
             missing = sorted(set(range(expected)) - {r[0] // self.period_ns for r in rows})
@@ -437,17 +443,94 @@ def start_reidentify(event: Event, conductor: Conductor, timeout_s: float = 60.0
         conductor.spin(0.01)
 
 
-def apply_event(event: Event, conductor: Conductor, config: ExperimentConfig, out: Path) -> str:
-    """Carry one event out on the running graph; returns a label for the progress bar."""
+SCHEDULED_KINDS = ('mode', 'reference')
+"""Events a realtime run hands the controller ahead, on its own clock (``apply_at_s``)."""
+
+
+def schedule_on_controller(conductor: Conductor, events: Sequence[Event],
+                           period_ns: int) -> None:
+    """
+    Realtime: give the controller its mode and reference changes ahead (``apply_at_s``).
+
+    Each is due on the sample lockstep applies it to (the first at or after the event time);
+    ``apply_at_s`` is set to 0 again after them.
+
+    The conductor learns of an event time from the driver's mark a DDS hop and a parameter
+    call later, and an identification at the same time takes a second or more: applied then,
+    the closed loop started 0.8-2.7 s late and the step landed on a different phase of the
+    chain's ringing from run to run.
+    """
+    times = sorted({e.time_s for e in events if e.time_s > 0.0 and e.kind in SCHEDULED_KINDS})
+    for at_s in times:
+        values: dict[str, Any] = {}
+        for event in events:
+            if event.time_s == at_s and event.kind == 'mode':
+                values['mode'] = event.data['mode']
+            elif event.time_s == at_s and event.kind == 'reference':
+                values['reference_m'] = event.data['reference_m']
+        at_ns = math.ceil(at_s * 1e9 / period_ns - 1e-9) * period_ns
+        # one parameter at a time, in this order: apply_at_s first (rclpy's set_parameters)
+        conductor.set_parameters('controller', {'apply_at_s': at_ns * 1e-9, **values})
+    if times:
+        conductor.set_parameters('controller', {'apply_at_s': 0.0})
+
+
+class Identifications:
+    """
+    Realtime: identify events run in a thread, so that the conductor keeps up with the marks.
+
+    Their chains go to the estimator and the controller from the conductor's thread, in
+    order, and before any later event that is not scheduled on the controller.
+    """
+
+    def __init__(self) -> None:
+        self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix='identify')
+        self._jobs: list[Future[Path]] = []
+
+    def submit(self, job: Callable[[], Path]) -> None:
+        """Start an identification; ``job`` returns the chain file it wrote."""
+        self._jobs.append(self._pool.submit(job))
+
+    def hand_over(self, conductor: Conductor, *, wait: bool) -> None:
+        """Reload the chains of the finished jobs (of every job, waiting, with ``wait``)."""
+        while self._jobs and (wait or self._jobs[0].done()):
+            job = self._jobs.pop(0)
+            while not job.done():
+                conductor.spin(0.01)
+            reload_chain(conductor, job.result())  # raises the job's error here
+
+    def close(self) -> None:
+        """Stop: a job still running is waited for, one not started is dropped."""
+        self._pool.shutdown(wait=True, cancel_futures=True)
+
+
+def reload_chain(conductor: Conductor, path: Path) -> None:
+    """Give the estimator and the controller the chain file ``path`` (run-time reload)."""
+    conductor.set_parameters('position_estimator', {'chain_file': str(path)})
+    conductor.set_parameters('controller', {'chain_file': str(path)})
+
+
+def apply_event(event: Event, conductor: Conductor, config: ExperimentConfig, out: Path, *,
+                scheduled: bool = False,
+                identifications: Identifications | None = None) -> str:
+    """
+    Carry one event out on the running graph; returns a label for the progress bar.
+
+    ``scheduled``: the controller has its mode and reference changes already
+    (:func:`schedule_on_controller`); a reference is still published for the recording.
+    ``identifications``: an identification runs there, in the background.
+    """
     from wave_control.core.estimators import EstimatorConfig
     from wave_control.core.observer import ObserverConfig
     from wave_control.tools.experiment_batch import impulse_identification, write_identification
 
     if event.kind == 'mode':
-        conductor.set_parameters('controller', {'mode': event.data['mode']})
+        if not scheduled:
+            conductor.set_parameters('controller', {'mode': event.data['mode']})
         return f"mode {event.data['mode']}"
     if event.kind == 'reference':
-        conductor.set_parameters('controller', {'reference_m': event.data['reference_m']})
+        if not scheduled:
+            conductor.set_parameters('controller', {'reference_m': event.data['reference_m']})
         conductor.publish_reference(event.data['reference_m'])  # recorded; same value
         return f"reference {event.data['reference_m']:g} m"
     if event.kind == 'load':
@@ -469,15 +552,21 @@ def apply_event(event: Event, conductor: Conductor, config: ExperimentConfig, ou
         return 're-identified, estimator and controller reloaded'
     if event.kind == 'identify':
         simulated = config.node_params('motor_driver').get('backend', 'sim') == 'sim'
-        tau = conductor.impulse_record(out / 'bag', event.time_s,
-                                       exact=config.mode == 'lockstep', fill_gaps=not simulated)
-        model = config.model_values()
-        estimator = EstimatorConfig.from_values(model['position_estimator'])
-        result = impulse_identification(config, tau, event, model['position_estimator'])
-        path = write_identification(result, out, estimator,
-                                    ObserverConfig.from_values(model['torque_observer']))
-        conductor.set_parameters('position_estimator', {'chain_file': str(path)})
-        conductor.set_parameters('controller', {'chain_file': str(path)})
+
+        def identify(wait: Callable[[float], None] | None = None) -> Path:
+            tau = conductor.impulse_record(out / 'bag', event.time_s,
+                                           exact=config.mode == 'lockstep',
+                                           fill_gaps=not simulated, wait=wait)
+            model = config.model_values()
+            estimator = EstimatorConfig.from_values(model['position_estimator'])
+            result = impulse_identification(config, tau, event, model['position_estimator'])
+            return write_identification(result, out, estimator,
+                                        ObserverConfig.from_values(model['torque_observer']))
+
+        if identifications is not None:
+            identifications.submit(lambda: identify(time.sleep))
+            return 'identifying (the chain follows)'
+        reload_chain(conductor, identify())
         return 'identified, estimator and controller reloaded'
     return event.kind
 
@@ -563,10 +652,17 @@ def run_experiment(config_path: Path | str, out_dir: Path | str, *, mode: str | 
         driver[f'qos_overrides.{absolute(MOTOR_STATES)}.publisher.depth'] = 10000
     realtime: dict[str, Any] | None = None
     first_stamp = missed = 0
+    # realtime: modes and references handed to the controller ahead (not around a phase that
+    # re-identifies: the identifier puts the controller to hold and back itself), and
+    # identifications in the background
+    schedules = not lockstep and not reidentifies
+    identifications = Identifications() if schedules else None
 
     def alive() -> None:
         processes.check_alive()
         conductor.check_driver()
+        if identifications is not None:
+            identifications.hand_over(conductor, wait=False)
 
     if reidentifies:
         shutil.rmtree(out / 'reidentified', ignore_errors=True)
@@ -594,7 +690,8 @@ def run_experiment(config_path: Path | str, out_dir: Path | str, *, mode: str | 
                 raise ExperimentError(f'the recorder did not come up within {UP_TIMEOUT_S:g} s '
                                       '(see logs/)')
             params = {node: config.node_params(node) for node in CONTROL_NODES}
-            params['motor_driver'] = driver
+            # with a schedule the conductor activates the driver once the schedule is in
+            params['motor_driver'] = {**driver, 'autostart': False} if schedules else driver
             if recorder_kind == 'inprocess':
                 params['bag_recorder'] = recorder_params
             processes.start_process('composed', params,
@@ -620,7 +717,9 @@ def run_experiment(config_path: Path | str, out_dir: Path | str, *, mode: str | 
         if silent := sorted((nodes & set(CONTROL_NODES)) - conductor.ready):
             print(f'wave-control experiment: warning: no /diagnostics from {silent} yet '
                   '(running on the control path)', file=sys.stderr)
-        if graph_kind == 'processes':  # composed activates its own driver
+        if schedules:  # before the first sample: an event may come early in the run
+            schedule_on_controller(conductor, config.events, period_ns)
+        if graph_kind == 'processes' or schedules:  # else composed activates its own driver
             failed = conductor.change_state('motor_driver', 'configure', 'activate')
             if failed:
                 raise ExperimentError(f'the driver did not become active: {failed}')
@@ -652,10 +751,15 @@ def run_experiment(config_path: Path | str, out_dir: Path | str, *, mode: str | 
                     f'{conductor.driver_message!r}')
             for event in [e for e in pending if e.time_s == boundary]:
                 pending.remove(event)
-                label = apply_event(event, conductor, config, out)
+                if identifications is not None and event.kind not in SCHEDULED_KINDS:
+                    identifications.hand_over(conductor, wait=True)  # a chain, then what follows
+                label = apply_event(event, conductor, config, out, scheduled=schedules,
+                                    identifications=identifications)
             if index + 1 < len(boundaries):
                 key = 'pause_at_s' if lockstep else 'mark_at_s'
                 conductor.set_parameters('motor_driver', {key: boundaries[index + 1]})
+        if identifications is not None:
+            identifications.hand_over(conductor, wait=True)
         if progress:
             _progress(config.duration_s, config.duration_s, 'done', force=True)
             print(file=sys.stderr)
@@ -673,6 +777,8 @@ def run_experiment(config_path: Path | str, out_dir: Path | str, *, mode: str | 
                   'were advanced without a command after lockstep_timeout_s (the machine was '
                   'too busy, or a node stalled; see logs/motor_driver.log)', file=sys.stderr)
     finally:
+        if identifications is not None:
+            identifications.close()
         codes = processes.stop()
         conductor.close()
     bad = {node: code for node, code in codes.items() if code not in (0, None, -2)}
@@ -685,8 +791,10 @@ def run_experiment(config_path: Path | str, out_dir: Path | str, *, mode: str | 
         from wave_control.tools.experiment_batch import write_plant_truth
 
         write_plant_truth(config, out / 'plant_truth.json', first_stamp)
+    simulated_realtime = not lockstep and driver_params.get('backend', 'sim') == 'sim'
     metrics = analyze(out / 'bag', out, identification=str(identified)
-                      if identified.is_file() else None)
+                      if identified.is_file() else None,
+                      rig_period_s=period_ns * 1e-9 if simulated_realtime else None)
     metrics['experiment'] = {'name': config.name, 'mode': config.mode, 'graph': graph_kind,
                              'recorder': recorder_kind,
                              'wall_time_s': time.monotonic() - started,
@@ -744,6 +852,9 @@ def _repeat_line(run: dict[str, Any]) -> str:
         settling = step.get('settling_time_s')
         parts.append(f"overshoot {step['overshoot_percent']:.2f} %, settling "
                      f"{'—' if settling is None else f'{settling:.3f}'} s")
+        rig = step.get('rig_clock') or {}
+        if rig.get('settling_time_s') is not None:
+            parts.append(f"on the rig's clock {rig['settling_time_s']:.3f} s")
     rt = run.get('realtime') or {}
     if rt:
         p99 = rt.get('latency_p99_s')
