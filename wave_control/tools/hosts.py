@@ -382,8 +382,12 @@ def _figures(row: LinkFaultRow, motor: Any, command_times: np.ndarray, answered:
     inside = np.abs(angle) <= position_limit_rad
     before = (stamps < down) & (stamps >= down - 200 * period_ns)
     row.torque_before_n_m = float(np.max(np.abs(torque[before]))) if before.any() else None
-    # the last command before the link was surely down (a replay may come just before ``up``)
-    received = command_times[(command_times >= down - 1_000_000_000) & (command_times <= down)]
+    # the last command of before the outage to reach the drive host while the link was down:
+    # one that crossed before ``down`` may be handled and logged after it on a busy host (seen
+    # under load: a late one after the zero read as torque in the outage); replays come after
+    # ``up``. A command naming a sample of the outage cannot have crossed.
+    received = command_times[(command_times >= down - 1_000_000_000) & (command_times <= up)
+                             & (answered >= 0) & (answered < down)]
     first = int(np.searchsorted(stamps, received[-1], side='right')) if received.size \
         else int(np.searchsorted(stamps, down))
     last = int(np.searchsorted(stamps, up))  # the samples up to the link's return
