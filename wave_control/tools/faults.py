@@ -524,10 +524,11 @@ class FaultCampaign:
         before = counted()
         flood = len(messages) > 100
         need = 1 if flood else len(messages)
-        # One garbage message that a reader never counts was not delivered to it: a reader
-        # that lags on a loaded machine loses the oldest of its KEEP_LAST queue (its gate checks
-        # every field first, so nothing non-finite can reach its state). Sent again, at most
-        # twice, and said so; the rejection is what is judged.
+        # Garbage that a reader never counts was not delivered to it, or not yet handled: a
+        # reader that lags on a loaded machine counts late, or loses the oldest of its
+        # KEEP_LAST queue (its gate checks every field first, so nothing non-finite can reach
+        # its state). Waited for, then sent again, at most twice, and said so; the rejection
+        # is what is judged. (Seen under load: 'reordered messages', the estimator 0 of 5.)
         resent = 0
         while True:
             for k, msg in enumerate(messages):
@@ -536,8 +537,11 @@ class FaultCampaign:
                     self.probe.spin(1.0 / self.rate_hz)
             self.probe.fresh(nodes, 2)
             after = counted()
+            if not flood and not all(after[n] - before[n] >= need for n in nodes):
+                self.probe.fresh(nodes, 3)  # a lagging reader's count comes later
+                after = counted()
             delta = {n: after[n] - before[n] for n in nodes}
-            if flood or need > 1 or resent == 2 or all(d >= need for d in delta.values()):
+            if flood or resent == 2 or all(d >= need for d in delta.values()):
                 break
             resent += 1
         ok = all(d >= need for d in delta.values())
