@@ -50,6 +50,7 @@ from wave_control.core.delay import (
 )
 from wave_control.core.errors import ParameterError
 from wave_control.core.pairing import StampPairer
+from wave_control.core.reidentify import on_grid
 from wave_control.io.topics import (
     CONTROLLER_STATE,
     DIAGNOSTICS,
@@ -148,7 +149,7 @@ class ControllerNode(BusNode):
         changes = {k: v for k, v in changes.items() if k != 'apply_at_s'}
         effect = self._effect(changes) if changes else None
         period_ns = round(1e9 / self._rate_hz)
-        at_ns = math.ceil(at_s * 1e9 / period_ns - 1e-9) * period_ns
+        at_ns = on_grid(at_s, period_ns)
 
         def apply() -> None:
             self._apply_at_s = at_s

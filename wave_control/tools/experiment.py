@@ -43,6 +43,7 @@ import numpy as np
 import yaml
 
 from wave_control.core.errors import WaveControlError
+from wave_control.core.reidentify import on_grid
 from wave_control.io.experiment_config import Event, ExperimentConfig, load_experiment
 from wave_control.io.topics import (
     absolute,
@@ -468,7 +469,7 @@ def schedule_on_controller(conductor: Conductor, events: Sequence[Event],
                 values['mode'] = event.data['mode']
             elif event.time_s == at_s and event.kind == 'reference':
                 values['reference_m'] = event.data['reference_m']
-        at_ns = math.ceil(at_s * 1e9 / period_ns - 1e-9) * period_ns
+        at_ns = on_grid(at_s, period_ns)
         # one parameter at a time, in this order: apply_at_s first (rclpy's set_parameters)
         conductor.set_parameters('controller', {'apply_at_s': at_ns * 1e-9, **values})
     if times:
@@ -733,7 +734,7 @@ def run_experiment(config_path: Path | str, out_dir: Path | str, *, mode: str | 
         pending = [e for e in config.events if e.time_s > 0.0]
         label = 'running'
         for index, boundary in enumerate(boundaries):
-            boundary_ns = (math.ceil(boundary * 1e9 / period_ns - 1e-9)) * period_ns
+            boundary_ns = on_grid(boundary, period_ns)
 
             def reached(boundary_ns: int = boundary_ns, label: str = label) -> bool:
                 if progress:
