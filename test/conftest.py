@@ -199,15 +199,37 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
     items.sort(key=place)
 
 
+_HELD: list[bool] = []  # the CPU lock modes this worker holds, outermost first (exclusive?)
+
+
 @contextlib.contextmanager
 def _cpu_lock(tmp_path_factory: pytest.TempPathFactory, *, exclusive: bool) -> Iterator[None]:
-    """Hold the run's CPU lock, shared or exclusive, under pytest-xdist (else nothing)."""
+    """
+    Hold the run's CPU lock, shared or exclusive, under pytest-xdist (else nothing).
+
+    Re-entrant within a worker: a test inside a module that already holds the lock keeps it
+    (a second ``flock`` on another descriptor would wait for this very worker).
+    """
     if 'PYTEST_XDIST_WORKER' not in os.environ:
         yield
         return
+    if _HELD:
+        if exclusive and not _HELD[0]:
+            raise RuntimeError('an exclusive test in a module holding the shared CPU lock: '
+                               'give the module fixture cpu_exclusive_module')
+        _HELD.append(exclusive)
+        try:
+            yield
+        finally:
+            _HELD.pop()
+        return
     with open(tmp_path_factory.getbasetemp().parent / 'cpu_share.lock', 'a') as lock:
         fcntl.flock(lock, fcntl.LOCK_EX if exclusive else fcntl.LOCK_SH)
-        yield
+        _HELD.append(exclusive)
+        try:
+            yield
+        finally:
+            _HELD.pop()
 
 
 @pytest.fixture(autouse=True)
@@ -229,4 +251,11 @@ def _cpu_share(request: pytest.FixtureRequest,
 def cpu_share_module(tmp_path_factory: pytest.TempPathFactory) -> Iterator[None]:
     """Hold the shared lock over a whole module (a module fixture's heavy set-up counts too)."""
     with _cpu_lock(tmp_path_factory, exclusive=False):
+        yield
+
+
+@pytest.fixture(scope='module')
+def cpu_exclusive_module(tmp_path_factory: pytest.TempPathFactory) -> Iterator[None]:
+    """Hold the exclusive lock over a whole module: a live graph on the wall clock, alone."""
+    with _cpu_lock(tmp_path_factory, exclusive=True):
         yield

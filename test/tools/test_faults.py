@@ -12,13 +12,16 @@ from wave_control.tools.faults import format_table, run_faults, TIMEOUT_PERIODS
 
 # The campaign's logic counts periods, so it holds at any rate; 250 Hz keeps seven Python
 # processes and the probe's floods within two busy cores (`wave-control faults` runs 1 kHz).
+# It is a realtime graph on the wall clock: it runs with no other test beside it (a CI run on a
+# machine twice as slow, another worker's test beside it, once left the graph tens of
+# milliseconds late and a restarted observer unheard by the probe).
 RATE_HZ = 250.0
 CATEGORIES = {'node death': 5, 'rogue input': 45, 'lifecycle': 2, 'bad configuration': 17,
               'recorder': 2}
 
 
 @pytest.fixture(scope='module')
-def campaign(tmp_path_factory, cpu_share_module):
+def campaign(tmp_path_factory, cpu_exclusive_module):
     out = tmp_path_factory.mktemp('faults')
     result = run_faults(out, rate_hz=RATE_HZ)
     print('\n' + format_table(result))

@@ -166,15 +166,31 @@ class _Probe(ToolNode):
         return int(sum(float(v) for k, v in self.diagnostics.get(node, {}).items()
                        if k.startswith(f'{prefix}rejected')))
 
-    def publish(self, topic: str, msg: Any) -> None:
-        """Publish ``msg`` on ``topic`` from the rogue publisher."""
+    def reach(self, topic: str, timeout: float = 10.0) -> tuple[int, int]:
+        """
+        Make the rogue publisher of ``topic`` and wait until it matches every subscription.
+
+        Returns (subscriptions matched, subscriptions the graph shows), the probe's own
+        included; a reader the graph shows but that never matches is one that cannot hear us.
+        """
         pub = self._publishers.get(topic)
         if pub is None:
             pub = self.node.create_publisher(self._types[topic], topic, self.qos)
             self._publishers[topic] = pub
-            self.spin_until(lambda: pub.get_subscription_count() > 0, 5.0)
-            self.spin(0.2)
-        pub.publish(msg)
+
+        def counts() -> tuple[int, int]:
+            return pub.get_subscription_count(), self.node.count_subscribers(topic)
+
+        if not self.spin_until(lambda: counts()[0] >= max(2, counts()[1]), timeout):
+            return counts()
+        self.spin(0.2)  # the readers' side of the match
+        return counts()
+
+    def publish(self, topic: str, msg: Any) -> None:
+        """Publish ``msg`` on ``topic`` from the rogue publisher."""
+        if topic not in self._publishers:
+            self.reach(topic)
+        self._publishers[topic].publish(msg)
 
     def set_parameter(self, node: str, name: str, value: Any) -> tuple[bool | None, str]:
         """Set one parameter on a running node; (accepted, reason), None: no answer."""
@@ -276,6 +292,10 @@ class FaultCampaign:
         return self.probe.spin_until(
             lambda: self.probe.fresh(('motor_driver',), 1, 2.0) and flowing(), timeout)
 
+    def _heard(self, node: str) -> bool:
+        """Whether the probe receives a (restarted) node's /diagnostics: two new statuses."""
+        return self.probe.fresh((node,), 2, 30.0)
+
     def alive(self) -> list[str]:
         """Nodes that have exited."""
         return [n for n, p in self.graph.processes.items() if p.poll() is not None]
@@ -324,17 +344,25 @@ class FaultCampaign:
                 detail = f'driver: {stale:.0f} samples at zero torque while {node} was dead'
                 self.graph.start(node, self.params[node])
             flowing = self._wait_commands(30.0)
-            if not flowing and node != 'motor_driver':
+            heard = self._heard(node)
+            if not (flowing and heard) and node != 'motor_driver':
                 # Fast DDS 2.14 can leave a participant restarted after a SIGKILL deaf for good
-                # (README, "Fast DDS"; seen once in CI with the controller): as a supervisor
+                # (README, "Fast DDS"; seen once in CI with the controller), or deaf and mute
+                # towards one participant only (seen once in CI: a restarted observer that
+                # the probe never heard and that never heard the probe): as a supervisor
                 # would, restart it once more, and say so.
+                detail += ('; deaf after its restart (no command in 30 s)' if not flowing else
+                           '; unheard by the probe after its restart (no /diagnostics in 30 s)')
                 self.graph.kill(node)
                 self.graph.start(node, self.params[node])
                 flowing = self._wait_commands(30.0)
-                detail += '; deaf after its restart (no command in 30 s), restarted again'
+                heard = self._heard(node)
+                detail += ', restarted again'
             detail += '; commands flow again after the restart' if flowing else \
                 '; commands did NOT resume after the restart'
-            self._row('node death', f'SIGKILL {node}', ok and flowing, detail, start)
+            if not heard:
+                detail += f'; the probe hears no /diagnostics from {node}'
+            self._row('node death', f'SIGKILL {node}', ok and flowing and heard, detail, start)
         self._kill_recorder()
 
     def _kill_recorder(self) -> None:
@@ -520,6 +548,8 @@ class FaultCampaign:
                 return {n: int(self.probe.value(n, key)) for n, key in readers}
             return {n: self.probe.rejected(n, prefix) for n, prefix in readers}
 
+        matched, shown = self.probe.reach(topic)
+        seen = {n: self.probe.seen.get(n, 0) for n in nodes}
         self.probe.fresh(nodes, 1)
         before = counted()
         flood = len(messages) > 100
@@ -552,6 +582,12 @@ class FaultCampaign:
             detail += f' (of {len(messages)} sent)'
         elif resent:
             detail += f' (sent {resent + 1} times: not delivered to every reader at first)'
+        silent = [n for n in nodes if self.probe.seen.get(n, 0) == seen[n]]
+        if silent:  # a count that did not move because the probe heard nothing from the node
+            detail += f'; no /diagnostics from {", ".join(silent)} during the fault'
+        if matched < shown:
+            detail += (f'; the rogue publisher matched {matched} of the {shown} subscriptions '
+                       'the graph shows')
         self._row('rogue input', f'{topic}: {fault}', ok, detail, start)
 
     # ----------------------------------------------------------------- configuration
