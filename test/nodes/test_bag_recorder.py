@@ -29,9 +29,12 @@ def _published(driver) -> int:
     return int(found[-1])
 
 
-# The separate recorder writes (and compresses, and splits) in its receive thread: a stall of
-# more than the driver's 1000 samples of history loses samples. Beside another worker and a busy
-# core it lost 600 of 3000 once (the zstd split test, 2026-12-17): these two run alone.
+# The separate recorder writes (and compresses, and splits, and flushes with an fsync) in its
+# receive thread: a stall of more than the driver's 1000 samples of history loses samples, and
+# what it has not yet taken is lost on a SIGKILL. Beside another worker and a busy core it lost
+# 600 of 3000 once (the zstd split test, 2026-12-17), and a SIGKILL once lost the last 1.96 s
+# (its bag stopped 0.3 s after the start while the probe received 2000 samples; 2026-12-17,
+# scripts/test-under-load.sh): these three run alone.
 @pytest.mark.exclusive
 def test_fifteen_seconds_at_full_rate_lose_nothing(start_node, probe, tmp_path):
     bag = tmp_path / 'bag'
@@ -51,6 +54,7 @@ def test_fifteen_seconds_at_full_rate_lose_nothing(start_node, probe, tmp_path):
     assert 'wave_control.messages' in read_custom_data(bag)
 
 
+@pytest.mark.exclusive
 def test_sigkill_loses_at_most_the_flush_period_and_recover_reads_it(start_node, probe,
                                                                      tmp_path):
     from mcap.reader import make_reader
