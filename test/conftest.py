@@ -215,8 +215,8 @@ def _cpu_lock(tmp_path_factory: pytest.TempPathFactory, *, exclusive: bool) -> I
         return
     if _HELD:
         if exclusive and not _HELD[0]:
-            raise RuntimeError('an exclusive test in a module holding the shared CPU lock: '
-                               'give the module fixture cpu_exclusive_module')
+            raise RuntimeError('an exclusive test inside the shared CPU lock: give its module '
+                               'fixture cpu_exclusive_module')
         _HELD.append(exclusive)
         try:
             yield
@@ -244,13 +244,6 @@ def _cpu_share(request: pytest.FixtureRequest,
     """
     exclusive = request.node.get_closest_marker('exclusive') is not None
     with _cpu_lock(tmp_path_factory, exclusive=exclusive):
-        yield
-
-
-@pytest.fixture(scope='module')
-def cpu_share_module(tmp_path_factory: pytest.TempPathFactory) -> Iterator[None]:
-    """Hold the shared lock over a whole module (a module fixture's heavy set-up counts too)."""
-    with _cpu_lock(tmp_path_factory, exclusive=False):
         yield
 
 

@@ -171,7 +171,8 @@ class _Probe(ToolNode):
         Make the rogue publisher of ``topic`` and wait until it matches every subscription.
 
         Returns (subscriptions matched, subscriptions the graph shows), the probe's own
-        included; a reader the graph shows but that never matches is one that cannot hear us.
+        included: a shortfall is discovery lag or a QoS mismatch. A node the probe never
+        discovered is in neither count (the restart check, ``_heard``, catches that one).
         """
         pub = self._publishers.get(topic)
         if pub is None:
