@@ -15,6 +15,7 @@ latches a fault, after which only zero torque with a quick-stop controlword is s
 
 from __future__ import annotations
 
+import contextlib
 from dataclasses import dataclass
 from pathlib import Path
 import threading
@@ -304,4 +305,7 @@ class CanopenDrive:
         except (canopen.SdoCommunicationError, canopen.SdoAbortedError, can.CanError,
                 RuntimeError):
             pass
-        self.network.disconnect()
+        # disconnect shuts the bus down, then re-raises an error of the receive thread (one that
+        # met a bus already gone, after a bus error): everything is released all the same
+        with contextlib.suppress(can.CanError):
+            self.network.disconnect()
