@@ -42,6 +42,12 @@ from rclpy.qos_overriding_options import QoSOverridingOptions
 
 OVERRIDABLE = (QoSPolicyKind.HISTORY, QoSPolicyKind.DEPTH, QoSPolicyKind.RELIABILITY)
 
+#: History depth of every per-sample data publisher (1 s at 1 kHz). A reliable KEEP_LAST writer
+#: overwrites a sample that a slow reader has not acknowledged once its history is full: a
+#: recorder descheduled for a few tens of ms on a busy machine lost 14 of 5000
+#: ``controller/state`` samples of a lockstep run with a depth of 100.
+DATA_DEPTH = 1000
+
 
 def profile(depth: int, reliability: ReliabilityPolicy) -> QoSProfile:
     """Return a new KEEP_LAST, VOLATILE QoS (rclpy's overrides change it in place)."""

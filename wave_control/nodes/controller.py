@@ -116,7 +116,7 @@ class ControllerNode(BusNode):
                                        on_reset=self._reset, reset_on_gap=False)
         self._estimator_in = JointInput(self, ESTIMATOR_STATES, mass_names(n), max_gap_s=gap,
                                         fields=('position', 'velocity'), reset_on_gap=False)
-        self._command_pub = qos.publisher(self, Float64MultiArray, EFFORT_COMMAND, 100)
+        self._command_pub = qos.publisher(self, Float64MultiArray, EFFORT_COMMAND, qos.DATA_DEPTH)
         qos.subscription(self, JointState, OBSERVER_STATES, self._on_observer, 100)
         qos.subscription(self, JointState, ESTIMATOR_STATES, self._on_estimate, 100)
         qos.subscription(self, Float64MultiArray, REFERENCE, self._on_reference, 100)
@@ -125,7 +125,7 @@ class ControllerNode(BusNode):
         qos.subscription(self, DiagnosticArray, DIAGNOSTICS, self._on_diagnostics, 10)
         self._command = Float64MultiArray(data=[0.0])
         self._command.layout.dim = [MultiArrayDimension(label='', size=1, stride=1)]
-        self._state_pub = (qos.publisher(self, JointState, CONTROLLER_STATE, 100)
+        self._state_pub = (qos.publisher(self, JointState, CONTROLLER_STATE, qos.DATA_DEPTH)
                            if values['publish_state'] else None)
         self._state = JointState(name=list(STATE_NAMES))
         self._diagnostics = Diagnostics(self)

@@ -169,10 +169,10 @@ class MotorDriverNode(BusNode, LifecycleNode):
 
         # 1000 samples of history: a reader stalled for up to a second (the recorder, while
         # another process starts on a small machine) still gets every sample.
-        self._motor_pub = qos.publisher(self, JointState, MOTOR_STATES, 1000)
-        self._encoder_pub = (qos.publisher(self, JointState, ENCODER_STATES, 1000)
+        self._motor_pub = qos.publisher(self, JointState, MOTOR_STATES, qos.DATA_DEPTH)
+        self._encoder_pub = (qos.publisher(self, JointState, ENCODER_STATES, qos.DATA_DEPTH)
                              if self.publish_encoders else None)
-        self._clock_pub = (qos.publisher(self, Clock, CLOCK, 1000)
+        self._clock_pub = (qos.publisher(self, Clock, CLOCK, qos.DATA_DEPTH)
                            if self.mode == 'lockstep' else None)
         self.claim = CommandClaim(values['command_source'])
         self._recent_intruders: dict[str, int] = {}

@@ -73,8 +73,8 @@ class PositionEstimatorNode(BusNode):
                                     on_reset=self._reset, reset_on_gap=False)
         self._observer_in = JointInput(self, OBSERVER_STATES, [MOTOR_JOINT], max_gap_s=gap,
                                        reset_on_gap=False)
-        self._states_pub = qos.publisher(self, JointState, ESTIMATOR_STATES, 100)
-        self._modal_pub = qos.publisher(self, Float64MultiArray, MODAL_TORQUES, 100)
+        self._states_pub = qos.publisher(self, JointState, ESTIMATOR_STATES, qos.DATA_DEPTH)
+        self._modal_pub = qos.publisher(self, Float64MultiArray, MODAL_TORQUES, qos.DATA_DEPTH)
         qos.subscription(self, JointState, MOTOR_STATES, self._on_motor, 100)
         qos.subscription(self, JointState, OBSERVER_STATES, self._on_observer, 100)
         self._states = JointState(name=mass_names(config.n))

@@ -51,7 +51,7 @@ class TorqueObserverNode(BusNode):
         self.done = False
         self._input = JointInput(self, MOTOR_STATES, [MOTOR_JOINT],
                                  max_gap_s=values['max_gap_s'], on_reset=self.observer.reset)
-        self._pub = qos.publisher(self, JointState, OBSERVER_STATES, 100)
+        self._pub = qos.publisher(self, JointState, OBSERVER_STATES, qos.DATA_DEPTH)
         qos.subscription(self, JointState, MOTOR_STATES, self._on_motor, 100)
         self._out = JointState(name=[MOTOR_JOINT])
         self._diagnostics = Diagnostics(self)

@@ -55,6 +55,7 @@ PREFIX_LENGTH = 24
 CLONE_NEWNET = 0x40000000
 NAME_PREFIX = 'wch'
 TIMEOUT_PERIODS = 3
+COMMAND_MAX_AGE_S = 0.05  # the link graph's driver: older commands are refused [s]
 
 
 class HostsError(WaveControlError):
@@ -278,6 +279,8 @@ def _fault_params(rate_hz: float) -> dict[str, dict[str, Any]]:
         'motor_driver': {'mode': 'realtime', 'rate_hz': rate_hz, 'diagnostics_period_s': 0.2,
                          'start_min_subscribers': 4, 'start_settle_s': 1.0,
                          'command_timeout_periods': TIMEOUT_PERIODS,
+                         # no command of before an outage in force 50 ms + the timeout into it
+                         'command_max_age_s': COMMAND_MAX_AGE_S,
                          'drive.position_limit_rad': 50.0,
                          'plant.sensors.current_noise_a': 0.0},
     }
@@ -355,11 +358,13 @@ class _LinkFaults:
         commands = series.get(absolute(EFFORT_COMMAND))
         command_times = commands.log_time_ns if commands is not None else np.zeros(0, np.int64)
         limit = float(self.params['motor_driver'].get('drive.position_limit_rad', 50.0))
+        max_age_ns = round(float(self.params['motor_driver']['command_max_age_s']) * 1e9)
         labels = commands.row_labels if commands is not None else []
         answered = np.array([int(label[6:]) if label.startswith('stamp=') else -1
                              for label in labels], dtype=np.int64)
         for row in self.rows:
-            _figures(row, motor, command_times, answered, probe_stamps, self.period_ns, limit)
+            _figures(row, motor, command_times, answered, probe_stamps, self.period_ns, limit,
+                     max_age_ns)
         return {'rate_hz': self.rate_hz, 'command_timeout_periods': TIMEOUT_PERIODS,
                 'driver_samples': samples, 'bag_motor_samples': len(motor.stamp_ns),
                 'exit_codes': codes,
@@ -367,14 +372,20 @@ class _LinkFaults:
 
 
 def _figures(row: LinkFaultRow, motor: Any, command_times: np.ndarray, answered: np.ndarray,
-             probe_stamps: np.ndarray, period_ns: int, position_limit_rad: float) -> None:
+             probe_stamps: np.ndarray, period_ns: int, position_limit_rad: float,
+             max_age_ns: int) -> None:
     """
     Fill one outage's figures from the drive host's bag (stamps: the wall clock [ns]).
 
-    Periods are counted in the driver's samples: from the first sample after the last command
-    the drive host received to the first at zero torque. The torque after that excludes the
-    drive's own braking of a motor beyond ``±position_limit_rad`` (counted apart).
-    ``answered``: the sample stamp [ns] each command names (-1: none).
+    Periods are counted in the driver's samples from the first of the outage to the first at
+    zero torque. "Torque after the timeout" is the largest torque from the sample on which no
+    command of before the outage can be in force any more: the driver refuses a command that
+    answers a sample more than ``max_age_ns`` older than the one out (``command_max_age_s``)
+    and holds the last one it took for ``TIMEOUT_PERIODS``. That bound is the driver's own
+    contract, not when the recorder logged a command (on a busy host its clock lags the
+    driver's by up to 0.25 s). It excludes the drive's own braking of a motor beyond
+    ``±position_limit_rad`` (counted apart). ``answered``: the sample stamp [ns] each command
+    names (-1: none).
     """
     stamps, torque = motor.stamp_ns, motor.effort[:, 0]
     angle = motor.position[:, 0]
@@ -382,19 +393,15 @@ def _figures(row: LinkFaultRow, motor: Any, command_times: np.ndarray, answered:
     inside = np.abs(angle) <= position_limit_rad
     before = (stamps < down) & (stamps >= down - 200 * period_ns)
     row.torque_before_n_m = float(np.max(np.abs(torque[before]))) if before.any() else None
-    # the last command of before the outage to reach the drive host while the link was down:
-    # one that crossed before ``down`` may be handled and logged after it on a busy host (seen
-    # under load: a late one after the zero read as torque in the outage); replays come after
-    # ``up``. A command naming a sample of the outage cannot have crossed.
-    received = command_times[(command_times >= down - 1_000_000_000) & (command_times <= up)
-                             & (answered >= 0) & (answered < down)]
-    first = int(np.searchsorted(stamps, received[-1], side='right')) if received.size \
-        else int(np.searchsorted(stamps, down))
+    first = int(np.searchsorted(stamps, down))  # the first sample of the outage
     last = int(np.searchsorted(stamps, up))  # the samples up to the link's return
+    # no command of before the outage is in force from here (see above)
+    guard = int(np.searchsorted(stamps, down + max_age_ns, side='right')) + TIMEOUT_PERIODS + 1
     zeros = np.flatnonzero(torque[first:last] == 0.0)
     if zeros.size:
-        row.periods_to_zero = int(zeros[0])  # samples the last command was held
-        after = slice(first + int(zeros[0]), last)
+        row.periods_to_zero = int(zeros[0])
+    if guard < last:
+        after = slice(guard, last)
         # the brake acts on the angle at the start of the period (the sample before)
         free = inside[after] & np.concatenate(([True], inside[:-1]))[after]
         applied = np.abs(torque[after])
@@ -423,8 +430,9 @@ def _figures(row: LinkFaultRow, motor: Any, command_times: np.ndarray, answered:
         f'{row.braking_max_n_m:g} N m' if row.braking_samples else ''
     replay = f'; {row.replayed_commands} commands of before the outage delivered after it ' \
         f'(up to {row.replayed_max_age_s:.3f} s old)' if row.replayed_commands else ''
-    row.detail = (f'{last - first} motor samples after the last command; zero torque {zero} '
-                  f'periods after it{brake}{replay}; commands '
+    row.detail = (f'{last - first} motor samples in the outage; zero torque {zero} periods '
+                  f'into it, none of its commands in force after {max(guard - first, 0)}'
+                  f'{brake}{replay}; commands '
                   + (f'in the bag again {row.resumed_after_s:.3f} s after link up'
                      if row.resumed_after_s is not None else 'did NOT resume')
                   + ('' if row.torque_again_after_s is None else
