@@ -11,6 +11,8 @@ import sys
 
 import pytest
 
+from wave_control.tools.bench import host_steal_s, periods_on_time
+
 
 @pytest.mark.exclusive  # real time on the wall clock: alone
 def test_bench_runs_and_reports(tmp_path):
@@ -44,7 +46,20 @@ def test_observing_at_the_driver_reads_its_own_counts(tmp_path):
     assert counts, log  # the driver's own count at exit, read instead of the bench's stamps
     assert row['observe'] == 'driver' and row['samples'] == int(counts[1]) > 0
     assert row['missed_cycles'] == int(counts[3])
+    assert row['periods_on_time_fraction'] == periods_on_time(int(counts[1]), int(counts[2]),
+                                                              int(counts[3]))
     assert row['latency_p50_s'] is None and row['driver_latency_p50_s'] is not None
+    assert row['steal_s'] is None or row['steal_s'] >= 0.0
+    assert 'periods on time (a skipped one counted late)' in result.stdout
+
+
+def test_a_skipped_period_counts_as_late_and_steal_is_read():
+    assert periods_on_time(1000, 0, 0) == 1.0
+    # 10 late ticks that skipped 30 periods between them: 40 of 1030 periods not on time
+    assert periods_on_time(1000, 10, 30) == 1.0 - 40 / 1030
+    assert periods_on_time(0, 0, 0) is None
+    steal = host_steal_s()
+    assert steal is None or steal >= 0.0
 
 
 def test_several_runs_report_medians_and_ranges():

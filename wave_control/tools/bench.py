@@ -50,6 +50,35 @@ DRIVER_TICKS = re.compile(r'published (?P<samples>\d+) samples; (?P<late>\d+) ti
 """The driver's own count of samples, late ticks and skipped periods at exit."""
 
 
+def host_steal_s() -> float | None:
+    """
+    Return the CPU time [s] the hypervisor has taken from this machine since boot, all CPUs.
+
+    The ``steal`` column of ``/proc/stat``: time a virtual CPU was ready but the host ran
+    something else. A stall of the loop during which it grew was the machine's, not the
+    code's. None where there is no ``/proc/stat``.
+    """
+    try:
+        with open('/proc/stat', encoding='ascii') as stat:
+            fields = stat.readline().split()
+    except OSError:
+        return None
+    if len(fields) < 9 or fields[0] != 'cpu':
+        return None
+    return int(fields[8]) / os.sysconf('SC_CLK_TCK')
+
+
+def periods_on_time(samples: int, late: int, skipped: int) -> float | None:
+    """
+    Return the share of the run's periods whose tick came on time, a skipped period counted late.
+
+    ``samples`` ticks, ``late`` of them started > 1.5 periods after the one before, ``skipped``
+    periods had no tick: 1 - (late + skipped) / (samples + skipped).
+    """
+    total = samples + skipped
+    return 1.0 - (late + skipped) / total if total > 1 else None
+
+
 def write_graph_params(out: Path, *, rate_hz: float, duration_s: float,
                        realtime_priority: int = 0, recorder: str = 'none',
                        backend: str = 'sim', live_inprocess: bool = False,
@@ -193,6 +222,7 @@ def graph_run(*, composed: bool, rate_hz: float, duration_s: float, out: Path,
                     spinner.spin_once(timeout_sec=0.05)
                 time.sleep(0.5)
         driver = processes['composed' if composed else 'motor_driver']
+        steal_before = host_steal_s()
         deadline = time.monotonic() + duration_s + 60.0
         while driver.poll() is None and time.monotonic() < deadline:
             spinner.spin_once(timeout_sec=0.01)
@@ -203,6 +233,7 @@ def graph_run(*, composed: bool, rate_hz: float, duration_s: float, out: Path,
                 value = children_cpu_seconds(process.pid)  # composed --record's bag writer
                 if value is not None:
                     cpu[f'{name} writer'] = value
+        steal_after = host_steal_s()
         end = time.monotonic() + 0.5
         while time.monotonic() < end:
             spinner.spin_once(timeout_sec=0.01)
@@ -223,11 +254,13 @@ def graph_run(*, composed: bool, rate_hz: float, duration_s: float, out: Path,
     samples, rate_got = len(s), (len(s) - 1) / span if len(s) > 1 else None
     on_time = float(np.mean(~late)) if len(steps) else None
     missed = int(np.sum(np.round(steps[late] / period_ns) - 1))
+    late_count = int(np.count_nonzero(late))
     ticks = DRIVER_TICKS.search(driver_log)
     if observe == 'driver' and ticks:
         samples, skipped = int(ticks['samples']), int(ticks['skipped'])
         rate_got = rate_hz * samples / (samples + skipped) if samples else None
-        on_time = 1.0 - int(ticks['late']) / max(samples - 1, 1) if samples > 1 else None
+        late_count = int(ticks['late'])
+        on_time = 1.0 - late_count / max(samples - 1, 1) if samples > 1 else None
         missed = skipped
     return {
         'mode': ('composed' if composed else f'{len(NODES)} processes')
@@ -243,6 +276,10 @@ def graph_run(*, composed: bool, rate_hz: float, duration_s: float, out: Path,
         'rate_hz': rate_got,
         'on_time_fraction': on_time,
         'missed_cycles': missed,
+        'periods_on_time_fraction': periods_on_time(samples, late_count, missed),
+        # the hypervisor's share of the machine while the graph ran [s of CPU, all CPUs]
+        'steal_s': (steal_after - steal_before) if steal_before is not None
+        and steal_after is not None else None,
         'latency_p50_s': float(np.percentile(lat, 50)) if len(lat) else None,
         'latency_p99_s': float(np.percentile(lat, 99)) if len(lat) else None,
         'latency_max_s': float(np.max(lat)) if len(lat) else None,
@@ -472,6 +509,13 @@ def table(results: dict[str, Any]) -> str:
                      f"{ms(row['latency_p99_s']):>8} {ms(row['latency_max_s']):>8} "
                      f"{ms(row['driver_latency_p50_s']):>8} {ms(row['driver_latency_p99_s']):>8} "
                      f"{ms(row['driver_latency_max_s']):>8}  {cpu}")
+        strict, steal = row.get('periods_on_time_fraction'), row.get('steal_s')
+        if strict is not None or steal is not None:
+            lines.append(f"{'':<{w}} " + '; '.join(
+                ([f'periods on time (a skipped one counted late) {strict:.3%}']
+                 if strict is not None else [])
+                + ([f'CPU stolen by the hypervisor meanwhile {steal * 1e3:.0f} ms']
+                   if steal is not None else [])))
         spread = row.get('range', {})
         if runs > 1 and spread:
             parts = ([f"on time {spread['on_time_fraction'][0]:.3%}-"
