@@ -167,8 +167,7 @@ class MotorDriverNode(BusNode, LifecycleNode):
         self._started = False
         self._resume_timer = None
 
-        # 1000 samples of history: a reader stalled for up to a second (the recorder, while
-        # another process starts on a small machine) still gets every sample.
+        # qos.DATA_DEPTH: a reader stalled for up to a second still gets every sample
         self._motor_pub = qos.publisher(self, JointState, MOTOR_STATES, qos.DATA_DEPTH)
         self._encoder_pub = (qos.publisher(self, JointState, ENCODER_STATES, qos.DATA_DEPTH)
                              if self.publish_encoders else None)
